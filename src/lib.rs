@@ -1,0 +1,1 @@
+//! mountopt: powertrain mounting-system analysis and design.
