@@ -1,1 +1,22 @@
 //! mountopt: powertrain mounting-system analysis and design.
+//!
+//! The powertrain is a 6-DOF rigid body on N mounts (three orthogonal springs each).
+//! Problem files are validated once at the edge ([`problem`]) into SI-unit structs
+//! ([`model`]); the core computes modes ([`modal`]), kinetic-energy distributions
+//! ([`ked`]), the torque roll axis ([`tra`]), statics ([`statics`]) and the assembled
+//! [`analysis`]. See `ARCHITECTURE.md` for the map.
+
+pub mod analysis;
+pub mod elastic;
+pub mod error;
+pub mod frames;
+pub mod geometry;
+pub mod io;
+pub mod ked;
+pub mod modal;
+pub mod model;
+pub mod problem;
+pub mod report;
+pub mod statics;
+pub mod tra;
+pub mod units;

@@ -1,0 +1,245 @@
+//! The full analysis of one layout: modes, KED in three frames, TRA, elastic centre,
+//! statics, firing frequency and verdicts. This is what `mountopt analyze` reports.
+//!
+//! Units in every field are SI and named in the field (`_hz`, `_m`, `_n`, `_rad`, …).
+//! Verdicts (thesis chapter 7): every mode at or below `upper_limit_factor × f_idle`
+//! (0.707 by default: isolation starts above √2·fₙ), adjacent modes at least
+//! `min_separation_hz` apart, and optionally the first mode above `lower_limit_hz`.
+
+use crate::elastic::{elastic_centre, ElasticCentre};
+use crate::error::SolveError;
+use crate::frames::{Frame, COORDINATE_NAMES};
+use crate::ked::{KedTable, KineticEnergy};
+use crate::modal::{ModalResult, ModalSolver};
+use crate::model::{MountLayout, Problem};
+use crate::statics::{statics, Statics};
+use crate::tra::TorqueRollAxis;
+use nalgebra::{Matrix6, Vector3};
+use serde::Serialize;
+
+/// One mode's summary.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModeSummary {
+    /// 1-based mode number, ascending frequency.
+    pub mode: usize,
+    /// Natural frequency, Hz.
+    pub frequency_hz: f64,
+    /// Eigenvalue ω², rad²/s².
+    pub eigenvalue: f64,
+    /// Dominant coordinate in vehicle axes (`"x"` … `"rz"`).
+    pub dominant: &'static str,
+    /// KED in vehicle axes, order x, y, z, rx, ry, rz, %.
+    pub ked_percent: [f64; 6],
+    /// The dominant coordinate's share, %.
+    pub ked_max_percent: f64,
+    /// Dominant coordinate in principal inertia axes.
+    pub dominant_principal: &'static str,
+    /// Dominant coordinate in TRA axes (`"rx"`-like roll = about the TRA when crank is x).
+    pub dominant_tra: &'static str,
+    /// M-normalised shape at the CG, `[x, y, z (m/√kg), rx, ry, rz (rad/√kg)]`, vehicle axes.
+    pub shape: [f64; 6],
+}
+
+/// KED tables in the three frames.
+#[derive(Debug, Clone, Serialize)]
+pub struct KedTables {
+    /// Vehicle axes.
+    pub vehicle: KedTable,
+    /// Principal inertia axes.
+    pub principal: KedTable,
+    /// Torque-roll-axis frame.
+    pub tra: KedTable,
+}
+
+/// Principal moments and axes of the powertrain inertia.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PrincipalInertia {
+    /// Moments about the principal axes matched to x, y, z, kg·m².
+    pub moments_kg_m2: [f64; 3],
+    /// The axes, unit vectors in vehicle coordinates.
+    pub axes: [[f64; 3]; 3],
+}
+
+/// Pass/fail verdicts.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Verdicts {
+    /// Every mode ≤ the upper limit.
+    pub all_below_upper_limit: bool,
+    /// Highest mode, Hz.
+    pub max_frequency_hz: f64,
+    /// First mode ≥ the lower limit, if one is set.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub above_lower_limit: Option<bool>,
+    /// Every adjacent pair at least `required_separation_hz` apart.
+    pub separation_ok: bool,
+    /// Required gap, Hz.
+    pub required_separation_hz: f64,
+    /// Smallest adjacent gap, Hz.
+    pub min_gap_hz: f64,
+    /// Adjacent pairs (1-based mode numbers) closer than required.
+    pub close_pairs: Vec<[usize; 2]>,
+    /// All verdicts pass.
+    pub pass: bool,
+}
+
+/// The complete analysis.
+#[derive(Debug, Clone, Serialize)]
+pub struct Analysis {
+    /// Problem name.
+    pub name: String,
+    /// Unit system of every number below.
+    pub units: &'static str,
+    /// Idle firing frequency, Hz.
+    pub firing_frequency_hz: f64,
+    /// `upper_limit_factor × firing frequency`, Hz.
+    pub upper_limit_hz: f64,
+    /// The factor used (default 0.707).
+    pub upper_limit_factor: f64,
+    /// Modes, ascending.
+    pub modes: Vec<ModeSummary>,
+    /// KED tables.
+    pub ked: KedTables,
+    /// Torque roll axis.
+    pub tra: TorqueRollAxis,
+    /// Principal inertia.
+    pub principal_inertia: PrincipalInertia,
+    /// Elastic centre (absent if K's translational block is singular).
+    pub elastic_centre: Option<ElasticCentre>,
+    /// Static load cases.
+    pub statics: Statics,
+    /// Verdicts.
+    pub verdicts: Verdicts,
+    /// Suspicious input and results.
+    pub warnings: Vec<String>,
+}
+
+/// The lean per-design evaluation used by search and sweeps: assemble K, solve, KED in
+/// vehicle axes. Allocation-free.
+#[inline]
+pub fn evaluate(
+    solver: &ModalSolver,
+    layout: &MountLayout,
+    cg: &Vector3<f64>,
+) -> (ModalResult, Matrix6<f64>) {
+    let k = layout.stiffness_matrix(cg);
+    let modal = solver.solve(&k);
+    let ked = crate::ked::ked_percent(solver.mass(), &modal.modes);
+    (modal, ked)
+}
+
+fn verdicts(problem: &Problem, f: &[f64; 6]) -> Verdicts {
+    let upper = problem.upper_limit_hz();
+    let req = problem.criteria.min_separation_hz;
+    let max_frequency_hz = f[5];
+    let mut close_pairs = Vec::new();
+    let mut min_gap_hz = f64::INFINITY;
+    for j in 0..5 {
+        let gap = f[j + 1] - f[j];
+        min_gap_hz = min_gap_hz.min(gap);
+        if gap < req {
+            close_pairs.push([j + 1, j + 2]);
+        }
+    }
+    let all_below_upper_limit = max_frequency_hz <= upper;
+    let above_lower_limit = problem.criteria.lower_limit_hz.map(|lo| f[0] >= lo);
+    let separation_ok = close_pairs.is_empty();
+    Verdicts {
+        all_below_upper_limit,
+        max_frequency_hz,
+        above_lower_limit,
+        separation_ok,
+        required_separation_hz: req,
+        min_gap_hz,
+        close_pairs,
+        pass: all_below_upper_limit && separation_ok && above_lower_limit.unwrap_or(true),
+    }
+}
+
+/// Analyse a validated problem.
+pub fn analyze(problem: &Problem) -> Result<Analysis, SolveError> {
+    let m = problem.mass_matrix();
+    let k = problem.stiffness_matrix();
+    let solver = ModalSolver::new(&m)?;
+    let modal = solver.solve(&k);
+    let f: [f64; 6] = modal.frequencies_hz.into();
+
+    let vehicle = KineticEnergy::new(&m, &modal.modes, Frame::vehicle());
+    let (pframe, moments) = Frame::principal(&problem.powertrain.inertia);
+    let principal = KineticEnergy::new(&m, &modal.modes, pframe);
+    let (tra, tframe) = TorqueRollAxis::new(
+        &m,
+        &modal.modes,
+        &f,
+        &problem.axes.crank,
+        &problem.axes.vertical,
+    );
+    let tra_ke = KineticEnergy::new(&m, &modal.modes, tframe);
+
+    let modes = (0..6)
+        .map(|j| {
+            let c = vehicle.percent.column(j);
+            let s = modal.modes.column(j);
+            ModeSummary {
+                mode: j + 1,
+                frequency_hz: f[j],
+                eigenvalue: modal.eigenvalues[j],
+                dominant: COORDINATE_NAMES[vehicle.dominant(j)],
+                ked_percent: [c[0], c[1], c[2], c[3], c[4], c[5]],
+                ked_max_percent: vehicle.max_percent(j),
+                dominant_principal: COORDINATE_NAMES[principal.dominant(j)],
+                dominant_tra: COORDINATE_NAMES[tra_ke.dominant(j)],
+                shape: [s[0], s[1], s[2], s[3], s[4], s[5]],
+            }
+        })
+        .collect();
+
+    let mut warnings = problem.warnings.clone();
+    if f[0] < 2.0 {
+        warnings.push(format!(
+            "mode 1 at {:.2} Hz is unusually low for a powertrain mount system (< 2 Hz)",
+            f[0]
+        ));
+    }
+    if f[5] > 50.0 {
+        warnings.push(format!(
+            "mode 6 at {:.2} Hz is unusually high for a powertrain mount system (> 50 Hz)",
+            f[5]
+        ));
+    }
+    let statics = statics(problem, &k);
+    for mnt in &statics.gravity.mounts {
+        if mnt.deflection_magnitude_m > 0.02 {
+            warnings.push(format!(
+                "mount {:?} deflects {:.1} mm under gravity (> 20 mm)",
+                mnt.name,
+                mnt.deflection_magnitude_m * 1e3
+            ));
+        }
+    }
+
+    Ok(Analysis {
+        name: problem.name.clone(),
+        units: "SI: m, kg, N, N/m, kg*m^2, rad; frequencies in Hz, KED in %",
+        firing_frequency_hz: problem.firing_frequency_hz(),
+        upper_limit_hz: problem.upper_limit_hz(),
+        upper_limit_factor: problem.criteria.upper_limit_factor,
+        modes,
+        ked: KedTables {
+            vehicle: vehicle.table(),
+            principal: principal.table(),
+            tra: tra_ke.table(),
+        },
+        tra,
+        principal_inertia: PrincipalInertia {
+            moments_kg_m2: moments.into(),
+            axes: [0, 1, 2].map(|a| {
+                let c = pframe.axes.column(a);
+                [c[0], c[1], c[2]]
+            }),
+        },
+        elastic_centre: elastic_centre(&k, &problem.powertrain.cg),
+        statics,
+        verdicts: verdicts(problem, &f),
+        warnings,
+    })
+}

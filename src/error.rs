@@ -1,0 +1,67 @@
+//! Typed errors of the library.
+//!
+//! Input problems are reported as [`ProblemError`]: each names the file, the key path
+//! inside it (e.g. `mount[2].stiffness`, indices counted from 0) and what was expected.
+//! The CLI maps every `ProblemError` to exit code 2.
+
+use std::path::PathBuf;
+
+/// A field-level validation failure, before the file name is known.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("`{field}`: {message}")]
+pub struct FieldError {
+    /// Key path inside the problem file, e.g. `powertrain.inertia` or `mount[1].orientation`.
+    pub field: String,
+    /// What is wrong and what was expected.
+    pub message: String,
+}
+
+impl FieldError {
+    /// Build a field error from a key path and a message.
+    pub fn new(field: impl Into<String>, message: impl Into<String>) -> Self {
+        Self {
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+}
+
+/// Everything that can be wrong with a problem file.
+#[derive(Debug, thiserror::Error)]
+pub enum ProblemError {
+    /// The file could not be read.
+    #[error("cannot read problem file `{path}`: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The operating-system error.
+        source: std::io::Error,
+    },
+    /// The file is not valid TOML or JSON, or a key is unknown, missing or of the wrong type.
+    #[error("problem file `{path}`: {message}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// Parser message, with line and column where the parser gives them.
+        message: String,
+    },
+    /// The file parses but a value is not acceptable.
+    #[error("problem file `{path}`: {error}")]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// Which field, and why.
+        error: FieldError,
+    },
+}
+
+/// Failures of the numerical core on an already validated problem.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SolveError {
+    /// The mass matrix is not symmetric positive definite.
+    #[error("the mass matrix is not positive definite")]
+    MassNotPositiveDefinite,
+    /// The stiffness matrix is singular: the layout leaves a rigid-body motion free.
+    #[error("the mount layout does not restrain the powertrain: {0}")]
+    Unrestrained(String),
+}

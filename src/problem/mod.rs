@@ -1,0 +1,106 @@
+//! Problem files: reading (TOML or JSON), the plain-data schema, and validation.
+//!
+//! [`load`] reads a file, picks the format from its extension (`.json` is JSON, anything
+//! else TOML), deserialises it with key paths in every error (e.g. `mount[2].stiffness`,
+//! indices from 0), and validates it into a [`crate::model::Problem`] in SI units.
+
+pub mod raw;
+pub mod validate;
+
+use crate::error::ProblemError;
+use crate::model::Problem;
+use raw::ProblemFile;
+use std::path::Path;
+
+/// File formats accepted for problem files.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// TOML (the default).
+    Toml,
+    /// JSON, with the same structure.
+    Json,
+}
+
+impl Format {
+    /// The format implied by a path's extension.
+    pub fn from_path(path: &Path) -> Format {
+        match path.extension().and_then(|e| e.to_str()) {
+            Some(e) if e.eq_ignore_ascii_case("json") => Format::Json,
+            _ => Format::Toml,
+        }
+    }
+}
+
+/// Parse the text of a problem file (no validation).
+pub fn parse_str(text: &str, format: Format) -> Result<ProblemFile, String> {
+    match format {
+        Format::Toml => {
+            let de =
+                toml::Deserializer::parse(text).map_err(|e| format!("TOML syntax error: {e}"))?;
+            serde_path_to_error::deserialize(de).map_err(|e| {
+                let path = e.path().to_string();
+                let inner = e.into_inner();
+                format_toml_error(&path, inner.message(), inner.span(), text)
+            })
+        }
+        Format::Json => {
+            let mut de = serde_json::Deserializer::from_str(text);
+            let parsed: Result<ProblemFile, _> = serde_path_to_error::deserialize(&mut de);
+            let parsed = parsed.map_err(|e| {
+                let path = e.path().to_string();
+                let inner = e.into_inner();
+                if inner.is_syntax() || inner.is_eof() {
+                    format!("JSON syntax error: {inner}")
+                } else if path == "." || path.is_empty() {
+                    format!("{inner}")
+                } else {
+                    format!("`{path}`: {inner}")
+                }
+            })?;
+            de.end().map_err(|e| format!("JSON syntax error: {e}"))?;
+            Ok(parsed)
+        }
+    }
+}
+
+fn format_toml_error(
+    path: &str,
+    message: &str,
+    span: Option<std::ops::Range<usize>>,
+    text: &str,
+) -> String {
+    let location = span
+        .map(|s| {
+            let before = &text[..s.start.min(text.len())];
+            let line = before.matches('\n').count() + 1;
+            let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+            format!(" (line {line}, column {col})")
+        })
+        .unwrap_or_default();
+    if path == "." || path.is_empty() {
+        format!("{message}{location}")
+    } else {
+        format!("`{path}`: {message}{location}")
+    }
+}
+
+/// Read, parse and validate a problem file.
+pub fn load(path: &Path) -> Result<Problem, ProblemError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ProblemError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    from_str(&text, Format::from_path(path), path)
+}
+
+/// Parse and validate problem text; `path` is used only in error messages.
+pub fn from_str(text: &str, format: Format, path: &Path) -> Result<Problem, ProblemError> {
+    let file = parse_str(text, format).map_err(|message| ProblemError::Parse {
+        path: path.to_path_buf(),
+        message,
+    })?;
+    validate::validate(&file).map_err(|error| ProblemError::Invalid {
+        path: path.to_path_buf(),
+        error,
+    })
+}

@@ -1,0 +1,163 @@
+//! The problem file as plain data, exactly as written (file units, no checks).
+//!
+//! Every table denies unknown keys so a typo never passes silently. [`super::validate`]
+//! turns this into the typed, SI-unit [`crate::model::Problem`].
+
+use crate::geometry::AxisSpec;
+use crate::units::Units;
+use serde::{Deserialize, Serialize};
+
+/// A whole problem file (`*.toml` or `*.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProblemFile {
+    /// Short identifier of the problem (used for output directories).
+    pub name: String,
+    /// Free text.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// Units of every quantity in the file.
+    pub units: Units,
+    /// Which way is up and where the crankshaft points.
+    pub axes: AxesSpec,
+    /// Mass properties.
+    pub powertrain: PowertrainSpec,
+    /// Engine data for the firing frequency and the torque-reaction load case.
+    pub engine: EngineSpec,
+    /// Pass/fail criteria (all optional).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub criteria: Option<CriteriaSpec>,
+    /// The mounts, as an array of tables `[[mount]]`.
+    #[serde(rename = "mount")]
+    pub mounts: Vec<MountSpec>,
+}
+
+/// `[axes]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AxesSpec {
+    /// 'Up'; gravity acts along −vertical.
+    pub vertical: AxisSpec,
+    /// The crankshaft axis (the torque roll axis is computed for a torque about it).
+    pub crank: AxisSpec,
+}
+
+/// How the file's products of inertia are to be read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ProductsOfInertia {
+    /// `Ixy = ∫ x·y dm`; the tensor's off-diagonal entries are `−Ixy` (thesis Table 1).
+    Integral,
+    /// The numbers are the tensor's off-diagonal entries themselves.
+    Tensor,
+}
+
+/// Moments and products of inertia about the CG, in the file's inertia unit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InertiaSpec {
+    /// Ixx.
+    pub xx: f64,
+    /// Iyy.
+    pub yy: f64,
+    /// Izz.
+    pub zz: f64,
+    /// Ixy (meaning set by `products_of_inertia`).
+    #[serde(default)]
+    pub xy: f64,
+    /// Ixz.
+    #[serde(default)]
+    pub xz: f64,
+    /// Iyz.
+    #[serde(default)]
+    pub yz: f64,
+}
+
+/// `[powertrain]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PowertrainSpec {
+    /// Mass.
+    pub mass: f64,
+    /// Centre of gravity in vehicle axes.
+    pub cg: [f64; 3],
+    /// Inertia about the CG, in vehicle axes.
+    pub inertia: InertiaSpec,
+    /// Convention of the products of inertia (required: data sheets differ).
+    pub products_of_inertia: ProductsOfInertia,
+}
+
+/// `[engine]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EngineSpec {
+    /// Number of cylinders.
+    pub cylinders: u32,
+    /// 2 or 4.
+    pub strokes: u32,
+    /// Idle speed, rpm.
+    pub idle_rpm: f64,
+    /// Maximum engine torque (in `units.torque`, default N·m), for the torque-reaction case.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_torque: Option<f64>,
+    /// Overall ratio multiplying `max_torque` to give the reaction torque (default 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gear_ratio: Option<f64>,
+}
+
+/// `[criteria]`: thresholds for the verdicts.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct CriteriaSpec {
+    /// Every mode must be at or below this factor × the idle firing frequency (default 0.707).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub upper_limit_factor: Option<f64>,
+    /// Optional lower bound on the first mode, Hz.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lower_limit_hz: Option<f64>,
+    /// Minimum gap between adjacent modes, Hz (default 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_separation_hz: Option<f64>,
+    /// Gravitational acceleration, m/s² (default 9.80665).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gravity: Option<f64>,
+}
+
+/// A mount's orientation: exactly one of the Euler sequences, or the local axes `u` and `v`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct OrientationSpec {
+    /// Z-X-Z Euler angles, `R = Rz(a)·Rx(b)·Rz(c)`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub euler_zxz: Option<[f64; 3]>,
+    /// Z-Y-X Tait–Bryan angles, `R = Rz(a)·Ry(b)·Rx(c)`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub euler_zyx: Option<[f64; 3]>,
+    /// X-Y-Z Tait–Bryan angles, `R = Rx(a)·Ry(b)·Rz(c)`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub euler_xyz: Option<[f64; 3]>,
+    /// Local u axis in vehicle coordinates (with `v`; `w = u × v`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub u: Option<[f64; 3]>,
+    /// Local v axis in vehicle coordinates.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub v: Option<[f64; 3]>,
+}
+
+/// One `[[mount]]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MountSpec {
+    /// Unique name.
+    pub name: String,
+    /// Elastic centre of the mount in vehicle axes (same frame as the CG).
+    pub position: [f64; 3],
+    /// Rates `[ku, kv, kw]` along the local axes.
+    pub stiffness: [f64; 3],
+    /// Local axes; omitted means aligned with the vehicle axes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub orientation: Option<OrientationSpec>,
+    /// Free text (e.g. an assumption about the data).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
+}

@@ -1,0 +1,217 @@
+//! Human-readable and CSV renderings of an [`Analysis`].
+//!
+//! The text report shows frequencies in Hz, KED in %, deflections in mm and forces in N
+//! (stated in each header); the JSON form (serde) stays in SI.
+
+use crate::analysis::Analysis;
+use crate::frames::COORDINATE_NAMES;
+use crate::ked::KedTable;
+use crate::statics::StaticCase;
+use std::fmt::Write;
+
+fn ked_table(out: &mut String, title: &str, t: &KedTable) {
+    let _ = writeln!(out, "\n{title}");
+    let _ = write!(out, "  {:<6}", "coord");
+    for j in 0..6 {
+        let _ = write!(out, "{:>9}", format!("mode {}", j + 1));
+    }
+    out.push('\n');
+    for (k, name) in COORDINATE_NAMES.iter().enumerate() {
+        let _ = write!(out, "  {name:<6}");
+        for j in 0..6 {
+            let _ = write!(out, "{:>9.1}", t.percent_by_mode[j][k]);
+        }
+        out.push('\n');
+    }
+}
+
+fn static_case(out: &mut String, title: &str, c: &StaticCase) {
+    let _ = writeln!(out, "\n{title}");
+    let d = c.cg_displacement_m;
+    let r = c.rotation_rad;
+    let _ = writeln!(
+        out,
+        "  CG translation (mm): {:>8.3} {:>8.3} {:>8.3}    rotation (mrad): {:>8.3} {:>8.3} {:>8.3}",
+        d[0] * 1e3,
+        d[1] * 1e3,
+        d[2] * 1e3,
+        r[0] * 1e3,
+        r[1] * 1e3,
+        r[2] * 1e3
+    );
+    let _ = writeln!(
+        out,
+        "  {:<12} {:>27}   {:>30}",
+        "mount", "deflection u, v, w (mm)", "reaction on powertrain u, v, w (N)"
+    );
+    for m in &c.mounts {
+        let dl = m.deflection_local_m;
+        let fl = m.reaction_local_n;
+        let _ = writeln!(
+            out,
+            "  {:<12} {:>9.3}{:>9.3}{:>9.3}   {:>10.1}{:>10.1}{:>10.1}",
+            m.name,
+            dl[0] * 1e3,
+            dl[1] * 1e3,
+            dl[2] * 1e3,
+            fl[0],
+            fl[1],
+            fl[2]
+        );
+    }
+}
+
+/// The text report printed by `mountopt analyze`.
+pub fn text(a: &Analysis) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "mountopt analysis: {}", a.name);
+    let _ = writeln!(
+        out,
+        "idle firing frequency {:.2} Hz; upper limit {:.3} x idle = {:.2} Hz",
+        a.firing_frequency_hz, a.upper_limit_factor, a.upper_limit_hz
+    );
+    let _ = writeln!(out, "\nModes (KED in vehicle axes)");
+    let _ = writeln!(
+        out,
+        "  {:<5}{:>10}  {:<9}{:>7}   {:<10}{:<9}",
+        "mode", "freq (Hz)", "dominant", "KED %", "principal", "TRA"
+    );
+    for m in &a.modes {
+        let _ = writeln!(
+            out,
+            "  {:<5}{:>10.3}  {:<9}{:>7.1}   {:<10}{:<9}",
+            m.mode,
+            m.frequency_hz,
+            m.dominant,
+            m.ked_max_percent,
+            m.dominant_principal,
+            m.dominant_tra
+        );
+    }
+    ked_table(&mut out, "KED, vehicle axes (%)", &a.ked.vehicle);
+    ked_table(
+        &mut out,
+        "KED, principal inertia axes (%)",
+        &a.ked.principal,
+    );
+    ked_table(&mut out, "KED, torque-roll-axis frame (%)", &a.ked.tra);
+
+    let t = &a.tra;
+    let _ = writeln!(
+        out,
+        "\nTorque roll axis: ({:.4}, {:.4}, {:.4}), {:.2} deg from the crank axis",
+        t.direction[0], t.direction[1], t.direction[2], t.angle_to_crank_deg
+    );
+    let _ = writeln!(
+        out,
+        "  closest mode: {} at {:.3} Hz, {:.1} % roll about the TRA, rotation axis {:.2} deg from the TRA",
+        t.closest_mode + 1,
+        t.closest_mode_frequency_hz,
+        t.closest_mode_roll_percent,
+        t.angle_to_mode_axis_deg
+    );
+    let p = &a.principal_inertia;
+    let _ = writeln!(
+        out,
+        "Principal moments of inertia (kg*m^2): {:.3}, {:.3}, {:.3}",
+        p.moments_kg_m2[0], p.moments_kg_m2[1], p.moments_kg_m2[2]
+    );
+    if let Some(e) = &a.elastic_centre {
+        let _ = writeln!(
+            out,
+            "Elastic centre: {} at ({:.1}, {:.1}, {:.1}) mm (coupling residual {:.3})",
+            if e.exists {
+                "exists"
+            } else {
+                "does not exist; least-squares point"
+            },
+            e.position_m[0] * 1e3,
+            e.position_m[1] * 1e3,
+            e.position_m[2] * 1e3,
+            e.residual
+        );
+    }
+    static_case(&mut out, "Static, gravity", &a.statics.gravity);
+    if let Some(c) = &a.statics.torque_reaction {
+        let m = c.applied;
+        let tq = (m[3] * m[3] + m[4] * m[4] + m[5] * m[5]).sqrt();
+        static_case(
+            &mut out,
+            &format!("Static, torque reaction {tq:.1} N*m about the crank axis"),
+            c,
+        );
+    }
+    let v = &a.verdicts;
+    let _ = writeln!(out, "\nVerdicts");
+    let _ = writeln!(
+        out,
+        "  [{}] every mode <= {:.2} Hz (highest {:.2} Hz)",
+        if v.all_below_upper_limit {
+            "pass"
+        } else {
+            "FAIL"
+        },
+        a.upper_limit_hz,
+        v.max_frequency_hz
+    );
+    if let Some(ok) = v.above_lower_limit {
+        let _ = writeln!(
+            out,
+            "  [{}] first mode above the lower limit",
+            if ok { "pass" } else { "FAIL" }
+        );
+    }
+    let pairs: Vec<String> = v
+        .close_pairs
+        .iter()
+        .map(|p| format!("{}-{}", p[0], p[1]))
+        .collect();
+    let _ = writeln!(
+        out,
+        "  [{}] adjacent modes >= {:.2} Hz apart (smallest gap {:.3} Hz{})",
+        if v.separation_ok { "pass" } else { "FAIL" },
+        v.required_separation_hz,
+        v.min_gap_hz,
+        if pairs.is_empty() {
+            String::new()
+        } else {
+            format!("; too close: {}", pairs.join(", "))
+        }
+    );
+    for w in &a.warnings {
+        let _ = writeln!(out, "warning: {w}");
+    }
+    out
+}
+
+/// `modes.csv`: one row per mode with frequency, dominant DOFs and the vehicle-axes KED.
+pub fn modes_csv(a: &Analysis) -> Result<Vec<u8>, csv::Error> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record([
+        "mode",
+        "frequency_hz",
+        "dominant",
+        "ked_max_percent",
+        "ked_x_percent",
+        "ked_y_percent",
+        "ked_z_percent",
+        "ked_rx_percent",
+        "ked_ry_percent",
+        "ked_rz_percent",
+        "dominant_principal",
+        "dominant_tra",
+    ])?;
+    for m in &a.modes {
+        let mut row = vec![
+            m.mode.to_string(),
+            format!("{:.6}", m.frequency_hz),
+            m.dominant.to_string(),
+            format!("{:.4}", m.ked_max_percent),
+        ];
+        row.extend(m.ked_percent.iter().map(|v| format!("{v:.4}")));
+        row.push(m.dominant_principal.to_string());
+        row.push(m.dominant_tra.to_string());
+        w.write_record(&row)?;
+    }
+    w.into_inner().map_err(|e| e.into_error().into())
+}
