@@ -1,5 +1,6 @@
 //! Physics checks of the 6-DOF core against closed forms, invariances and an independent
 //! (non-symmetric) eigensolver.
+#![allow(clippy::needless_range_loop)] // 6-DOF index loops read like the equations
 
 use approx::assert_relative_eq;
 use mountopt::geometry::EulerSequence;
@@ -7,7 +8,6 @@ use mountopt::modal::{ModalResult, ModalSolver};
 use mountopt::model::{Mount, MountLayout, OrientationSource, Powertrain};
 use mountopt::problem::{self, Format};
 use nalgebra::{Matrix3, Matrix6, Vector3};
-use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
 fn thesis_path() -> PathBuf {
