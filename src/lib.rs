@@ -7,6 +7,7 @@
 //! [`analysis`]. See `ARCHITECTURE.md` for the map.
 
 pub mod analysis;
+pub mod design;
 pub mod elastic;
 pub mod error;
 pub mod frames;
@@ -14,6 +15,7 @@ pub mod geometry;
 pub mod io;
 pub mod ked;
 pub mod modal;
+pub mod objective;
 pub mod model;
 pub mod problem;
 pub mod report;

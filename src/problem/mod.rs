@@ -5,6 +5,7 @@
 //! indices from 0), and validates it into a [`crate::model::Problem`] in SI units.
 
 pub mod raw;
+pub mod raw_optimize;
 pub mod validate;
 
 use crate::error::ProblemError;

@@ -1,0 +1,426 @@
+//! Objective terms of `mountopt optimize`, each reported separately.
+//!
+//! With KE as fractions (the KED of [`crate::ked`] / 100) in the chosen frame:
+//! - decoupling `Σ_j w_j (1 − max_k KE_kj)` (entries can be slightly negative with
+//!   products of inertia, so the term can dip just below 0; it is not clamped), or the
+//!   threshold form `Σ_j w_j max(0, t − max_k KE_kj)`;
+//! - target DOF per mode: `ρ · max(0, t − KE_dof,mode)²`;
+//! - frequency band `ρ_f Σ_j [max(0, f_lo − f_j)² + max(0, f_j − f_hi)²]` (Hz), `f_hi`
+//!   defaulting to 0.707 × the idle firing frequency;
+//! - separation `ρ_s Σ_j max(0, Δ_j − (f_{j+1} − f_j))²` (Hz), `Δ_j` = a fixed gap or a
+//!   ratio of `f_j`;
+//! - static limits (gravity, and torque reaction when given): `ρ Σ_i max(0, d_i/d_max − 1)²`
+//!   and the same for loads;
+//! - rate-ratio limits: `ρ_r Σ [max(0, (lo − r)/lo)² + max(0, (r − hi)/hi)²]`.
+//!
+//! Defaults `w_j = 1`, `ρ_f = ρ_s = 10`, `f_lo = 5 Hz`, Δ = 1 Hz. Constraint violations
+//! (band, separation, targets, statics, ratios) are also reported as amounts, with a
+//! feasible flag. [`Objective::cost`] is always finite.
+
+use crate::design::RatioLimit;
+use crate::error::FieldError;
+use crate::frames::{Frame, FrameKind, COORDINATE_NAMES};
+use crate::ked::ked_percent;
+use crate::model::{MountLayout, Problem};
+use crate::problem::raw_optimize::{DecouplingForm, FrameName, ObjectiveSpec};
+use crate::tra::tra_direction;
+use nalgebra::{Matrix3, Matrix6, Vector6};
+use serde::Serialize;
+
+/// Cost returned for a design whose evaluation is not finite.
+pub const NON_FINITE_COST: f64 = 1e12;
+
+/// Required gap between adjacent modes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Separation {
+    /// A fixed gap, Hz.
+    Hz(f64),
+    /// A fraction of the lower mode's frequency.
+    Ratio(f64),
+}
+
+/// A target-DOF-per-mode term.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Target {
+    /// Coordinate index 0–5.
+    pub dof: usize,
+    /// Frame of the KED.
+    pub frame: FrameKind,
+    /// Mode index (0-based); `None` = the mode with the largest share in `dof`.
+    pub mode: Option<usize>,
+    /// Required share, fraction.
+    pub min_fraction: f64,
+    /// Penalty weight.
+    pub rho: f64,
+}
+
+/// Static limits, SI.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StaticLimits {
+    /// Largest mount deflection, m.
+    pub max_deflection_m: Option<f64>,
+    /// Largest mount reaction, N.
+    pub max_load_n: Option<f64>,
+    /// Penalty weight.
+    pub rho: f64,
+    /// Load cases `[F; M]` at the CG: gravity, and torque reaction when given.
+    #[serde(skip)]
+    pub loads: Vec<Vector6<f64>>,
+}
+
+/// The validated objective.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Objective {
+    /// Frame of the decoupling term.
+    pub frame: FrameKind,
+    /// Mode weights.
+    pub weights: [f64; 6],
+    /// Decoupling form.
+    pub form: DecouplingForm,
+    /// Threshold of the threshold form, fraction.
+    pub threshold: f64,
+    /// Band, Hz.
+    pub f_lo: f64,
+    /// Band, Hz.
+    pub f_hi: f64,
+    /// Band weight.
+    pub rho_band: f64,
+    /// Separation requirement.
+    pub separation: Separation,
+    /// Separation weight.
+    pub rho_separation: f64,
+    /// Target terms.
+    pub targets: Vec<Target>,
+    /// Static limits.
+    pub statics: Option<StaticLimits>,
+    /// Ratio limits (from the design space) and their weight.
+    pub ratio_limits: Vec<RatioLimit>,
+    /// Ratio weight.
+    pub rho_ratio: f64,
+    /// Mass matrix in vehicle axes.
+    mass: Matrix6<f64>,
+    /// Per frame (vehicle, principal, tra): axes `Q`, and `M' = T M Tᵀ`.
+    frames: [(Matrix3<f64>, Matrix6<f64>); 3],
+}
+
+/// Objective terms of one design (already weighted).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct Terms {
+    /// Decoupling term.
+    pub decoupling: f64,
+    /// Target-DOF terms.
+    pub targets: f64,
+    /// Frequency band term.
+    pub band: f64,
+    /// Separation term.
+    pub separation: f64,
+    /// Static-limit term.
+    pub statics: f64,
+    /// Rate-ratio term.
+    pub ratio: f64,
+    /// Sum (the cost), finite.
+    pub total: f64,
+}
+
+/// How far a design is from each constraint (0 = satisfied).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct Violations {
+    /// Largest excursion outside the band, Hz.
+    pub band_hz: f64,
+    /// Largest shortfall of an adjacent gap, Hz.
+    pub separation_hz: f64,
+    /// Largest shortfall of a target share, percentage points.
+    pub target_percent: f64,
+    /// Largest relative excess of a static deflection or load (0.1 = 10 % over).
+    pub statics_relative: f64,
+    /// Largest relative violation of a rate-ratio limit.
+    pub ratio_relative: f64,
+    /// All constraints satisfied.
+    pub feasible: bool,
+}
+
+fn frame_index(k: FrameKind) -> usize {
+    match k {
+        FrameKind::Vehicle => 0,
+        FrameKind::Principal => 1,
+        FrameKind::Tra => 2,
+    }
+}
+
+fn frame_kind(f: Option<FrameName>) -> FrameKind {
+    match f.unwrap_or(FrameName::Vehicle) {
+        FrameName::Vehicle => FrameKind::Vehicle,
+        FrameName::Principal => FrameKind::Principal,
+        FrameName::Tra => FrameKind::Tra,
+    }
+}
+
+fn positive(field: &str, v: f64) -> Result<f64, FieldError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(FieldError::new(field, format!("expected a finite number >= 0, found {v}")))
+    }
+}
+
+/// `T M Tᵀ` with `T = blockdiag(Qᵀ, Qᵀ)`.
+fn rotate_mass(m: &Matrix6<f64>, q: &Matrix3<f64>) -> Matrix6<f64> {
+    let mut t = Matrix6::zeros();
+    t.fixed_view_mut::<3, 3>(0, 0).copy_from(&q.transpose());
+    t.fixed_view_mut::<3, 3>(3, 3).copy_from(&q.transpose());
+    t * m * t.transpose()
+}
+
+impl Objective {
+    /// Validate `[optimize.objective]` for `problem`.
+    pub fn new(
+        problem: &Problem,
+        spec: &ObjectiveSpec,
+        ratio_limits: Vec<RatioLimit>,
+    ) -> Result<Objective, FieldError> {
+        let f = "optimize.objective";
+        let weights = spec.weights.unwrap_or([1.0; 6]);
+        for w in weights {
+            positive(&format!("{f}.weights"), w)?;
+        }
+        let threshold = positive(&format!("{f}.threshold_percent"), spec.threshold_percent.unwrap_or(90.0))? / 100.0;
+        let f_lo = positive(&format!("{f}.f_lo"), spec.f_lo.unwrap_or(5.0))?;
+        let f_hi = positive(&format!("{f}.f_hi"), spec.f_hi.unwrap_or_else(|| problem.upper_limit_hz()))?;
+        if f_lo >= f_hi {
+            return Err(FieldError::new(
+                format!("{f}.f_lo"),
+                format!("expected f_lo < f_hi, found {f_lo} Hz >= {f_hi} Hz"),
+            ));
+        }
+        let separation = match (spec.separation_hz, spec.separation_ratio) {
+            (Some(_), Some(_)) => {
+                return Err(FieldError::new(
+                    format!("{f}.separation_ratio"),
+                    "give separation_hz or separation_ratio, not both",
+                ))
+            }
+            (None, Some(r)) => Separation::Ratio(positive(&format!("{f}.separation_ratio"), r)?),
+            (Some(h), None) => Separation::Hz(positive(&format!("{f}.separation_hz"), h)?),
+            (None, None) => Separation::Hz(problem.criteria.min_separation_hz),
+        };
+        let mut targets = Vec::new();
+        for (i, t) in spec.targets.iter().enumerate() {
+            let tf = format!("{f}.target[{i}]");
+            let dof = COORDINATE_NAMES
+                .iter()
+                .position(|n| *n == t.dof)
+                .ok_or_else(|| {
+                    FieldError::new(
+                        format!("{tf}.dof"),
+                        format!("expected one of x, y, z, rx, ry, rz, found {:?}", t.dof),
+                    )
+                })?;
+            if let Some(m) = t.mode {
+                if !(1..=6).contains(&m) {
+                    return Err(FieldError::new(format!("{tf}.mode"), format!("expected 1 to 6, found {m}")));
+                }
+            }
+            let min = positive(&format!("{tf}.min_percent"), t.min_percent)?;
+            if min > 100.0 {
+                return Err(FieldError::new(format!("{tf}.min_percent"), "expected at most 100"));
+            }
+            targets.push(Target {
+                dof,
+                frame: frame_kind(t.frame),
+                mode: t.mode.map(|m| m - 1),
+                min_fraction: min / 100.0,
+                rho: positive(&format!("{tf}.rho"), t.rho.unwrap_or(10.0))?,
+            });
+        }
+        let statics = match &spec.statics {
+            None => None,
+            Some(s) => {
+                let sf = format!("{f}.static");
+                let len = problem.source.units.length_to_si();
+                let max_deflection_m = s
+                    .max_deflection
+                    .map(|d| positive(&format!("{sf}.max_deflection"), d).map(|d| d * len))
+                    .transpose()?;
+                let max_load_n = s
+                    .max_load_n
+                    .map(|d| positive(&format!("{sf}.max_load_n"), d))
+                    .transpose()?;
+                if max_deflection_m.is_none() && max_load_n.is_none() {
+                    return Err(FieldError::new(sf, "expected max_deflection and/or max_load_n"));
+                }
+                let g = -problem.axes.vertical.into_inner() * problem.powertrain.mass * problem.criteria.gravity;
+                let mut loads = vec![Vector6::new(g.x, g.y, g.z, 0.0, 0.0, 0.0)];
+                if let Some(t) = problem.engine.reaction_torque {
+                    let m = problem.axes.crank.into_inner() * t;
+                    loads.push(Vector6::new(0.0, 0.0, 0.0, m.x, m.y, m.z));
+                }
+                Some(StaticLimits {
+                    max_deflection_m,
+                    max_load_n,
+                    rho: positive(&format!("{sf}.rho"), s.rho.unwrap_or(10.0))?,
+                    loads,
+                })
+            }
+        };
+        let mass = problem.mass_matrix();
+        let (principal, _) = Frame::principal(&problem.powertrain.inertia);
+        let tra = Frame::tra(
+            &tra_direction(&problem.powertrain.inertia, &problem.axes.crank),
+            &problem.axes.crank,
+            &problem.axes.vertical,
+        );
+        let frames = [
+            (Matrix3::identity(), mass),
+            (principal.axes, rotate_mass(&mass, &principal.axes)),
+            (tra.axes, rotate_mass(&mass, &tra.axes)),
+        ];
+        Ok(Objective {
+            frame: frame_kind(spec.frame),
+            weights,
+            form: spec.decoupling.unwrap_or(DecouplingForm::Max),
+            threshold,
+            f_lo,
+            f_hi,
+            rho_band: positive(&format!("{f}.rho_band"), spec.rho_band.unwrap_or(10.0))?,
+            separation,
+            rho_separation: positive(&format!("{f}.rho_separation"), spec.rho_separation.unwrap_or(10.0))?,
+            targets,
+            statics,
+            ratio_limits,
+            rho_ratio: positive(&format!("{f}.rho_ratio"), spec.rho_ratio.unwrap_or(100.0))?,
+            mass,
+            frames,
+        })
+    }
+
+    /// KE fractions (rows coordinates, columns modes) of `modes` in frame `k`.
+    #[inline]
+    pub fn ke_fractions(&self, modes: &Matrix6<f64>, k: FrameKind) -> Matrix6<f64> {
+        let (q, m) = &self.frames[frame_index(k)];
+        let e = if k == FrameKind::Vehicle {
+            ked_percent(m, modes)
+        } else {
+            let qt = q.transpose();
+            let mut phi = Matrix6::zeros();
+            for blk in [0, 3] {
+                let rows = qt * modes.fixed_view::<3, 6>(blk, 0);
+                phi.fixed_view_mut::<3, 6>(blk, 0).copy_from(&rows);
+            }
+            ked_percent(m, &phi)
+        };
+        e * 0.01
+    }
+
+    /// The terms and violations for a design with frequencies `f` (Hz, ascending),
+    /// M-normalised `modes` (vehicle axes), its `layout` and stiffness `k` (used only for
+    /// static limits). Allocation-free.
+    pub fn evaluate(
+        &self,
+        f: &[f64; 6],
+        modes: &Matrix6<f64>,
+        layout: &MountLayout,
+        cg: &nalgebra::Vector3<f64>,
+        k: &Matrix6<f64>,
+    ) -> (Terms, Violations) {
+        let mut t = Terms::default();
+        let mut v = Violations::default();
+        let ke = self.ke_fractions(modes, self.frame);
+        self.decoupling_terms(&ke, &mut t);
+        for tg in &self.targets {
+            let e = if tg.frame == self.frame { ke } else { self.ke_fractions(modes, tg.frame) };
+            let j = tg.mode.unwrap_or_else(|| {
+                (0..6).max_by(|&a, &b| e[(tg.dof, a)].total_cmp(&e[(tg.dof, b)])).unwrap_or(0)
+            });
+            let short = (tg.min_fraction - e[(tg.dof, j)]).max(0.0);
+            t.targets += tg.rho * short * short;
+            v.target_percent = v.target_percent.max(short * 100.0);
+        }
+        self.frequency_terms(f, &mut t, &mut v);
+        if let Some(s) = &self.statics {
+            if let Some(chol) = k.cholesky() {
+                for load in &s.loads {
+                    let u = chol.solve(load);
+                    for m in &layout.mounts {
+                        let d = MountLayout::point_matrix(&(m.position - cg)) * u;
+                        if let Some(dmax) = s.max_deflection_m {
+                            let ex = (d.norm() / dmax - 1.0).max(0.0);
+                            t.statics += s.rho * ex * ex;
+                            v.statics_relative = v.statics_relative.max(ex);
+                        }
+                        if let Some(lmax) = s.max_load_n {
+                            let ex = ((m.global_stiffness() * d).norm() / lmax - 1.0).max(0.0);
+                            t.statics += s.rho * ex * ex;
+                            v.statics_relative = v.statics_relative.max(ex);
+                        }
+                    }
+                }
+            } else {
+                t.statics = NON_FINITE_COST;
+                v.statics_relative = f64::INFINITY;
+            }
+        }
+        for r in &self.ratio_limits {
+            let m = &layout.mounts[r.mount];
+            let ratio = m.rates[r.a] / m.rates[r.b];
+            let below = if r.lo > 0.0 { ((r.lo - ratio) / r.lo).max(0.0) } else { 0.0 };
+            let above = if ratio.is_finite() { ((ratio - r.hi) / r.hi.max(1e-300)).max(0.0) } else { 1.0 };
+            t.ratio += self.rho_ratio * (below * below + above * above);
+            v.ratio_relative = v.ratio_relative.max(below.max(above));
+        }
+        t.total = t.decoupling + t.targets + t.band + t.separation + t.statics + t.ratio;
+        if !t.total.is_finite() {
+            t.total = NON_FINITE_COST;
+        }
+        v.feasible = v.band_hz == 0.0
+            && v.separation_hz == 0.0
+            && v.target_percent == 0.0
+            && v.statics_relative == 0.0
+            && v.ratio_relative == 0.0;
+        (t, v)
+    }
+
+    /// Decoupling term from KE fractions in the objective's frame.
+    #[inline]
+    pub fn decoupling_terms(&self, ke: &Matrix6<f64>, t: &mut Terms) {
+        for j in 0..6 {
+            let max = ke.column(j).max();
+            t.decoupling += match self.form {
+                DecouplingForm::Max => self.weights[j] * (1.0 - max),
+                DecouplingForm::Threshold => self.weights[j] * (self.threshold - max).max(0.0),
+                DecouplingForm::None => 0.0,
+            };
+        }
+    }
+
+    /// Band and separation terms.
+    #[inline]
+    pub fn frequency_terms(&self, f: &[f64; 6], t: &mut Terms, v: &mut Violations) {
+        for &fj in f {
+            let lo = (self.f_lo - fj).max(0.0);
+            let hi = (fj - self.f_hi).max(0.0);
+            t.band += self.rho_band * (lo * lo + hi * hi);
+            v.band_hz = v.band_hz.max(lo.max(hi));
+        }
+        for j in 0..5 {
+            let need = match self.separation {
+                Separation::Hz(d) => d,
+                Separation::Ratio(r) => r * f[j],
+            };
+            let short = (need - (f[j + 1] - f[j])).max(0.0);
+            t.separation += self.rho_separation * short * short;
+            v.separation_hz = v.separation_hz.max(short);
+        }
+    }
+
+    /// The mass matrix (vehicle axes).
+    pub fn mass(&self) -> &Matrix6<f64> {
+        &self.mass
+    }
+
+    /// Whether the objective needs anything beyond frequencies and vehicle/other-frame KE
+    /// (static limits need K's solve per design).
+    pub fn needs_statics(&self) -> bool {
+        self.statics.is_some()
+    }
+}
