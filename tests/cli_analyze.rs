@@ -109,7 +109,8 @@ fn assert_thesis_frequencies(f: &[f64]) {
 }
 
 fn num(v: &Value) -> f64 {
-    v.as_f64().unwrap_or_else(|| panic!("expected a number, found {v}"))
+    v.as_f64()
+        .unwrap_or_else(|| panic!("expected a number, found {v}"))
 }
 
 #[test]
@@ -164,7 +165,11 @@ fn thesis_json_modes_ked_and_dominant() {
             .collect();
         assert_eq!(ked.len(), 6);
         let sum: f64 = ked.iter().sum();
-        assert!((sum - 100.0).abs() <= 1e-9, "mode {}: KED sums to {sum}", j + 1);
+        assert!(
+            (sum - 100.0).abs() <= 1e-9,
+            "mode {}: KED sums to {sum}",
+            j + 1
+        );
         let dominant = m["dominant"].as_str().expect("dominant is a string");
         assert!(COORDS.contains(&dominant), "dominant {dominant:?}");
         // `dominant` is the coordinate with the largest share, and `ked_max_percent` it.
@@ -211,7 +216,11 @@ fn thesis_json_firing_frequency_limit_tra_and_warning() {
         .collect();
     assert_eq!(d.len(), 3);
     let d = Vector3::new(d[0], d[1], d[2]);
-    assert!((d.norm() - 1.0).abs() <= 1e-12, "|tra.direction| = {}", d.norm());
+    assert!(
+        (d.norm() - 1.0).abs() <= 1e-12,
+        "|tra.direction| = {}",
+        d.norm()
+    );
     let (ixx, iyy, izz, ixy, ixz, iyz) = (4.0e7, 1.3e7, 8.0e6, 1.5e5, 7.0e5, 4.5e5);
     let j = Matrix3::new(ixx, -ixy, -ixz, -ixy, iyy, -iyz, -ixz, -iyz, izz) * 1e-6;
     let expect = (j.try_inverse().unwrap() * Vector3::x()).normalize();
@@ -298,7 +307,10 @@ fn thesis_in_si() -> String {
         scale_array(m.get_mut("stiffness").unwrap(), 1e3);
         let o = m.get_mut("orientation").unwrap().as_table_mut().unwrap();
         assert_eq!(o.len(), 1, "only euler_zxz expected in the thesis");
-        scale_array(o.get_mut("euler_zxz").unwrap(), std::f64::consts::PI / 180.0);
+        scale_array(
+            o.get_mut("euler_zxz").unwrap(),
+            std::f64::consts::PI / 180.0,
+        );
     }
     toml::to_string(&v).unwrap()
 }
@@ -363,8 +375,16 @@ fn out_dir_gets_exactly_analysis_json_and_modes_csv() {
         assert_eq!(&r[c_mode], (j + 1).to_string());
         let fc: f64 = r[c_f].parse().expect("frequency_hz is a number");
         // The CSV prints 6 decimals: equal to the JSON value at that precision.
-        assert!((fc - f[j]).abs() <= 5e-7, "mode {}: {fc} vs {}", j + 1, f[j]);
-        assert_eq!(&r[c_dom], file_json["modes"][j]["dominant"].as_str().unwrap());
+        assert!(
+            (fc - f[j]).abs() <= 5e-7,
+            "mode {}: {fc} vs {}",
+            j + 1,
+            f[j]
+        );
+        assert_eq!(
+            &r[c_dom],
+            file_json["modes"][j]["dominant"].as_str().unwrap()
+        );
     }
 
     // A second run into the same directory replaces the files and leaves nothing else.

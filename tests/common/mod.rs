@@ -67,7 +67,12 @@ pub fn replace_once(text: &str, from: &str, to: &str) -> String {
 pub fn entries(dir: &Path) -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(dir)
         .expect("read dir")
-        .map(|e| e.expect("dir entry").file_name().to_string_lossy().into_owned())
+        .map(|e| {
+            e.expect("dir entry")
+                .file_name()
+                .to_string_lossy()
+                .into_owned()
+        })
         .collect();
     v.sort();
     v
@@ -75,7 +80,10 @@ pub fn entries(dir: &Path) -> Vec<String> {
 
 /// Run `analyze FILE --json` and parse stdout; asserts exit code 0.
 pub fn analyze_json(file: &Path) -> (Value, Output) {
-    let out = mountopt(&["analyze".as_ref(), file.as_os_str(), "--json".as_ref()], None);
+    let out = mountopt(
+        &["analyze".as_ref(), file.as_os_str(), "--json".as_ref()],
+        None,
+    );
     assert_eq!(
         out.code,
         Some(0),
@@ -93,7 +101,11 @@ pub fn frequencies(v: &Value) -> Vec<f64> {
         .as_array()
         .expect("modes is an array")
         .iter()
-        .map(|m| m["frequency_hz"].as_f64().expect("frequency_hz is a number"))
+        .map(|m| {
+            m["frequency_hz"]
+                .as_f64()
+                .expect("frequency_hz is a number")
+        })
         .collect()
 }
 
