@@ -13,6 +13,7 @@
 //!   `R' = S R S` with `S = I − 2 n nᵀ` (a proper rotation; the u axis is reversed, which
 //!   leaves the spring set unchanged). It has no variables of its own.
 //! - A component whose lower and upper bounds coincide is fixed (no variable).
+//!
 //! All values are SI once validated. Decoding is allocation-free.
 
 use crate::error::FieldError;
@@ -59,7 +60,11 @@ impl Variable {
     /// The parameter value for normalised coordinate `u` (clamped to [0, 1]).
     #[inline]
     pub fn value(&self, u: f64) -> f64 {
-        let u = if u.is_finite() { u.clamp(0.0, 1.0) } else { 0.5 };
+        let u = if u.is_finite() {
+            u.clamp(0.0, 1.0)
+        } else {
+            0.5
+        };
         match self.scale {
             Scale::Linear => self.lo + u * (self.hi - self.lo),
             Scale::Log => self.lo * (self.hi / self.lo).powf(u),
@@ -215,7 +220,10 @@ fn bounds3(
         }
     } else {
         let (Some(lo), Some(hi)) = (spec.min, spec.max) else {
-            return Err(FieldError::new(field, "`min` and `max` must be given together"));
+            return Err(FieldError::new(
+                field,
+                "`min` and `max` must be given together",
+            ));
         };
         let (lo, hi) = (lo.get(), hi.get());
         for a in 0..3 {
@@ -274,7 +282,9 @@ pub fn read_catalogue(path: &Path, stiffness_to_si: f64) -> Result<Catalogue, St
         };
         let part = rec.get(cp).unwrap_or("").to_string();
         if part.is_empty() {
-            return Err(format!("catalogue `{shown}`, line {line}: empty part number"));
+            return Err(format!(
+                "catalogue `{shown}`, line {line}: empty part number"
+            ));
         }
         let rates = [
             num(cu, "ku")? * stiffness_to_si,
@@ -282,7 +292,9 @@ pub fn read_catalogue(path: &Path, stiffness_to_si: f64) -> Result<Catalogue, St
             num(cw, "kw")? * stiffness_to_si,
         ];
         let tolerance = match tol {
-            [Some(a), Some(b), Some(c)] => Some([num(a, "tol_ku")?, num(b, "tol_kv")?, num(c, "tol_kw")?]),
+            [Some(a), Some(b), Some(c)] => {
+                Some([num(a, "tol_ku")?, num(b, "tol_kv")?, num(c, "tol_kw")?])
+            }
             _ => None,
         };
         parts.push(Part {
@@ -294,16 +306,17 @@ pub fn read_catalogue(path: &Path, stiffness_to_si: f64) -> Result<Catalogue, St
     if parts.is_empty() {
         return Err(format!("catalogue `{shown}`: no parts"));
     }
-    Ok(Catalogue {
-        path: shown,
-        parts,
-    })
+    Ok(Catalogue { path: shown, parts })
 }
 
 impl DesignSpace {
     /// Validate the `[optimize]` mounts and mirrors of `problem`. `base_dir` resolves
     /// catalogue paths (the problem file's directory).
-    pub fn new(problem: &Problem, spec: &OptimizeSpec, base_dir: &Path) -> Result<Self, FieldError> {
+    pub fn new(
+        problem: &Problem,
+        spec: &OptimizeSpec,
+        base_dir: &Path,
+    ) -> Result<Self, FieldError> {
         let units = &problem.source.units;
         let n = problem.layout.mounts.len();
         let find = |field: &str, name: &str| -> Result<usize, FieldError> {
@@ -317,7 +330,12 @@ impl DesignSpace {
                         field,
                         format!(
                             "no mount named {name:?}; the mounts are {:?}",
-                            problem.layout.mounts.iter().map(|m| &m.name).collect::<Vec<_>>()
+                            problem
+                                .layout
+                                .mounts
+                                .iter()
+                                .map(|m| &m.name)
+                                .collect::<Vec<_>>()
                         ),
                     )
                 })
@@ -328,7 +346,10 @@ impl DesignSpace {
             .iter()
             .map(|m| match m.orientation_source {
                 OrientationSource::Euler(seq, a) => (seq, a),
-                _ => (EulerSequence::EulerZxz, EulerSequence::EulerZxz.angles(&m.axes)),
+                _ => (
+                    EulerSequence::EulerZxz,
+                    EulerSequence::EulerZxz.angles(&m.axes),
+                ),
             })
             .collect();
 
@@ -418,7 +439,10 @@ impl DesignSpace {
                     let scale = b.scale.unwrap_or(Scale::Log);
                     for (a, &(lo, hi)) in bs.iter().enumerate() {
                         if lo < 0.0 {
-                            return Err(FieldError::new(&f, format!("rates must stay >= 0; {} would reach {lo}", RATE[a])));
+                            return Err(FieldError::new(
+                                &f,
+                                format!("rates must stay >= 0; {} would reach {lo}", RATE[a]),
+                            ));
                         }
                         if lo == hi {
                             continue;
@@ -495,7 +519,13 @@ impl DesignSpace {
                             format!("expected 0 <= lo <= hi, found [{lo}, {hi}]"),
                         ));
                     }
-                    ratio_limits.push(RatioLimit { mount: mi, a, b, lo, hi });
+                    ratio_limits.push(RatioLimit {
+                        mount: mi,
+                        a,
+                        b,
+                        lo,
+                        hi,
+                    });
                 }
             }
         }
@@ -605,7 +635,11 @@ impl DesignSpace {
                                 (0..n).min_by(|&x, &y| {
                                     let d = |p: &Part| -> f64 {
                                         (0..3)
-                                            .map(|k| ((p.rates[k] + 1.0) / (m.rates[k] + 1.0)).ln().powi(2))
+                                            .map(|k| {
+                                                ((p.rates[k] + 1.0) / (m.rates[k] + 1.0))
+                                                    .ln()
+                                                    .powi(2)
+                                            })
                                             .sum()
                                     };
                                     d(&c.parts[x]).total_cmp(&d(&c.parts[y]))
@@ -626,7 +660,8 @@ impl DesignSpace {
             .zip(u)
             .filter_map(|(v, &x)| {
                 let cat = self.catalogues[v.mount].as_ref()?;
-                (v.param == Param::Part).then(|| (v.mount, &cat.parts[part_index(x, cat.parts.len())]))
+                (v.param == Param::Part)
+                    .then(|| (v.mount, &cat.parts[part_index(x, cat.parts.len())]))
             })
             .collect()
     }
@@ -651,7 +686,11 @@ impl DesignSpace {
 
 #[inline]
 fn part_index(u: f64, n: usize) -> usize {
-    let u = if u.is_finite() { u.clamp(0.0, 1.0) } else { 0.0 };
+    let u = if u.is_finite() {
+        u.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     ((u * n as f64) as usize).min(n - 1)
 }
 
@@ -668,7 +707,10 @@ fn mirror(
         .ok_or_else(|| FieldError::new(format!("{field}.normal"), "expected a non-zero direction"))?
         .into_inner();
     if !ms.offset.is_finite() {
-        return Err(FieldError::new(format!("{field}.offset"), "expected a finite number"));
+        return Err(FieldError::new(
+            format!("{field}.offset"),
+            "expected a finite number",
+        ));
     }
     Ok(Mirror {
         mount,

@@ -33,13 +33,29 @@ enum Command {
     },
 }
 
-/// An error that maps to exit code 2.
+/// An error that maps to exit code 2: bad problem file or bad arguments.
 #[derive(Debug, thiserror::Error)]
-#[error(transparent)]
-struct InputError(#[from] ProblemError);
+enum InputError {
+    #[error(transparent)]
+    Problem(#[from] ProblemError),
+    #[error("{0}")]
+    Argument(String),
+}
+
+/// `--out DIR` must be a directory or not exist yet; checked before any work is done.
+fn check_out_dir(dir: Option<&Path>) -> Result<(), InputError> {
+    match dir {
+        Some(d) if d.exists() && !d.is_dir() => Err(InputError::Argument(format!(
+            "--out `{}`: expected a directory (or a path to create), found an existing file",
+            d.display()
+        ))),
+        _ => Ok(()),
+    }
+}
 
 fn analyze(file: &Path, json: bool, out: Option<&Path>) -> anyhow::Result<()> {
-    let problem = mountopt::problem::load(file).map_err(InputError)?;
+    check_out_dir(out)?;
+    let problem = mountopt::problem::load(file).map_err(InputError::Problem)?;
     let analysis = mountopt::analysis::analyze(&problem)
         .with_context(|| format!("analysing {}", file.display()))?;
     for w in &analysis.warnings {

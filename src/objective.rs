@@ -160,7 +160,10 @@ fn positive(field: &str, v: f64) -> Result<f64, FieldError> {
     if v.is_finite() && v >= 0.0 {
         Ok(v)
     } else {
-        Err(FieldError::new(field, format!("expected a finite number >= 0, found {v}")))
+        Err(FieldError::new(
+            field,
+            format!("expected a finite number >= 0, found {v}"),
+        ))
     }
 }
 
@@ -184,9 +187,15 @@ impl Objective {
         for w in weights {
             positive(&format!("{f}.weights"), w)?;
         }
-        let threshold = positive(&format!("{f}.threshold_percent"), spec.threshold_percent.unwrap_or(90.0))? / 100.0;
+        let threshold = positive(
+            &format!("{f}.threshold_percent"),
+            spec.threshold_percent.unwrap_or(90.0),
+        )? / 100.0;
         let f_lo = positive(&format!("{f}.f_lo"), spec.f_lo.unwrap_or(5.0))?;
-        let f_hi = positive(&format!("{f}.f_hi"), spec.f_hi.unwrap_or_else(|| problem.upper_limit_hz()))?;
+        let f_hi = positive(
+            &format!("{f}.f_hi"),
+            spec.f_hi.unwrap_or_else(|| problem.upper_limit_hz()),
+        )?;
         if f_lo >= f_hi {
             return Err(FieldError::new(
                 format!("{f}.f_lo"),
@@ -218,12 +227,18 @@ impl Objective {
                 })?;
             if let Some(m) = t.mode {
                 if !(1..=6).contains(&m) {
-                    return Err(FieldError::new(format!("{tf}.mode"), format!("expected 1 to 6, found {m}")));
+                    return Err(FieldError::new(
+                        format!("{tf}.mode"),
+                        format!("expected 1 to 6, found {m}"),
+                    ));
                 }
             }
             let min = positive(&format!("{tf}.min_percent"), t.min_percent)?;
             if min > 100.0 {
-                return Err(FieldError::new(format!("{tf}.min_percent"), "expected at most 100"));
+                return Err(FieldError::new(
+                    format!("{tf}.min_percent"),
+                    "expected at most 100",
+                ));
             }
             targets.push(Target {
                 dof,
@@ -247,9 +262,14 @@ impl Objective {
                     .map(|d| positive(&format!("{sf}.max_load_n"), d))
                     .transpose()?;
                 if max_deflection_m.is_none() && max_load_n.is_none() {
-                    return Err(FieldError::new(sf, "expected max_deflection and/or max_load_n"));
+                    return Err(FieldError::new(
+                        sf,
+                        "expected max_deflection and/or max_load_n",
+                    ));
                 }
-                let g = -problem.axes.vertical.into_inner() * problem.powertrain.mass * problem.criteria.gravity;
+                let g = -problem.axes.vertical.into_inner()
+                    * problem.powertrain.mass
+                    * problem.criteria.gravity;
                 let mut loads = vec![Vector6::new(g.x, g.y, g.z, 0.0, 0.0, 0.0)];
                 if let Some(t) = problem.engine.reaction_torque {
                     let m = problem.axes.crank.into_inner() * t;
@@ -284,7 +304,10 @@ impl Objective {
             f_hi,
             rho_band: positive(&format!("{f}.rho_band"), spec.rho_band.unwrap_or(10.0))?,
             separation,
-            rho_separation: positive(&format!("{f}.rho_separation"), spec.rho_separation.unwrap_or(10.0))?,
+            rho_separation: positive(
+                &format!("{f}.rho_separation"),
+                spec.rho_separation.unwrap_or(10.0),
+            )?,
             targets,
             statics,
             ratio_limits,
@@ -328,9 +351,15 @@ impl Objective {
         let ke = self.ke_fractions(modes, self.frame);
         self.decoupling_terms(&ke, &mut t);
         for tg in &self.targets {
-            let e = if tg.frame == self.frame { ke } else { self.ke_fractions(modes, tg.frame) };
+            let e = if tg.frame == self.frame {
+                ke
+            } else {
+                self.ke_fractions(modes, tg.frame)
+            };
             let j = tg.mode.unwrap_or_else(|| {
-                (0..6).max_by(|&a, &b| e[(tg.dof, a)].total_cmp(&e[(tg.dof, b)])).unwrap_or(0)
+                (0..6)
+                    .max_by(|&a, &b| e[(tg.dof, a)].total_cmp(&e[(tg.dof, b)]))
+                    .unwrap_or(0)
             });
             let short = (tg.min_fraction - e[(tg.dof, j)]).max(0.0);
             t.targets += tg.rho * short * short;
@@ -363,8 +392,16 @@ impl Objective {
         for r in &self.ratio_limits {
             let m = &layout.mounts[r.mount];
             let ratio = m.rates[r.a] / m.rates[r.b];
-            let below = if r.lo > 0.0 { ((r.lo - ratio) / r.lo).max(0.0) } else { 0.0 };
-            let above = if ratio.is_finite() { ((ratio - r.hi) / r.hi.max(1e-300)).max(0.0) } else { 1.0 };
+            let below = if r.lo > 0.0 {
+                ((r.lo - ratio) / r.lo).max(0.0)
+            } else {
+                0.0
+            };
+            let above = if ratio.is_finite() {
+                ((ratio - r.hi) / r.hi.max(1e-300)).max(0.0)
+            } else {
+                1.0
+            };
             t.ratio += self.rho_ratio * (below * below + above * above);
             v.ratio_relative = v.ratio_relative.max(below.max(above));
         }

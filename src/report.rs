@@ -105,7 +105,7 @@ pub fn text(a: &Analysis) -> String {
     let _ = writeln!(
         out,
         "  closest mode: {} at {:.3} Hz, {:.1} % roll about the TRA, rotation axis {:.2} deg from the TRA",
-        t.closest_mode + 1,
+        t.closest_mode,
         t.closest_mode_frequency_hz,
         t.closest_mode_roll_percent,
         t.angle_to_mode_axis_deg

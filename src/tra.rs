@@ -22,7 +22,7 @@ pub struct TorqueRollAxis {
     pub crank: [f64; 3],
     /// Angle between the TRA and the crank axis, degrees.
     pub angle_to_crank_deg: f64,
-    /// Index (0-based, ascending frequency) of the mode with the largest roll-about-TRA share.
+    /// Mode number (1-based, as `modes[].mode`) with the largest roll-about-TRA share.
     pub closest_mode: usize,
     /// That mode's frequency, Hz.
     pub closest_mode_frequency_hz: f64,
@@ -70,7 +70,7 @@ impl TorqueRollAxis {
             direction: [dir.x, dir.y, dir.z],
             crank: [crank.x, crank.y, crank.z],
             angle_to_crank_deg: axis_angle_deg(&dir, crank),
-            closest_mode: closest,
+            closest_mode: closest + 1,
             closest_mode_frequency_hz: frequencies_hz[closest],
             closest_mode_roll_percent: ke.percent[(roll_row, closest)],
             angle_to_mode_axis_deg: axis_angle_deg(&dir, &w),

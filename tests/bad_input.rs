@@ -257,8 +257,6 @@ fn nan_stiffness() {
 }
 
 #[test]
-#[ignore = "bug: a non-finite product of inertia is reported as `powertrain.inertia` ... \
-            `at index 3` (an internal array index); it should name `powertrain.inertia.xy`"]
 fn infinite_product_of_inertia_names_the_component() {
     let msg = reject_edit("xy = 1.5e5", "xy = -inf");
     assert_names_key(&msg, "powertrain.inertia.xy");
@@ -393,9 +391,6 @@ fn mounts_on_one_line_leave_a_rotation_free() {
 }
 
 #[test]
-#[ignore = "unclear message: a degenerate free subspace is described in a solver-chosen \
-            basis; tilted vertical-only rates give three 'rotations about parallel axes' \
-            (one 2.4 m from the CG) instead of two translations and one rotation"]
 fn tilted_single_direction_rates_name_two_translations_and_one_rotation() {
     // Every rate along v = Rz(30°)·y = (−0.5, 0.866, 0): the free motions are the two
     // translations perpendicular to v (along z and along (0.866, 0.5, 0)) and the rotation
@@ -482,8 +477,6 @@ fn mode_below_2_hz_warns() {
 // ---------------------------------------------------------------- arguments
 
 #[test]
-#[ignore = "bug: `--out` naming an existing regular file exits 1 after the analysis; \
-            main.rs documents exit 2 for bad arguments"]
 fn out_path_that_is_a_file_is_bad_input() {
     let dir = tempfile::tempdir().unwrap();
     let file = write(dir.path(), "not_a_dir", "");

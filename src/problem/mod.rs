@@ -36,8 +36,13 @@ impl Format {
 pub fn parse_str(text: &str, format: Format) -> Result<ProblemFile, String> {
     match format {
         Format::Toml => {
-            let de =
-                toml::Deserializer::parse(text).map_err(|e| format!("TOML syntax error: {e}"))?;
+            let de = toml::Deserializer::parse(text).map_err(|e| {
+                format!(
+                    "TOML syntax error{}: {}",
+                    location(e.span(), text),
+                    e.message().trim()
+                )
+            })?;
             serde_path_to_error::deserialize(de).map_err(|e| {
                 let path = e.path().to_string();
                 let inner = e.into_inner();
@@ -52,10 +57,14 @@ pub fn parse_str(text: &str, format: Format) -> Result<ProblemFile, String> {
                 let inner = e.into_inner();
                 if inner.is_syntax() || inner.is_eof() {
                     format!("JSON syntax error: {inner}")
-                } else if path == "." || path.is_empty() {
-                    format!("{inner}")
                 } else {
-                    format!("`{path}`: {inner}")
+                    let msg = inner.to_string();
+                    let (path, msg) = missing_field_path(&path, &msg);
+                    if path.is_empty() {
+                        msg
+                    } else {
+                        format!("`{path}`: {msg}")
+                    }
                 }
             })?;
             de.end().map_err(|e| format!("JSON syntax error: {e}"))?;
@@ -64,21 +73,46 @@ pub fn parse_str(text: &str, format: Format) -> Result<ProblemFile, String> {
     }
 }
 
+fn location(span: Option<std::ops::Range<usize>>, text: &str) -> String {
+    span.map(|s| {
+        let before = &text[..s.start.min(text.len())];
+        let line = before.matches('\n').count() + 1;
+        let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+        format!(" at line {line}, column {col}")
+    })
+    .unwrap_or_default()
+}
+
+/// serde reports a missing key at its parent (`powertrain`: missing field `mass`); name the
+/// key itself (`powertrain.mass`).
+fn missing_field_path(path: &str, msg: &str) -> (String, String) {
+    let path = if path == "." { "" } else { path };
+    if let Some(rest) = msg.strip_prefix("missing field `") {
+        if let Some(end) = rest.find('`') {
+            let key = &rest[..end];
+            let full = if path.is_empty() {
+                key.to_string()
+            } else {
+                format!("{path}.{key}")
+            };
+            return (
+                full,
+                format!("missing field: this key is required{}", &rest[end + 1..]),
+            );
+        }
+    }
+    (path.to_string(), msg.to_string())
+}
+
 fn format_toml_error(
     path: &str,
     message: &str,
     span: Option<std::ops::Range<usize>>,
     text: &str,
 ) -> String {
-    let location = span
-        .map(|s| {
-            let before = &text[..s.start.min(text.len())];
-            let line = before.matches('\n').count() + 1;
-            let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-            format!(" (line {line}, column {col})")
-        })
-        .unwrap_or_default();
-    if path == "." || path.is_empty() {
+    let (path, message) = missing_field_path(path, message.trim());
+    let location = location(span, text);
+    if path.is_empty() {
         format!("{message}{location}")
     } else {
         format!("`{path}`: {message}{location}")

@@ -13,7 +13,7 @@ use crate::geometry::{orthonormality_error, EulerSequence};
 use crate::model::{
     Axes, Criteria, Engine, Mount, MountLayout, OrientationSource, Powertrain, Problem,
 };
-use nalgebra::{Matrix3, Matrix6, SymmetricEigen, Vector3};
+use nalgebra::{DMatrix, Matrix3, Matrix6, SymmetricEigen, Vector3, Vector6};
 
 /// Largest accepted deviation from unit length / orthogonality of explicit mount axes.
 pub const AXES_TOLERANCE: f64 = 1e-4;
@@ -74,7 +74,16 @@ pub fn validate(file: &ProblemFile) -> Result<Problem, FieldError> {
     }
     finite("powertrain.cg", &p.cg)?;
     let i = &p.inertia;
-    finite("powertrain.inertia", &[i.xx, i.yy, i.zz, i.xy, i.xz, i.yz])?;
+    for (key, v) in [
+        ("xx", i.xx),
+        ("yy", i.yy),
+        ("zz", i.zz),
+        ("xy", i.xy),
+        ("xz", i.xz),
+        ("yz", i.yz),
+    ] {
+        finite(&format!("powertrain.inertia.{key}"), &[v])?;
+    }
     let s = match p.products_of_inertia {
         ProductsOfInertia::Integral => -1.0,
         ProductsOfInertia::Tensor => 1.0,
@@ -235,13 +244,14 @@ pub fn validate(file: &ProblemFile) -> Result<Problem, FieldError> {
                 format!("duplicate mount name {:?} (also mount[{first}])", m.name),
             ));
         }
-        let path = format!("mount[{idx}] ({:?})", m.name);
+        let path = format!("mount[{idx}]");
+        let who = format!("mount {:?}", m.name);
         finite(&format!("{path}.position"), &m.position)?;
         finite(&format!("{path}.stiffness"), &m.stiffness)?;
         if let Some(k) = m.stiffness.iter().find(|k| **k < 0.0) {
             return Err(FieldError::new(
                 format!("{path}.stiffness"),
-                format!("expected rates >= 0, found {k}"),
+                format!("{who}: expected rates >= 0, found {k}"),
             ));
         }
         let (axes, source) = orientation(&path, m.orientation.as_ref(), u.angle_to_si())?;
@@ -250,14 +260,14 @@ pub fn validate(file: &ProblemFile) -> Result<Problem, FieldError> {
         let (kmin, kmax) = (rates.min(), rates.max());
         if kmax > 0.0 && (kmin <= 0.0 || kmax / kmin > 15.0) {
             warnings.push(format!(
-                "{path}.stiffness: rate ratio max/min = {} is outside the usual range of rubber mounts (up to ~10)",
+                "{path}.stiffness ({who}): rate ratio max/min = {} is outside the usual range of rubber mounts (up to ~10)",
                 if kmin > 0.0 { format!("{:.1}", kmax / kmin) } else { "inf".into() }
             ));
         }
         let dist = (position - powertrain.cg).norm();
         if dist > 3.0 {
             warnings.push(format!(
-                "{path}.position is {dist:.2} m from the CG; check units.length"
+                "{path}.position ({who}) is {dist:.2} m from the CG; check units.length"
             ));
         }
         mounts.push(Mount {
@@ -350,10 +360,14 @@ fn orientation(
     Ok((r, OrientationSource::Axes))
 }
 
-/// Name the rigid-body motion a singular stiffness matrix leaves free.
+/// Name the rigid-body motions a singular stiffness matrix leaves free.
+///
+/// The null space of `K` (with rotations scaled by a characteristic length so both kinds
+/// of motion compare) is split into pure translations (null vectors with no rotation,
+/// described along coordinate axes where possible) and the remaining rotations, each
+/// described by its axis through the point nearest the CG.
 fn check_restrained(layout: &MountLayout, pt: &Powertrain) -> Result<(), FieldError> {
     let k = layout.stiffness_matrix(&pt.cg);
-    // Make rotations commensurate with translations: θ scaled by a characteristic length.
     let len = {
         let s: f64 = layout
             .mounts
@@ -366,8 +380,7 @@ fn check_restrained(layout: &MountLayout, pt: &Powertrain) -> Result<(), FieldEr
     for i in 3..6 {
         t[(i, i)] = 1.0 / len;
     }
-    let ks = t * k * t;
-    let eig = SymmetricEigen::new(ks);
+    let eig = SymmetricEigen::new(t * k * t);
     let kmax = eig.eigenvalues.amax();
     if kmax <= 0.0 {
         return Err(FieldError::new(
@@ -375,54 +388,113 @@ fn check_restrained(layout: &MountLayout, pt: &Powertrain) -> Result<(), FieldEr
             "every mount rate is zero: nothing restrains the powertrain",
         ));
     }
-    let mut free = Vec::new();
-    for (i, &l) in eig.eigenvalues.iter().enumerate() {
-        if l <= 1e-10 * kmax {
-            let v = eig.eigenvectors.column(i);
-            free.push(describe_motion(
-                &Vector3::new(v[0], v[1], v[2]),
-                &(Vector3::new(v[3], v[4], v[5]) / len),
-                &pt.cg,
-            ));
+    let null: Vec<Vector6<f64>> = (0..6)
+        .filter(|&i| eig.eigenvalues[i] <= 1e-10 * kmax)
+        .map(|i| eig.eigenvectors.column(i).into_owned())
+        .collect();
+    if null.is_empty() {
+        return Ok(());
+    }
+    // Rotational parts of the null basis: R (3 × r). Its right null space gives the pure
+    // translations; its row space the rotations.
+    // Rotational parts of the null basis form R (3 × r); the eigenvectors of RᵀR with zero
+    // eigenvalue combine the null basis into pure translations, the others into rotations.
+    let r = null.len();
+    let rot = DMatrix::from_fn(3, r, |i, j| null[j][3 + i]);
+    let gram = SymmetricEigen::new(rot.transpose() * &rot);
+    let mut translations: Vec<Vector3<f64>> = Vec::new();
+    let mut rotations: Vec<Vector6<f64>> = Vec::new();
+    for c in 0..r {
+        let mut n = Vector6::zeros();
+        for (j, nj) in null.iter().enumerate() {
+            n += nj * gram.eigenvectors[(j, c)];
+        }
+        if gram.eigenvalues[c] <= 1e-12 {
+            translations.push(Vector3::new(n[0], n[1], n[2]));
+        } else {
+            rotations.push(n);
         }
     }
-    if free.is_empty() {
-        Ok(())
-    } else {
-        Err(FieldError::new(
-            "mount",
-            format!(
-                "the stiffness matrix is singular: no mount resists {}; add a mount or a rate in that direction",
-                free.join(", nor ")
-            ),
-        ))
-    }
-}
-
-/// Describe a small rigid motion `u(p) = t + ω × (p − cg)` in words.
-fn describe_motion(t: &Vector3<f64>, w: &Vector3<f64>, cg: &Vector3<f64>) -> String {
-    let dir = |v: &Vector3<f64>| -> String {
-        let n = v.normalize();
-        for (i, name) in ["x", "y", "z"].iter().enumerate() {
-            if n[i].abs() > 1.0 - 1e-6 {
-                return (*name).to_string();
-            }
+    let translations = axis_aligned_basis(&translations);
+    let mut free: Vec<String> = translations
+        .iter()
+        .map(|d| format!("translation along {}", direction_name(d)))
+        .collect();
+    for n in rotations {
+        let w = Vector3::new(n[3], n[4], n[5]) / len;
+        let mut tr = Vector3::new(n[0], n[1], n[2]);
+        // Free translations may be added at will: remove them, and the screw component.
+        for d in &translations {
+            tr -= d * d.dot(&tr);
         }
-        format!("({:.3}, {:.3}, {:.3})", n.x, n.y, n.z)
-    };
-    let tn = t.norm();
-    let wn = w.norm();
-    if wn * 1e-3 < 1e-9 * tn || wn < 1e-12 {
-        format!("translation along {}", dir(t))
-    } else {
-        // Point on the instantaneous axis: u = 0 ⇒ a = cg + ω × t / |ω|².
-        let a = cg + w.cross(t) / (wn * wn);
-        format!(
+        let wn = w.normalize();
+        tr -= wn * wn.dot(&tr);
+        let a = pt.cg + w.cross(&tr) / w.norm_squared();
+        free.push(format!(
             "rotation about an axis along {} through ({:.4}, {:.4}, {:.4}) m",
-            dir(w),
+            direction_name(&w),
             a.x,
             a.y,
             a.z
-        )
+        ));
     }
+    Err(FieldError::new(
+        "mount",
+        format!(
+            "the stiffness matrix is singular: no mount resists {}; add a mount or a rate in that direction",
+            free.join(", nor ")
+        ),
+    ))
+}
+
+/// An orthonormal basis of the span of `vs`, preferring coordinate axes that lie in it.
+fn axis_aligned_basis(vs: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
+    let mut span: Vec<Vector3<f64>> = Vec::new();
+    for v in vs {
+        let mut w = *v;
+        for b in &span {
+            w -= b * b.dot(&w);
+        }
+        if w.norm() > 1e-9 {
+            span.push(w.normalize());
+        }
+    }
+    let mut out: Vec<Vector3<f64>> = Vec::new();
+    for i in 0..3 {
+        let e = Vector3::ith(i, 1.0);
+        let proj: Vector3<f64> = span.iter().map(|b| b * b.dot(&e)).sum();
+        if (proj.norm() - 1.0).abs() < 1e-6 && out.len() < span.len() {
+            out.push(e);
+        }
+    }
+    for b in &span {
+        if out.len() >= span.len() {
+            break;
+        }
+        let mut w = *b;
+        for o in &out {
+            w -= o * o.dot(&w);
+        }
+        if w.norm() > 1e-6 {
+            out.push(w.normalize());
+        }
+    }
+    out
+}
+
+fn direction_name(v: &Vector3<f64>) -> String {
+    let n = v.normalize();
+    for (i, name) in ["x", "y", "z"].iter().enumerate() {
+        if n[i].abs() > 1.0 - 1e-6 {
+            return (*name).to_string();
+        }
+    }
+    // Sign convention: first non-zero component positive.
+    let n = if n.iter().find(|c| c.abs() > 1e-9).copied().unwrap_or(1.0) < 0.0 {
+        -n
+    } else {
+        n
+    };
+    let c = |x: f64| if x.abs() < 5e-4 { 0.0 } else { x }; // no printed "-0.000"
+    format!("({:.3}, {:.3}, {:.3})", c(n.x), c(n.y), c(n.z))
 }
