@@ -1,0 +1,277 @@
+//! Checkpoints: the complete strategy state as JSON, written atomically.
+//!
+//! A [`Checkpoint`] is taken at an iteration boundary (after a whole swarm iteration
+//! or a whole Nelder–Mead iteration) and holds everything the continuation depends on:
+//! configuration, phase, swarm positions/velocities/personal bests/topology, the
+//! ChaCha8 RNG state (seed, stream, word position), the Nelder–Mead simplex, the argmin
+//! states, counters, candidates and history. Resuming therefore reproduces the
+//! uninterrupted run bit for bit.
+//!
+//! JSON details: floats are written by `serde_json` in shortest round-trip form and
+//! read back exactly (the crate's `float_roundtrip` feature is enabled in Cargo.toml).
+//! JSON has no ±∞/NaN, but argmin states start with `cost = +∞` and keep
+//! `target_cost = −∞`; those five cost fields are therefore stored as their IEEE-754
+//! bit patterns (`f64::to_bits`).
+//!
+//! Writing is atomic: the JSON goes to a temporary file in the target's directory,
+//! is flushed and synced, then renamed over the target (`tempfile::NamedTempFile::persist`),
+//! so a crash never leaves a truncated checkpoint.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use serde::{Deserialize, Serialize};
+
+use super::strategy::{SearchConfig, SearchState};
+use super::SearchError;
+
+/// Format tag written into every checkpoint.
+pub const CHECKPOINT_FORMAT: &str = "mountopt-search/1";
+
+/// The complete, resumable state of a search (see the module docs).
+#[derive(Clone, Serialize, Deserialize)]
+pub struct Checkpoint {
+    format: String,
+    pub(crate) state: SearchState,
+}
+
+impl std::fmt::Debug for Checkpoint {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Checkpoint")
+            .field("format", &self.format)
+            .field("dim", &self.state.dim)
+            .field("evaluations", &self.state.evaluations)
+            .field("iterations", &self.state.iterations)
+            .field("finished", &self.state.is_done())
+            .finish()
+    }
+}
+
+impl Checkpoint {
+    pub(crate) fn new(state: SearchState) -> Self {
+        Self {
+            format: CHECKPOINT_FORMAT.to_string(),
+            state,
+        }
+    }
+
+    /// Configuration of the search this checkpoint belongs to.
+    pub fn config(&self) -> &SearchConfig {
+        &self.state.config
+    }
+
+    /// Number of variables of the objective.
+    pub fn dim(&self) -> usize {
+        self.state.dim
+    }
+
+    /// Objective evaluations done so far.
+    pub fn evaluations(&self) -> u64 {
+        self.state.evaluations
+    }
+
+    /// Strategy iterations done so far.
+    pub fn iterations(&self) -> u64 {
+        self.state.iterations
+    }
+
+    /// Whether the search had finished when this checkpoint was taken.
+    pub fn is_finished(&self) -> bool {
+        self.state.is_done()
+    }
+
+    /// Serialises to JSON.
+    pub fn to_json(&self) -> Result<String, SearchError> {
+        Ok(serde_json::to_string(self)?)
+    }
+
+    /// Parses JSON produced by [`Self::to_json`]; rejects other formats.
+    pub fn from_json(json: &str) -> Result<Self, SearchError> {
+        let ck: Checkpoint = serde_json::from_str(json)?;
+        if ck.format != CHECKPOINT_FORMAT {
+            return Err(SearchError::Checkpoint(format!(
+                "unknown checkpoint format {:?}, expected {CHECKPOINT_FORMAT:?}",
+                ck.format
+            )));
+        }
+        Ok(ck)
+    }
+
+    /// Writes the checkpoint atomically to `path` (temporary file in the same directory,
+    /// then rename).
+    pub fn save(&self, path: &Path) -> Result<(), SearchError> {
+        let json = self.to_json()?;
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        let io = |e: std::io::Error| SearchError::Io {
+            path: path.to_path_buf(),
+            source: e,
+        };
+        let mut tmp = tempfile::NamedTempFile::new_in(&dir).map_err(io)?;
+        tmp.write_all(json.as_bytes()).map_err(io)?;
+        tmp.flush().map_err(io)?;
+        tmp.as_file().sync_all().map_err(io)?;
+        tmp.persist(path).map_err(|e| io(e.error))?;
+        Ok(())
+    }
+
+    /// Reads a checkpoint written by [`Self::save`].
+    pub fn load(path: &Path) -> Result<Self, SearchError> {
+        let json = std::fs::read_to_string(path).map_err(|e| SearchError::Io {
+            path: path.to_path_buf(),
+            source: e,
+        })?;
+        Self::from_json(&json)
+    }
+}
+
+/// When the strategy writes checkpoints. A checkpoint is always written when the run
+/// stops (finished or interrupted); in between, after every `every_iterations`
+/// strategy iterations and/or when `every` wall time has passed since the last one.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CheckpointPolicy {
+    path: PathBuf,
+    every_iterations: Option<u64>,
+    every: Option<Duration>,
+}
+
+impl CheckpointPolicy {
+    /// Checkpoints to `path`, only at the end of a run until an interval is set.
+    pub fn new(path: impl Into<PathBuf>) -> Self {
+        Self {
+            path: path.into(),
+            every_iterations: None,
+            every: None,
+        }
+    }
+
+    /// Also after every `k ≥ 1` strategy iterations.
+    pub fn with_every_iterations(mut self, k: u64) -> Result<Self, SearchError> {
+        if k == 0 {
+            return Err(SearchError::InvalidConfig {
+                field: "checkpoint.every_iterations",
+                reason: "must be at least 1".into(),
+            });
+        }
+        self.every_iterations = Some(k);
+        Ok(self)
+    }
+
+    /// Also whenever `seconds > 0` (wall clock) have passed since the last checkpoint.
+    pub fn with_every_seconds(mut self, seconds: f64) -> Result<Self, SearchError> {
+        if !(seconds.is_finite() && seconds > 0.0) {
+            return Err(SearchError::InvalidConfig {
+                field: "checkpoint.every_seconds",
+                reason: format!("must be finite and > 0, got {seconds}"),
+            });
+        }
+        self.every = Some(Duration::from_secs_f64(seconds));
+        Ok(self)
+    }
+
+    /// Target file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Iteration interval, if any.
+    pub fn every_iterations(&self) -> Option<u64> {
+        self.every_iterations
+    }
+
+    /// Wall-time interval, if any.
+    pub fn every(&self) -> Option<Duration> {
+        self.every
+    }
+}
+
+/// Serde adapters that store argmin states with their non-finite cost fields as bit
+/// patterns (see the module docs).
+macro_rules! argmin_state_json {
+    ($module:ident, $ty:ty) => {
+        pub(crate) mod $module {
+            use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+            #[derive(Serialize, Deserialize)]
+            struct Stored {
+                /// `cost, prev_cost, best_cost, prev_best_cost, target_cost` as `f64::to_bits`.
+                cost_bits: [u64; 5],
+                state: $ty,
+            }
+
+            pub(crate) fn serialize<S: Serializer>(s: &$ty, ser: S) -> Result<S::Ok, S::Error> {
+                let mut state = s.clone();
+                let cost_bits = [
+                    state.cost.to_bits(),
+                    state.prev_cost.to_bits(),
+                    state.best_cost.to_bits(),
+                    state.prev_best_cost.to_bits(),
+                    state.target_cost.to_bits(),
+                ];
+                state.cost = 0.0;
+                state.prev_cost = 0.0;
+                state.best_cost = 0.0;
+                state.prev_best_cost = 0.0;
+                state.target_cost = 0.0;
+                Stored { cost_bits, state }.serialize(ser)
+            }
+
+            pub(crate) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<$ty, D::Error> {
+                let Stored {
+                    cost_bits: b,
+                    mut state,
+                } = Stored::deserialize(d)?;
+                state.cost = f64::from_bits(b[0]);
+                state.prev_cost = f64::from_bits(b[1]);
+                state.best_cost = f64::from_bits(b[2]);
+                state.prev_best_cost = f64::from_bits(b[3]);
+                state.target_cost = f64::from_bits(b[4]);
+                Ok(state)
+            }
+        }
+    };
+}
+
+argmin_state_json!(
+    population_state_json,
+    argmin::core::PopulationState<Vec<f64>, f64>
+);
+argmin_state_json!(nm_state_json, crate::search::nelder_mead::NmState);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use argmin::core::{PopulationState, State};
+
+    #[derive(Serialize, Deserialize)]
+    struct Holder {
+        #[serde(with = "population_state_json")]
+        s: PopulationState<Vec<f64>, f64>,
+    }
+
+    #[test]
+    fn argmin_state_with_infinities_round_trips() {
+        let mut s: PopulationState<Vec<f64>, f64> = PopulationState::new();
+        s = s.individual(vec![0.1, 1.0 / 3.0]).cost(2.5);
+        s.update();
+        s.increment_iter();
+        assert!(s.prev_best_cost.is_infinite() && s.target_cost.is_infinite());
+        let json = serde_json::to_string(&Holder { s: s.clone() }).unwrap();
+        let back: Holder = serde_json::from_str(&json).unwrap();
+        assert_eq!(back.s, s);
+    }
+
+    #[test]
+    fn policy_validation() {
+        assert!(CheckpointPolicy::new("x").with_every_iterations(0).is_err());
+        assert!(CheckpointPolicy::new("x").with_every_seconds(0.0).is_err());
+        assert!(CheckpointPolicy::new("x")
+            .with_every_seconds(f64::NAN)
+            .is_err());
+        let p = CheckpointPolicy::new("x").with_every_iterations(3).unwrap();
+        assert_eq!(p.every_iterations(), Some(3));
+    }
+}

@@ -1,0 +1,70 @@
+//! Generic bounded search engine over the unit box `u ∈ [0,1]ⁿ`, independent of the physics.
+//!
+//! - [`objective`]: the [`BatchObjective`] contract and the chunked, deterministic,
+//!   sanitising [`Evaluator`] (rayon `par_chunks`, bit-identical for any thread count).
+//! - [`spso`]: SPSO-2011 particle swarm as an argmin `Solver` ([`Spso`]).
+//! - [`nelder_mead`]: argmin's Nelder–Mead on the box through `u = (1 − cos πt)/2`.
+//! - [`strategy`]: multi-start swarm + Nelder–Mead polish under an evaluation budget
+//!   ([`SearchConfig`], [`Search`], [`search`], [`resume`], [`SearchResult`], progress
+//!   and stop flag).
+//! - [`checkpoint`]: the whole strategy state as JSON, atomic writes, exact resume.
+//! - [`testfns`]: bounded test functions with known optima (sphere, Rosenbrock,
+//!   Rastrigin, boundary optimum, non-finite regions).
+//!
+//! Units: box coordinates are dimensionless; costs are in the objective's own units.
+
+pub mod checkpoint;
+pub mod nelder_mead;
+pub mod objective;
+pub mod spso;
+pub mod strategy;
+pub mod testfns;
+
+pub use checkpoint::{Checkpoint, CheckpointPolicy};
+pub use objective::{BatchObjective, Evaluator, PointwiseObjective};
+pub use spso::{RadiusLaw, Spso, SpsoConfig};
+pub use strategy::{
+    resume, search, HistoryRow, PhaseEnd, PhaseInfo, PhaseKind, Progress, ProgressInfo, RunControl,
+    Search, SearchConfig, SearchResult,
+};
+
+use std::path::PathBuf;
+
+/// Errors of the search engine.
+#[derive(Debug, thiserror::Error)]
+pub enum SearchError {
+    /// A setting is out of its documented range.
+    #[error("invalid search setting `{field}`: {reason}")]
+    InvalidConfig {
+        /// Name of the setting.
+        field: &'static str,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A point or checkpoint has the wrong number of variables.
+    #[error("dimension mismatch: expected {expected} variables, got {got}")]
+    DimensionMismatch {
+        /// Dimension required.
+        expected: usize,
+        /// Dimension given.
+        got: usize,
+    },
+    /// An argmin solver reported an error.
+    #[error("solver error: {0}")]
+    Solver(String),
+    /// A checkpoint is not valid.
+    #[error("invalid checkpoint: {0}")]
+    Checkpoint(String),
+    /// JSON (de)serialisation failed.
+    #[error("checkpoint JSON: {0}")]
+    Json(#[from] serde_json::Error),
+    /// Reading or writing a file failed.
+    #[error("I/O error on {path}: {source}")]
+    Io {
+        /// File concerned.
+        path: PathBuf,
+        /// Underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+}
