@@ -19,6 +19,7 @@ pub mod model;
 pub mod objective;
 pub mod problem;
 pub mod report;
+pub mod search;
 pub mod statics;
 pub mod tra;
 pub mod units;
