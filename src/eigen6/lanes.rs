@@ -32,7 +32,8 @@
 // counts to unroll and vectorize; iterator rewrites would obscure both.
 #![allow(clippy::needless_range_loop)]
 
-use super::{jacobi_angle, GenEigen6, MassFactor6, MAX_SWEEPS, ROUNDS, SORT6};
+use super::kernel::Real;
+use super::{GenEigen6, MassFactor6};
 use nalgebra::{Matrix6, Vector6};
 
 /// Problems per batch (8 doubles = one AVX-512 register).
@@ -179,162 +180,190 @@ impl Backend {
     }
 }
 
-/// The lane kernel. `VECTORS = false` skips vector accumulation and back-transform
-/// (`modes` is then left untouched).
+/// Lane vectors: `[f64; LANES]` aligned to 64 bytes with lane-wise operations written
+/// as fixed-length loops, each of which LLVM turns into one SIMD instruction
+/// (one zmm with AVX-512, two ymm with AVX2, four xmm with SSE2).
+/// `LaneF` contracts `a·b + c` into a fused multiply-add (only used where the
+/// `fma` target feature is enabled), `LaneP` keeps two roundings.
+macro_rules! lane_type {
+    ($name:ident, $fused:expr) => {
+        #[derive(Clone, Copy)]
+        #[repr(C, align(64))]
+        struct $name(Lane);
+
+        impl $name {
+            #[inline(always)]
+            fn map(self, f: impl Fn(f64) -> f64) -> Self {
+                let mut r = self.0;
+                for l in 0..LANES {
+                    r[l] = f(self.0[l]);
+                }
+                Self(r)
+            }
+            #[inline(always)]
+            fn zip(self, o: Self, f: impl Fn(f64, f64) -> f64) -> Self {
+                let mut r = self.0;
+                for l in 0..LANES {
+                    r[l] = f(self.0[l], o.0[l]);
+                }
+                Self(r)
+            }
+        }
+        impl std::ops::Add for $name {
+            type Output = Self;
+            #[inline(always)]
+            fn add(self, o: Self) -> Self {
+                self.zip(o, |a, b| a + b)
+            }
+        }
+        impl std::ops::Sub for $name {
+            type Output = Self;
+            #[inline(always)]
+            fn sub(self, o: Self) -> Self {
+                self.zip(o, |a, b| a - b)
+            }
+        }
+        impl std::ops::Mul for $name {
+            type Output = Self;
+            #[inline(always)]
+            fn mul(self, o: Self) -> Self {
+                self.zip(o, |a, b| a * b)
+            }
+        }
+        impl std::ops::Div for $name {
+            type Output = Self;
+            #[inline(always)]
+            fn div(self, o: Self) -> Self {
+                self.zip(o, |a, b| a / b)
+            }
+        }
+        impl std::ops::Neg for $name {
+            type Output = Self;
+            #[inline(always)]
+            fn neg(self) -> Self {
+                self.map(|a| -a)
+            }
+        }
+        impl Real for $name {
+            type Mask = [bool; LANES];
+            #[inline(always)]
+            fn splat(x: f64) -> Self {
+                Self([x; LANES])
+            }
+            #[inline(always)]
+            fn sqrt(self) -> Self {
+                self.map(f64::sqrt)
+            }
+            #[inline(always)]
+            fn abs(self) -> Self {
+                self.map(f64::abs)
+            }
+            #[inline(always)]
+            fn mul_add(a: Self, b: Self, c: Self) -> Self {
+                let mut r = c.0;
+                for l in 0..LANES {
+                    r[l] = if $fused {
+                        a.0[l].mul_add(b.0[l], c.0[l])
+                    } else {
+                        a.0[l] * b.0[l] + c.0[l]
+                    };
+                }
+                Self(r)
+            }
+            #[inline(always)]
+            fn neg_mul_add(a: Self, b: Self, c: Self) -> Self {
+                let mut r = c.0;
+                for l in 0..LANES {
+                    r[l] = if $fused {
+                        (-a.0[l]).mul_add(b.0[l], c.0[l])
+                    } else {
+                        c.0[l] - a.0[l] * b.0[l]
+                    };
+                }
+                Self(r)
+            }
+            #[inline(always)]
+            fn lt(a: Self, b: Self) -> [bool; LANES] {
+                std::array::from_fn(|l| a.0[l] < b.0[l])
+            }
+            #[inline(always)]
+            fn le(a: Self, b: Self) -> [bool; LANES] {
+                std::array::from_fn(|l| a.0[l] <= b.0[l])
+            }
+            #[inline(always)]
+            fn gt(a: Self, b: Self) -> [bool; LANES] {
+                std::array::from_fn(|l| a.0[l] > b.0[l])
+            }
+            #[inline(always)]
+            fn select(m: [bool; LANES], x: Self, y: Self) -> Self {
+                let mut r = y.0;
+                for l in 0..LANES {
+                    r[l] = if m[l] { x.0[l] } else { y.0[l] };
+                }
+                Self(r)
+            }
+            #[inline(always)]
+            fn all(m: [bool; LANES]) -> bool {
+                let mut a = true;
+                for l in 0..LANES {
+                    a &= m[l];
+                }
+                a
+            }
+        }
+    };
+}
+
+lane_type!(LaneP, false);
+lane_type!(LaneF, true);
+
+/// The lane kernel on number type `T`: loads the SoA input, runs the generic solve
+/// of [`super::kernel`], stores the SoA output (`modes` untouched if `!VECTORS`).
 #[inline(always)]
-fn kernel<const VECTORS: bool>(
+fn kernel<T: Real + From<Lane> + Into<Lane>, const VECTORS: bool>(
     mass: &MassLanes,
     k: &KLanes,
     values: &mut [Lane; 6],
     modes: &mut [[Lane; 6]; 6],
 ) {
-    let li = &mass.linv;
-    // W = L⁻¹ K (K symmetric, from the packed triangle).
-    let mut w = [[[0.0; LANES]; 6]; 6];
-    for i in 0..6 {
-        for c in 0..=i {
-            for j in 0..6 {
-                let kcj = &k[packed_index(c, j)];
-                for l in 0..LANES {
-                    w[i][j][l] += li[i][c][l] * kcj[l];
-                }
-            }
-        }
+    let li: [[T; 6]; 6] =
+        std::array::from_fn(|i| std::array::from_fn(|j| T::from(mass.linv[i][j])));
+    let kk: [T; 21] = std::array::from_fn(|i| T::from(k[i]));
+    let (w, phi) = super::kernel::solve::<T, VECTORS>(&li, &kk);
+    for j in 0..6 {
+        values[j] = w[j].into();
     }
-    // A = W L⁻ᵀ, upper part computed, mirrored.
-    let mut a = [[[0.0; LANES]; 6]; 6];
-    for i in 0..6 {
-        for j in i..6 {
-            let mut s = [0.0; LANES];
-            for c in 0..=j {
-                for l in 0..LANES {
-                    s[l] += w[i][c][l] * li[j][c][l];
-                }
-            }
-            a[i][j] = s;
-            a[j][i] = s;
-        }
-    }
-
-    let mut vt = [[[0.0; LANES]; 6]; 6];
     if VECTORS {
-        for (i, row) in vt.iter_mut().enumerate() {
-            row[i] = [1.0; LANES];
+        for j in 0..6 {
+            for i in 0..6 {
+                modes[j][i] = phi[j][i].into();
+            }
         }
     }
+}
 
-    let tol2 = f64::EPSILON * f64::EPSILON;
-    for _sweep in 0..MAX_SWEEPS {
-        let mut off = [0.0; LANES];
-        let mut diag = [0.0; LANES];
-        for p in 0..6 {
-            for l in 0..LANES {
-                diag[l] += a[p][p][l] * a[p][p][l];
-            }
-            for q in (p + 1)..6 {
-                for l in 0..LANES {
-                    off[l] += a[p][q][l] * a[p][q][l];
-                }
-            }
-        }
-        let mut all = true;
-        for l in 0..LANES {
-            all &= off[l] <= tol2 * diag[l];
-        }
-        if all {
-            break;
-        }
-        for round in &ROUNDS {
-            let mut cc = [[0.0; LANES]; 3];
-            let mut ss = [[0.0; LANES]; 3];
-            let mut tt = [[0.0; LANES]; 3];
-            for (r, &(p, q)) in round.iter().enumerate() {
-                for l in 0..LANES {
-                    let (c, s, t) = jacobi_angle(a[p][p][l], a[q][q][l], a[p][q][l]);
-                    cc[r][l] = c;
-                    ss[r][l] = s;
-                    tt[r][l] = t;
-                }
-            }
-            for (r, &(p, q)) in round.iter().enumerate() {
-                let (c, s, t) = (&cc[r], &ss[r], &tt[r]);
-                let apq = a[p][q];
-                for l in 0..LANES {
-                    a[p][p][l] -= t[l] * apq[l];
-                    a[q][q][l] += t[l] * apq[l];
-                }
-                a[p][q] = [0.0; LANES];
-                a[q][p] = [0.0; LANES];
-                for kk in 0..6 {
-                    if kk == p || kk == q {
-                        continue;
-                    }
-                    let akp = a[kk][p];
-                    let akq = a[kk][q];
-                    let mut np = [0.0; LANES];
-                    let mut nq = [0.0; LANES];
-                    for l in 0..LANES {
-                        np[l] = c[l] * akp[l] - s[l] * akq[l];
-                        nq[l] = s[l] * akp[l] + c[l] * akq[l];
-                    }
-                    a[kk][p] = np;
-                    a[p][kk] = np;
-                    a[kk][q] = nq;
-                    a[q][kk] = nq;
-                }
-                if VECTORS {
-                    let vp = vt[p];
-                    let vq = vt[q];
-                    for i in 0..6 {
-                        for l in 0..LANES {
-                            vt[p][i][l] = c[l] * vp[i][l] - s[l] * vq[i][l];
-                            vt[q][i][l] = s[l] * vp[i][l] + c[l] * vq[i][l];
-                        }
-                    }
-                }
-            }
-        }
+impl From<Lane> for LaneP {
+    #[inline(always)]
+    fn from(l: Lane) -> Self {
+        Self(l)
     }
-
-    // Sort ascending with the same network (and tie rule) as the scalar path.
-    let mut wv = [[0.0; LANES]; 6];
-    for (i, wi) in wv.iter_mut().enumerate() {
-        *wi = a[i][i];
+}
+impl From<LaneP> for Lane {
+    #[inline(always)]
+    fn from(l: LaneP) -> Self {
+        l.0
     }
-    for &(i, j) in &SORT6 {
-        let mut swap = [false; LANES];
-        for l in 0..LANES {
-            swap[l] = wv[j][l] < wv[i][l];
-        }
-        for l in 0..LANES {
-            let (x, y) = (wv[i][l], wv[j][l]);
-            wv[i][l] = if swap[l] { y } else { x };
-            wv[j][l] = if swap[l] { x } else { y };
-        }
-        if VECTORS {
-            for comp in 0..6 {
-                for l in 0..LANES {
-                    let (x, y) = (vt[i][comp][l], vt[j][comp][l]);
-                    vt[i][comp][l] = if swap[l] { y } else { x };
-                    vt[j][comp][l] = if swap[l] { x } else { y };
-                }
-            }
-        }
+}
+impl From<Lane> for LaneF {
+    #[inline(always)]
+    fn from(l: Lane) -> Self {
+        Self(l)
     }
-    *values = wv;
-
-    if VECTORS {
-        // φ_j = L⁻ᵀ y_j: φ[i] = Σ_{c ≥ i} L⁻¹[c][i] y[c].
-        for (mj, yj) in modes.iter_mut().zip(vt.iter()) {
-            *mj = [[0.0; LANES]; 6];
-            for c in 0..6 {
-                for i in 0..=c {
-                    for l in 0..LANES {
-                        mj[i][l] += li[c][i][l] * yj[c][l];
-                    }
-                }
-            }
-        }
+}
+impl From<LaneF> for Lane {
+    #[inline(always)]
+    fn from(l: LaneF) -> Self {
+        l.0
     }
 }
 
@@ -344,7 +373,7 @@ fn kernel_portable<const VECTORS: bool>(
     values: &mut [Lane; 6],
     modes: &mut [[Lane; 6]; 6],
 ) {
-    kernel::<VECTORS>(mass, k, values, modes)
+    kernel::<LaneP, VECTORS>(mass, k, values, modes)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -355,7 +384,7 @@ fn kernel_avx2<const VECTORS: bool>(
     values: &mut [Lane; 6],
     modes: &mut [[Lane; 6]; 6],
 ) {
-    kernel::<VECTORS>(mass, k, values, modes)
+    kernel::<LaneF, VECTORS>(mass, k, values, modes)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -366,7 +395,7 @@ fn kernel_avx512<const VECTORS: bool>(
     values: &mut [Lane; 6],
     modes: &mut [[Lane; 6]; 6],
 ) {
-    kernel::<VECTORS>(mass, k, values, modes)
+    kernel::<LaneF, VECTORS>(mass, k, values, modes)
 }
 
 #[inline]

@@ -46,6 +46,7 @@
 // counts to unroll and vectorize; iterator rewrites would obscure both.
 #![allow(clippy::needless_range_loop)]
 
+mod kernel;
 pub mod lanes;
 
 #[cfg(test)]
@@ -103,129 +104,13 @@ pub struct GenEigen6 {
     pub modes: Matrix6<f64>,
 }
 
-/// Jacobi rotation `(c, s, t)` that annihilates `a_pq` of the 2×2 block
-/// `[[a_pp, a_pq], [a_pq, a_qq]]`; see the module docs for the formula.
-/// Shared verbatim by the scalar and the batched kernels.
-#[inline(always)]
-pub(crate) fn jacobi_angle(app: f64, aqq: f64, apq: f64) -> (f64, f64, f64) {
-    let d = aqq - app;
-    let h = (d * d + 4.0 * apq * apq).sqrt();
-    let den = d.abs() + h;
-    // den = 0 only if d = 0 and a_pq = 0; then t = 0 (identity rotation).
-    let t0 = (2.0 * apq) / if den > 0.0 { den } else { 1.0 };
-    let t = if d < 0.0 { -t0 } else { t0 };
-    let c = 1.0 / (1.0 + t * t).sqrt();
-    (c, t * c, t)
-}
+/// Below this `|x| = |a_pq / (a_qq − a_pp)|` the rotation is taken from its series
+/// (`kernel::jacobi_angle_series`): truncation errors `5x⁷` in `t` and `5t⁶/16` in
+/// `c` are then below 1e-18 relative, far under one ulp.
+pub(crate) const SMALL_ANGLE: f64 = 1e-3;
 
-/// Working state of the scalar Jacobi kernel: `a` full symmetric, `vt[j]` the `j`-th
-/// eigenvector (a row, so the vector update is one contiguous 6-vector operation).
-struct Jacobi {
-    a: [[f64; 6]; 6],
-    vt: [[f64; 6]; 6],
-}
-
-impl Jacobi {
-    /// Load the lower triangle of `m` (column-major storage `m[(i, j)] = cols[j][i]`).
-    #[inline(always)]
-    fn from_lower(cols: &[[f64; 6]; 6]) -> [[f64; 6]; 6] {
-        let mut a = [[0.0; 6]; 6];
-        for j in 0..6 {
-            for i in j..6 {
-                a[i][j] = cols[j][i];
-                a[j][i] = cols[j][i];
-            }
-        }
-        a
-    }
-
-    #[inline(always)]
-    fn off_and_diag(&self) -> (f64, f64) {
-        let mut off = 0.0;
-        let mut diag = 0.0;
-        for p in 0..6 {
-            diag += self.a[p][p] * self.a[p][p];
-            for q in (p + 1)..6 {
-                off += self.a[p][q] * self.a[p][q];
-            }
-        }
-        (off, diag)
-    }
-
-    /// Apply the rotation `(c, s, t)` in plane `(p, q)` to `a` (and to `vt` if
-    /// `VECTORS`); the angle was computed from the current `a_pp, a_qq, a_pq`.
-    #[inline(always)]
-    fn rotate<const VECTORS: bool>(&mut self, p: usize, q: usize, (c, s, t): (f64, f64, f64)) {
-        let apq = self.a[p][q];
-        self.a[p][p] -= t * apq;
-        self.a[q][q] += t * apq;
-        self.a[p][q] = 0.0;
-        self.a[q][p] = 0.0;
-        for k in 0..6 {
-            if k == p || k == q {
-                continue;
-            }
-            let akp = self.a[k][p];
-            let akq = self.a[k][q];
-            let np = c * akp - s * akq;
-            let nq = s * akp + c * akq;
-            self.a[k][p] = np;
-            self.a[p][k] = np;
-            self.a[k][q] = nq;
-            self.a[q][k] = nq;
-        }
-        if VECTORS {
-            let vp = self.vt[p];
-            let vq = self.vt[q];
-            for i in 0..6 {
-                self.vt[p][i] = c * vp[i] - s * vq[i];
-                self.vt[q][i] = s * vp[i] + c * vq[i];
-            }
-        }
-    }
-
-    /// Run sweeps until `off(A) ≤ ε‖diag A‖` (or [`MAX_SWEEPS`]); returns the sweeps done.
-    #[inline(always)]
-    fn run<const VECTORS: bool>(&mut self) -> usize {
-        let tol2 = f64::EPSILON * f64::EPSILON;
-        for sweep in 0..MAX_SWEEPS {
-            let (off, diag) = self.off_and_diag();
-            if off <= tol2 * diag {
-                return sweep;
-            }
-            for round in &ROUNDS {
-                // Three independent angles first (disjoint entries), then the updates.
-                let mut rot = [(1.0, 0.0, 0.0); 3];
-                for (r, &(p, q)) in rot.iter_mut().zip(round.iter()) {
-                    *r = jacobi_angle(self.a[p][p], self.a[q][q], self.a[p][q]);
-                }
-                for (r, &(p, q)) in rot.iter().zip(round.iter()) {
-                    self.rotate::<VECTORS>(p, q, *r);
-                }
-            }
-        }
-        MAX_SWEEPS
-    }
-
-    /// Sort ascending with [`SORT6`]; returns `(values, vt)`.
-    #[inline(always)]
-    fn sorted<const VECTORS: bool>(&self) -> ([f64; 6], [[f64; 6]; 6]) {
-        let mut w = [0.0; 6];
-        for (i, wi) in w.iter_mut().enumerate() {
-            *wi = self.a[i][i];
-        }
-        let mut vt = self.vt;
-        for &(i, j) in &SORT6 {
-            if w[j] < w[i] {
-                w.swap(i, j);
-                if VECTORS {
-                    vt.swap(i, j);
-                }
-            }
-        }
-        (w, vt)
-    }
-}
+#[cfg(test)]
+pub(crate) use kernel::{is_small_angle, jacobi_angle, jacobi_angle_series};
 
 const IDENTITY6: [[f64; 6]; 6] = {
     let mut m = [[0.0; 6]; 6];
@@ -237,13 +122,23 @@ const IDENTITY6: [[f64; 6]; 6] = {
     m
 };
 
+/// Packed upper triangle (`lanes::packed_index`) of the lower triangle of `m`.
+#[inline(always)]
+fn pack_lower(m: &Matrix6<f64>) -> [f64; 21] {
+    let cols = &m.data.0; // column-major: m[(i, j)] = cols[j][i]
+    let mut a = [0.0; 21];
+    for i in 0..6 {
+        for j in i..6 {
+            a[lanes::packed_index(i, j)] = cols[i][j];
+        }
+    }
+    a
+}
+
 /// Eigenvalues and orthonormal eigenvectors of a symmetric 6×6 matrix (lower
 /// triangle read), eigenvalues ascending. Cyclic Jacobi, see the module docs.
 pub fn sym_eigen6(a: &Matrix6<f64>) -> SymEigen6 {
-    let mut j = Jacobi {
-        a: Jacobi::from_lower(&a.data.0),
-        vt: IDENTITY6,
-    };
+    let mut j = kernel::Jacobi::new(pack_lower(a));
     j.run::<true>();
     let (w, vt) = j.sorted::<true>();
     SymEigen6 {
@@ -255,10 +150,7 @@ pub fn sym_eigen6(a: &Matrix6<f64>) -> SymEigen6 {
 /// Eigenvalues only (ascending) of a symmetric 6×6 matrix (lower triangle read).
 /// Same rotations as [`sym_eigen6`] without accumulating vectors.
 pub fn sym_eigenvalues6(a: &Matrix6<f64>) -> Vector6<f64> {
-    let mut j = Jacobi {
-        a: Jacobi::from_lower(&a.data.0),
-        vt: IDENTITY6,
-    };
+    let mut j = kernel::Jacobi::new(pack_lower(a));
     j.run::<false>();
     let (w, _) = j.sorted::<false>();
     Vector6::from_column_slice(&w)
@@ -266,11 +158,7 @@ pub fn sym_eigenvalues6(a: &Matrix6<f64>) -> Vector6<f64> {
 
 /// Number of Jacobi sweeps [`sym_eigen6`] needs for `a` (diagnostics and benches).
 pub fn jacobi_sweeps(a: &Matrix6<f64>) -> usize {
-    let mut j = Jacobi {
-        a: Jacobi::from_lower(&a.data.0),
-        vt: IDENTITY6,
-    };
-    j.run::<false>()
+    kernel::Jacobi::new(pack_lower(a)).run::<false>()
 }
 
 /// Cholesky factor of a 6×6 SPD mass matrix, `M = L Lᵀ`, with `L⁻¹`, computed once
@@ -347,60 +235,16 @@ impl MassFactor6 {
         &self.linv
     }
 
-    /// Standard form `A = L⁻¹ K L⁻ᵀ` (lower triangle of `K` read), full symmetric,
-    /// row-major.
-    #[inline(always)]
-    fn reduce_rows(&self, k: &Matrix6<f64>) -> [[f64; 6]; 6] {
-        let kk = Jacobi::from_lower(&k.data.0);
-        let li = &self.linv;
-        // W = L⁻¹ K: W[i][j] = Σ_{c ≤ i} L⁻¹[i][c] K[c][j].
-        let mut w = [[0.0; 6]; 6];
-        for i in 0..6 {
-            for c in 0..=i {
-                for j in 0..6 {
-                    w[i][j] += li[i][c] * kk[c][j];
-                }
-            }
-        }
-        // A = W L⁻ᵀ: A[i][j] = Σ_{c ≤ j} W[i][c] L⁻¹[j][c], j ≥ i, mirrored.
-        let mut a = [[0.0; 6]; 6];
-        for i in 0..6 {
-            for j in i..6 {
-                let mut s = 0.0;
-                for c in 0..=j {
-                    s += w[i][c] * li[j][c];
-                }
-                a[i][j] = s;
-                a[j][i] = s;
-            }
-        }
-        a
-    }
-
     /// Standard form `A = L⁻¹ K L⁻ᵀ` of `K φ = λ M φ` (lower triangle of `K` read).
     pub fn reduce(&self, k: &Matrix6<f64>) -> Matrix6<f64> {
-        let a = self.reduce_rows(k);
-        Matrix6::from_data(ArrayStorage(a))
+        let a = kernel::reduce(&self.linv, &pack_lower(k));
+        Matrix6::from_fn(|i, j| a[lanes::packed_index(i, j)])
     }
 
-    /// Solve `K φ = λ M φ`: eigenvalues ascending (rad²/s²) and mass-normalized modes.
+    /// Solve `K φ = λ M φ` (lower triangle of `K` read): eigenvalues ascending
+    /// (rad²/s²) and mass-normalized modes.
     pub fn solve(&self, k: &Matrix6<f64>) -> GenEigen6 {
-        let mut j = Jacobi {
-            a: self.reduce_rows(k),
-            vt: IDENTITY6,
-        };
-        j.run::<true>();
-        let (w, y) = j.sorted::<true>();
-        // φ_j = L⁻ᵀ y_j: φ[i] = Σ_{c ≥ i} L⁻¹[c][i] y[c].
-        let li = &self.linv;
-        let mut phi = [[0.0; 6]; 6];
-        for (pj, yj) in phi.iter_mut().zip(y.iter()) {
-            for c in 0..6 {
-                for i in 0..=c {
-                    pj[i] += li[c][i] * yj[c];
-                }
-            }
-        }
+        let (w, phi) = kernel::solve::<f64, true>(&self.linv, &pack_lower(k));
         GenEigen6 {
             eigenvalues: Vector6::from_column_slice(&w),
             modes: Matrix6::from_data(ArrayStorage(phi)),
@@ -409,12 +253,7 @@ impl MassFactor6 {
 
     /// Eigenvalues only (rad²/s², ascending) of `K φ = λ M φ`.
     pub fn solve_values(&self, k: &Matrix6<f64>) -> Vector6<f64> {
-        let mut j = Jacobi {
-            a: self.reduce_rows(k),
-            vt: IDENTITY6,
-        };
-        j.run::<false>();
-        let (w, _) = j.sorted::<false>();
+        let (w, _) = kernel::solve::<f64, false>(&self.linv, &pack_lower(k));
         Vector6::from_column_slice(&w)
     }
 }

@@ -324,20 +324,52 @@ fn jacobi_angle_annihilates_the_off_diagonal() {
         (-5.0, 7.0, 1e-20),
     ];
     for (app, aqq, apq) in cases {
-        let (c, s, t) = jacobi_angle(app, aqq, apq);
-        assert!((c * c + s * s - 1.0).abs() < 1e-15);
-        assert!((s - t * c).abs() < 1e-15);
-        // New off-diagonal (Jᵀ A J)_pq = (c² − s²) a_pq + c s (a_pp − a_qq).
-        let new_pq = (c * c - s * s) * apq + c * s * (app - aqq);
-        let scale = app.abs().max(aqq.abs()).max(apq.abs());
-        assert!(
-            new_pq.abs() <= 4e-16 * scale,
-            "{app} {aqq} {apq}: {new_pq:e}"
-        );
-        // Diagonal update used by the kernel equals the exact similarity transform.
-        let new_pp = c * c * app - 2.0 * c * s * apq + s * s * aqq;
-        assert!((new_pp - (app - t * apq)).abs() <= 1e-14 * scale);
+        let mut rots = vec![jacobi_angle(app, aqq, apq)];
+        if is_small_angle(app, aqq, apq) {
+            rots.push(jacobi_angle_series(app, aqq, apq));
+        }
+        for (c, s, t) in rots {
+            assert!((c * c + s * s - 1.0).abs() < 1e-15);
+            assert!((s - t * c).abs() < 1e-15);
+            // New off-diagonal (Jᵀ A J)_pq = (c² − s²) a_pq + c s (a_pp − a_qq).
+            let new_pq = (c * c - s * s) * apq + c * s * (app - aqq);
+            let scale = app.abs().max(aqq.abs()).max(apq.abs());
+            assert!(
+                new_pq.abs() <= 4e-16 * scale,
+                "{app} {aqq} {apq}: {new_pq:e}"
+            );
+            // Diagonal update used by the kernel equals the exact similarity transform.
+            let new_pp = c * c * app - 2.0 * c * s * apq + s * s * aqq;
+            assert!((new_pp - (app - t * apq)).abs() <= 1e-14 * scale);
+        }
     }
+}
+
+#[test]
+fn series_rotation_equals_exact_rotation_below_threshold() {
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let mut worst: f64 = 0.0;
+    for _ in 0..100_000 {
+        let app = rng.random_range(-1e4..1e4);
+        let d = rng.random_range(-1e4..1e4);
+        let x = SMALL_ANGLE * rng.random_range(-1.0..1.0);
+        let (aqq, apq) = (app + d, x * d);
+        if !is_small_angle(app, aqq, apq) {
+            continue;
+        }
+        let (c0, s0, t0) = jacobi_angle(app, aqq, apq);
+        let (c1, s1, t1) = jacobi_angle_series(app, aqq, apq);
+        worst = worst
+            .max((c0 - c1).abs())
+            .max((s0 - s1).abs() / s0.abs().max(f64::MIN_POSITIVE))
+            .max((t0 - t1).abs() / t0.abs().max(f64::MIN_POSITIVE));
+        assert!((c1 * c1 + s1 * s1 - 1.0).abs() <= 3e-16);
+    }
+    assert!(worst <= 1e-15, "worst relative difference {worst:e}");
+    assert!(
+        !is_small_angle(1.0, 1.0, 0.0),
+        "d = 0 must take the exact formula"
+    );
 }
 
 // ---------------------------------------------------------------- symmetric kernel
