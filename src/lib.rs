@@ -8,6 +8,7 @@
 
 pub mod analysis;
 pub mod design;
+pub mod eigen6;
 pub mod elastic;
 pub mod error;
 pub mod frames;

@@ -1,0 +1,532 @@
+//! Batched structure-of-arrays (SoA) kernel: [`LANES`] generalized problems
+//! `K φ = λ M φ` solved at once, one problem per SIMD lane.
+//!
+//! The algorithm is the scalar one of [`super`] (Cholesky reduction
+//! `A = L⁻¹ K L⁻ᵀ`, cyclic Jacobi in the round-robin order [`super::ROUNDS`],
+//! back-transform `φ = L⁻ᵀ y`, sorting network [`super::SORT6`]) with every scalar
+//! replaced by a `[f64; LANES]` and every branch by a lane-wise select, so LLVM emits
+//! one vector instruction per scalar operation. Sweeps continue until **all** lanes
+//! meet the scalar convergence test `off(A) ≤ ε‖diag A‖` (or [`super::MAX_SWEEPS`]);
+//! a lane that converged early just receives rotations with `t ≈ 0`, so results agree
+//! with [`super::MassFactor6::solve`] to rounding.
+//!
+//! # Layout
+//! * Stiffness input [`KLanes`]: the packed upper triangle, row by row,
+//!   `k[packed_index(i, j)][lane] = K_ij` (21 entries, see [`packed_index`]).
+//! * Mass: [`MassLanes`] holds one `L⁻¹` per lane. Build it with
+//!   [`MassLanes::splat`] when all lanes share `M` (the optimizer: one `M` per run) or
+//!   lane by lane with [`MassLanes::set_lane`] when `M` varies per sample (robustness
+//!   sweeps). One kernel serves both: a per-lane `L⁻¹` costs the same vector loads as
+//!   a broadcast one, so there is no reason for a second kernel.
+//! * Output [`GenEigenLanes`]: `eigenvalues[j][lane] = λ_j` (rad²/s², ascending) and
+//!   `modes[j][i][lane]` = component `i` of mass-normalized mode `j`.
+//!
+//! # Instruction sets
+//! [`solve_lanes`] picks at run time (`is_x86_feature_detected!`) an AVX-512F, an
+//! AVX2+FMA or the portable build of the same source. No `mul_add` is written and
+//! Rust does not contract `a*b + c`, so all builds round identically.
+//!
+//! Nothing here allocates.
+
+// Index loops mirror the subscripts of the equations and give LLVM fixed trip
+// counts to unroll and vectorize; iterator rewrites would obscure both.
+#![allow(clippy::needless_range_loop)]
+
+use super::kernel::Real;
+use super::{GenEigen6, MassFactor6};
+use nalgebra::{Matrix6, Vector6};
+
+/// Problems per batch (8 doubles = one AVX-512 register).
+pub const LANES: usize = 8;
+
+/// One value per lane.
+pub type Lane = [f64; LANES];
+
+/// Packed upper triangle of [`LANES`] symmetric 6×6 matrices, see [`packed_index`].
+pub type KLanes = [Lane; 21];
+
+/// Index of entry `(i, j)` of a symmetric 6×6 matrix in the packed upper triangle
+/// stored row by row: `(0,0) (0,1) … (0,5) (1,1) … (5,5)`. Symmetric in `i, j`.
+pub const fn packed_index(i: usize, j: usize) -> usize {
+    let (r, c) = if i <= j { (i, j) } else { (j, i) };
+    r * 6 - r * (r.saturating_sub(1)) / 2 + (c - r)
+}
+
+/// Write `k` (lower triangle read) into lane `lane` of the packed SoA `out`.
+pub fn pack_lane(k: &Matrix6<f64>, lane: usize, out: &mut KLanes) {
+    for i in 0..6 {
+        for j in i..6 {
+            out[packed_index(i, j)][lane] = k[(j, i)];
+        }
+    }
+}
+
+/// Per-lane `L⁻¹` (lower triangular, row-major, kg^{-1/2}…) of the mass matrices.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MassLanes {
+    linv: [[Lane; 6]; 6],
+}
+
+impl MassLanes {
+    /// All lanes share one mass matrix.
+    pub fn splat(f: &MassFactor6) -> Self {
+        let mut m = Self {
+            linv: [[[0.0; LANES]; 6]; 6],
+        };
+        for lane in 0..LANES {
+            m.set_lane(lane, f);
+        }
+        m
+    }
+
+    /// Set lane `lane` to the mass matrix factored in `f`.
+    pub fn set_lane(&mut self, lane: usize, f: &MassFactor6) {
+        let li = f.linv_rows();
+        for i in 0..6 {
+            for j in 0..6 {
+                self.linv[i][j][lane] = li[i][j];
+            }
+        }
+    }
+}
+
+/// Results of [`LANES`] generalized problems in SoA layout.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GenEigenLanes {
+    /// `eigenvalues[j][lane]` = `λ_j` in rad²/s², ascending in `j`.
+    pub eigenvalues: [Lane; 6],
+    /// `modes[j][i][lane]` = component `i` of mode `j`, `Φᵀ M Φ = I` per lane.
+    pub modes: [[Lane; 6]; 6],
+}
+
+impl Default for GenEigenLanes {
+    fn default() -> Self {
+        Self {
+            eigenvalues: [[0.0; LANES]; 6],
+            modes: [[[0.0; LANES]; 6]; 6],
+        }
+    }
+}
+
+impl GenEigenLanes {
+    /// Lane `lane` as a [`GenEigen6`].
+    pub fn lane(&self, lane: usize) -> GenEigen6 {
+        GenEigen6 {
+            eigenvalues: Vector6::from_fn(|j, _| self.eigenvalues[j][lane]),
+            modes: Matrix6::from_fn(|i, j| self.modes[j][i][lane]),
+        }
+    }
+}
+
+/// Code path of the batched kernel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Backend {
+    /// Plain Rust, whatever the compile target allows (SSE2 on default x86-64).
+    Portable,
+    /// Built with `avx2,fma` enabled.
+    Avx2,
+    /// Built with `avx512f,avx512dq,avx512vl` enabled.
+    Avx512,
+}
+
+impl Backend {
+    /// The fastest backend this CPU supports.
+    pub fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("avx512dq")
+                && std::arch::is_x86_feature_detected!("avx512vl")
+            {
+                return Backend::Avx512;
+            }
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                return Backend::Avx2;
+            }
+        }
+        Backend::Portable
+    }
+
+    /// Whether this CPU can run the backend.
+    pub fn is_available(self) -> bool {
+        match self {
+            Backend::Portable => true,
+            Backend::Avx2 => {
+                #[cfg(target_arch = "x86_64")]
+                {
+                    std::arch::is_x86_feature_detected!("avx2")
+                        && std::arch::is_x86_feature_detected!("fma")
+                }
+                #[cfg(not(target_arch = "x86_64"))]
+                {
+                    false
+                }
+            }
+            Backend::Avx512 => {
+                #[cfg(target_arch = "x86_64")]
+                {
+                    std::arch::is_x86_feature_detected!("avx512f")
+                        && std::arch::is_x86_feature_detected!("avx512dq")
+                        && std::arch::is_x86_feature_detected!("avx512vl")
+                }
+                #[cfg(not(target_arch = "x86_64"))]
+                {
+                    false
+                }
+            }
+        }
+    }
+}
+
+/// Lane vectors: `[f64; LANES]` aligned to 64 bytes with lane-wise operations written
+/// as fixed-length loops, each of which LLVM turns into one SIMD instruction
+/// (one zmm with AVX-512, two ymm with AVX2, four xmm with SSE2).
+/// `LaneF` contracts `a·b + c` into a fused multiply-add (only used where the
+/// `fma` target feature is enabled), `LaneP` keeps two roundings.
+macro_rules! lane_type {
+    ($name:ident, $fused:expr) => {
+        #[derive(Clone, Copy)]
+        #[repr(C, align(64))]
+        struct $name(Lane);
+
+        impl $name {
+            #[inline(always)]
+            fn map(self, f: impl Fn(f64) -> f64) -> Self {
+                let mut r = self.0;
+                for l in 0..LANES {
+                    r[l] = f(self.0[l]);
+                }
+                Self(r)
+            }
+            #[inline(always)]
+            fn zip(self, o: Self, f: impl Fn(f64, f64) -> f64) -> Self {
+                let mut r = self.0;
+                for l in 0..LANES {
+                    r[l] = f(self.0[l], o.0[l]);
+                }
+                Self(r)
+            }
+        }
+        impl std::ops::Add for $name {
+            type Output = Self;
+            #[inline(always)]
+            fn add(self, o: Self) -> Self {
+                self.zip(o, |a, b| a + b)
+            }
+        }
+        impl std::ops::Sub for $name {
+            type Output = Self;
+            #[inline(always)]
+            fn sub(self, o: Self) -> Self {
+                self.zip(o, |a, b| a - b)
+            }
+        }
+        impl std::ops::Mul for $name {
+            type Output = Self;
+            #[inline(always)]
+            fn mul(self, o: Self) -> Self {
+                self.zip(o, |a, b| a * b)
+            }
+        }
+        impl std::ops::Div for $name {
+            type Output = Self;
+            #[inline(always)]
+            fn div(self, o: Self) -> Self {
+                self.zip(o, |a, b| a / b)
+            }
+        }
+        impl std::ops::Neg for $name {
+            type Output = Self;
+            #[inline(always)]
+            fn neg(self) -> Self {
+                self.map(|a| -a)
+            }
+        }
+        impl Real for $name {
+            type Mask = [bool; LANES];
+            #[inline(always)]
+            fn splat(x: f64) -> Self {
+                Self([x; LANES])
+            }
+            #[inline(always)]
+            fn sqrt(self) -> Self {
+                self.map(f64::sqrt)
+            }
+            #[inline(always)]
+            fn abs(self) -> Self {
+                self.map(f64::abs)
+            }
+            #[inline(always)]
+            fn mul_add(a: Self, b: Self, c: Self) -> Self {
+                let mut r = c.0;
+                for l in 0..LANES {
+                    r[l] = if $fused {
+                        a.0[l].mul_add(b.0[l], c.0[l])
+                    } else {
+                        a.0[l] * b.0[l] + c.0[l]
+                    };
+                }
+                Self(r)
+            }
+            #[inline(always)]
+            fn neg_mul_add(a: Self, b: Self, c: Self) -> Self {
+                let mut r = c.0;
+                for l in 0..LANES {
+                    r[l] = if $fused {
+                        (-a.0[l]).mul_add(b.0[l], c.0[l])
+                    } else {
+                        c.0[l] - a.0[l] * b.0[l]
+                    };
+                }
+                Self(r)
+            }
+            #[inline(always)]
+            fn lt(a: Self, b: Self) -> [bool; LANES] {
+                std::array::from_fn(|l| a.0[l] < b.0[l])
+            }
+            #[inline(always)]
+            fn le(a: Self, b: Self) -> [bool; LANES] {
+                std::array::from_fn(|l| a.0[l] <= b.0[l])
+            }
+            #[inline(always)]
+            fn gt(a: Self, b: Self) -> [bool; LANES] {
+                std::array::from_fn(|l| a.0[l] > b.0[l])
+            }
+            #[inline(always)]
+            fn select(m: [bool; LANES], x: Self, y: Self) -> Self {
+                let mut r = y.0;
+                for l in 0..LANES {
+                    r[l] = if m[l] { x.0[l] } else { y.0[l] };
+                }
+                Self(r)
+            }
+            #[inline(always)]
+            fn all(m: [bool; LANES]) -> bool {
+                let mut a = true;
+                for l in 0..LANES {
+                    a &= m[l];
+                }
+                a
+            }
+        }
+    };
+}
+
+lane_type!(LaneP, false);
+lane_type!(LaneF, true);
+
+/// The lane kernel on number type `T`: loads the SoA input, runs the generic solve
+/// of [`super::kernel`], stores the SoA output (`modes` untouched if `!VECTORS`).
+#[inline(always)]
+fn kernel<T: Real + From<Lane> + Into<Lane>, const VECTORS: bool>(
+    mass: &MassLanes,
+    k: &KLanes,
+    values: &mut [Lane; 6],
+    modes: &mut [[Lane; 6]; 6],
+) {
+    let li: [[T; 6]; 6] =
+        std::array::from_fn(|i| std::array::from_fn(|j| T::from(mass.linv[i][j])));
+    let kk: [T; 21] = std::array::from_fn(|i| T::from(k[i]));
+    let (w, phi) = super::kernel::solve::<T, VECTORS>(&li, &kk);
+    for j in 0..6 {
+        values[j] = w[j].into();
+    }
+    if VECTORS {
+        for j in 0..6 {
+            for i in 0..6 {
+                modes[j][i] = phi[j][i].into();
+            }
+        }
+    }
+}
+
+impl From<Lane> for LaneP {
+    #[inline(always)]
+    fn from(l: Lane) -> Self {
+        Self(l)
+    }
+}
+impl From<LaneP> for Lane {
+    #[inline(always)]
+    fn from(l: LaneP) -> Self {
+        l.0
+    }
+}
+impl From<Lane> for LaneF {
+    #[inline(always)]
+    fn from(l: Lane) -> Self {
+        Self(l)
+    }
+}
+impl From<LaneF> for Lane {
+    #[inline(always)]
+    fn from(l: LaneF) -> Self {
+        l.0
+    }
+}
+
+fn kernel_portable<const VECTORS: bool>(
+    mass: &MassLanes,
+    k: &KLanes,
+    values: &mut [Lane; 6],
+    modes: &mut [[Lane; 6]; 6],
+) {
+    kernel::<LaneP, VECTORS>(mass, k, values, modes)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn kernel_avx2<const VECTORS: bool>(
+    mass: &MassLanes,
+    k: &KLanes,
+    values: &mut [Lane; 6],
+    modes: &mut [[Lane; 6]; 6],
+) {
+    kernel::<LaneF, VECTORS>(mass, k, values, modes)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
+fn kernel_avx512<const VECTORS: bool>(
+    mass: &MassLanes,
+    k: &KLanes,
+    values: &mut [Lane; 6],
+    modes: &mut [[Lane; 6]; 6],
+) {
+    kernel::<LaneF, VECTORS>(mass, k, values, modes)
+}
+
+#[inline]
+fn dispatch<const VECTORS: bool>(
+    backend: Backend,
+    mass: &MassLanes,
+    k: &KLanes,
+    values: &mut [Lane; 6],
+    modes: &mut [[Lane; 6]; 6],
+) {
+    assert!(
+        backend.is_available(),
+        "eigen6 backend {backend:?} not supported by this CPU"
+    );
+    match backend {
+        Backend::Portable => kernel_portable::<VECTORS>(mass, k, values, modes),
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: the CPU supports avx2 and fma (checked above).
+        Backend::Avx2 => unsafe { kernel_avx2::<VECTORS>(mass, k, values, modes) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: the CPU supports avx512f/dq/vl (checked above).
+        Backend::Avx512 => unsafe { kernel_avx512::<VECTORS>(mass, k, values, modes) },
+        #[cfg(not(target_arch = "x86_64"))]
+        _ => unreachable!(),
+    }
+}
+
+fn cached_backend() -> Backend {
+    use std::sync::OnceLock;
+    static BACKEND: OnceLock<Backend> = OnceLock::new();
+    *BACKEND.get_or_init(Backend::detect)
+}
+
+/// Solve [`LANES`] problems `K φ = λ M φ` at once (fastest backend of this CPU).
+pub fn solve_lanes(mass: &MassLanes, k: &KLanes, out: &mut GenEigenLanes) {
+    solve_lanes_with(cached_backend(), mass, k, out)
+}
+
+/// [`solve_lanes`] on a chosen backend. Panics if the CPU does not support it.
+pub fn solve_lanes_with(backend: Backend, mass: &MassLanes, k: &KLanes, out: &mut GenEigenLanes) {
+    dispatch::<true>(backend, mass, k, &mut out.eigenvalues, &mut out.modes)
+}
+
+/// Eigenvalues only (rad²/s², ascending) of [`LANES`] problems; `values[j][lane]`.
+pub fn solve_lanes_values(mass: &MassLanes, k: &KLanes, values: &mut [Lane; 6]) {
+    solve_lanes_values_with(cached_backend(), mass, k, values)
+}
+
+/// [`solve_lanes_values`] on a chosen backend. Panics if the CPU does not support it.
+pub fn solve_lanes_values_with(
+    backend: Backend,
+    mass: &MassLanes,
+    k: &KLanes,
+    values: &mut [Lane; 6],
+) {
+    let mut unused = [[[0.0; LANES]; 6]; 6];
+    dispatch::<false>(backend, mass, k, values, &mut unused)
+}
+
+/// Solve `K_i φ = λ M φ` for every `K_i` in `ks` with one shared mass matrix,
+/// [`LANES`] at a time; a last partial batch is padded with copies of its first
+/// problem. Panics if `out.len() != ks.len()`.
+pub fn solve_many(mass: &MassFactor6, ks: &[Matrix6<f64>], out: &mut [GenEigen6]) {
+    assert_eq!(ks.len(), out.len(), "solve_many: ks and out lengths differ");
+    let ml = MassLanes::splat(mass);
+    let mut kl: KLanes = [[0.0; LANES]; 21];
+    let mut res = GenEigenLanes::default();
+    for (kc, oc) in ks.chunks(LANES).zip(out.chunks_mut(LANES)) {
+        for lane in 0..LANES {
+            pack_lane(&kc[if lane < kc.len() { lane } else { 0 }], lane, &mut kl);
+        }
+        solve_lanes(&ml, &kl, &mut res);
+        for (lane, o) in oc.iter_mut().enumerate() {
+            *o = res.lane(lane);
+        }
+    }
+}
+
+/// Like [`solve_many`] with one mass matrix per problem (`masses[i]` for `ks[i]`).
+/// Panics if the three lengths differ.
+pub fn solve_many_per_sample(masses: &[MassFactor6], ks: &[Matrix6<f64>], out: &mut [GenEigen6]) {
+    assert_eq!(
+        ks.len(),
+        out.len(),
+        "solve_many_per_sample: ks and out lengths differ"
+    );
+    assert_eq!(
+        ks.len(),
+        masses.len(),
+        "solve_many_per_sample: ks and masses lengths differ"
+    );
+    let mut ml = MassLanes::splat(masses.first().map_or(&IDENTITY_FACTOR, |m| m));
+    let mut kl: KLanes = [[0.0; LANES]; 21];
+    let mut res = GenEigenLanes::default();
+    for ((kc, mc), oc) in ks
+        .chunks(LANES)
+        .zip(masses.chunks(LANES))
+        .zip(out.chunks_mut(LANES))
+    {
+        for lane in 0..LANES {
+            let src = if lane < kc.len() { lane } else { 0 };
+            pack_lane(&kc[src], lane, &mut kl);
+            ml.set_lane(lane, &mc[src]);
+        }
+        solve_lanes(&ml, &kl, &mut res);
+        for (lane, o) in oc.iter_mut().enumerate() {
+            *o = res.lane(lane);
+        }
+    }
+}
+
+/// Eigenvalues only of every `K_i` in `ks` with a shared mass matrix
+/// (rad²/s², ascending). Panics if `out.len() != ks.len()`.
+pub fn solve_many_values(mass: &MassFactor6, ks: &[Matrix6<f64>], out: &mut [Vector6<f64>]) {
+    assert_eq!(
+        ks.len(),
+        out.len(),
+        "solve_many_values: ks and out lengths differ"
+    );
+    let ml = MassLanes::splat(mass);
+    let mut kl: KLanes = [[0.0; LANES]; 21];
+    let mut vals = [[0.0; LANES]; 6];
+    for (kc, oc) in ks.chunks(LANES).zip(out.chunks_mut(LANES)) {
+        for lane in 0..LANES {
+            pack_lane(&kc[if lane < kc.len() { lane } else { 0 }], lane, &mut kl);
+        }
+        solve_lanes_values(&ml, &kl, &mut vals);
+        for (lane, o) in oc.iter_mut().enumerate() {
+            *o = Vector6::from_fn(|j, _| vals[j][lane]);
+        }
+    }
+}
+
+const IDENTITY_FACTOR: MassFactor6 = MassFactor6::identity();
