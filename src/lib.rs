@@ -18,6 +18,7 @@ pub mod ked;
 pub mod modal;
 pub mod model;
 pub mod objective;
+pub mod optimize;
 pub mod problem;
 pub mod report;
 pub mod search;

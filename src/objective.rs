@@ -348,24 +348,53 @@ impl Objective {
     ) -> (Terms, Violations) {
         let mut t = Terms::default();
         let mut v = Violations::default();
+        self.layout_terms(layout, cg, k, &mut t, &mut v);
+        self.spectral_terms(f, modes, &mut t, &mut v);
+        self.finish(&mut t, &mut v);
+        (t, v)
+    }
+
+    /// Sum the terms into `total` (finite) and set the feasible flag.
+    #[inline]
+    pub fn finish(&self, t: &mut Terms, v: &mut Violations) {
+        t.total = t.decoupling + t.targets + t.band + t.separation + t.statics + t.ratio;
+        if !t.total.is_finite() {
+            t.total = NON_FINITE_COST;
+        }
+        v.feasible = v.band_hz == 0.0
+            && v.separation_hz == 0.0
+            && v.target_percent == 0.0
+            && v.statics_relative == 0.0
+            && v.ratio_relative == 0.0;
+    }
+
+    /// Terms that depend on the modes: decoupling, targets, band, separation.
+    #[inline]
+    pub fn spectral_terms(&self, f: &[f64; 6], modes: &Matrix6<f64>, t: &mut Terms, v: &mut Violations) {
         let ke = self.ke_fractions(modes, self.frame);
-        self.decoupling_terms(&ke, &mut t);
+        self.decoupling_terms(&ke, t);
         for tg in &self.targets {
-            let e = if tg.frame == self.frame {
-                ke
-            } else {
-                self.ke_fractions(modes, tg.frame)
-            };
+            let e = if tg.frame == self.frame { ke } else { self.ke_fractions(modes, tg.frame) };
             let j = tg.mode.unwrap_or_else(|| {
-                (0..6)
-                    .max_by(|&a, &b| e[(tg.dof, a)].total_cmp(&e[(tg.dof, b)]))
-                    .unwrap_or(0)
+                (0..6).max_by(|&a, &b| e[(tg.dof, a)].total_cmp(&e[(tg.dof, b)])).unwrap_or(0)
             });
             let short = (tg.min_fraction - e[(tg.dof, j)]).max(0.0);
             t.targets += tg.rho * short * short;
             v.target_percent = v.target_percent.max(short * 100.0);
         }
-        self.frequency_terms(f, &mut t, &mut v);
+        self.frequency_terms(f, t, v);
+    }
+
+    /// Terms that depend on the layout only: static limits and rate ratios.
+    #[inline]
+    pub fn layout_terms(
+        &self,
+        layout: &MountLayout,
+        cg: &nalgebra::Vector3<f64>,
+        k: &Matrix6<f64>,
+        t: &mut Terms,
+        v: &mut Violations,
+    ) {
         if let Some(s) = &self.statics {
             if let Some(chol) = k.cholesky() {
                 for load in &s.loads {
@@ -392,29 +421,11 @@ impl Objective {
         for r in &self.ratio_limits {
             let m = &layout.mounts[r.mount];
             let ratio = m.rates[r.a] / m.rates[r.b];
-            let below = if r.lo > 0.0 {
-                ((r.lo - ratio) / r.lo).max(0.0)
-            } else {
-                0.0
-            };
-            let above = if ratio.is_finite() {
-                ((ratio - r.hi) / r.hi.max(1e-300)).max(0.0)
-            } else {
-                1.0
-            };
+            let below = if r.lo > 0.0 { ((r.lo - ratio) / r.lo).max(0.0) } else { 0.0 };
+            let above = if ratio.is_finite() { ((ratio - r.hi) / r.hi.max(1e-300)).max(0.0) } else { 1.0 };
             t.ratio += self.rho_ratio * (below * below + above * above);
             v.ratio_relative = v.ratio_relative.max(below.max(above));
         }
-        t.total = t.decoupling + t.targets + t.band + t.separation + t.statics + t.ratio;
-        if !t.total.is_finite() {
-            t.total = NON_FINITE_COST;
-        }
-        v.feasible = v.band_hz == 0.0
-            && v.separation_hz == 0.0
-            && v.target_percent == 0.0
-            && v.statics_relative == 0.0
-            && v.ratio_relative == 0.0;
-        (t, v)
     }
 
     /// Decoupling term from KE fractions in the objective's frame.

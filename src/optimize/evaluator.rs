@@ -1,0 +1,179 @@
+//! The mount-design objective as seen by the search engine: normalised coordinates in,
+//! a finite cost out, many designs at once.
+//!
+//! Batched path ([`BatchObjective::eval_batch`]): designs are decoded and their stiffness
+//! matrices assembled one by one into a structure-of-arrays block of
+//! [`LANES`](crate::eigen6::lanes::LANES) problems, the block's generalised eigenproblems
+//! are solved together by the SIMD Jacobi kernel of [`crate::eigen6`], then each lane's
+//! objective terms are added. Scratch memory is per thread and reused, so the hot path
+//! allocates nothing after its first call on a thread. A point's value depends only on
+//! the point and its fixed position in the batch, so results are reproducible whatever
+//! the thread count (the engine chunks batches deterministically).
+
+use crate::design::DesignSpace;
+use crate::eigen6::lanes::{pack_lane, solve_lanes, GenEigenLanes, KLanes, MassLanes, LANES};
+use crate::eigen6::MassFactor6;
+use crate::error::FieldError;
+use crate::modal::{ModalResult, ModalSolver};
+use crate::model::{MountLayout, Problem};
+use crate::objective::{Objective, Terms, Violations, NON_FINITE_COST};
+use crate::search::BatchObjective;
+use nalgebra::{Matrix6, Vector3};
+use std::cell::RefCell;
+use std::f64::consts::PI;
+use std::path::Path;
+
+/// Everything needed to score a design vector.
+#[derive(Debug, Clone)]
+pub struct DesignEvaluator {
+    /// The validated problem (nominal design).
+    pub problem: Problem,
+    /// Design variables.
+    pub space: DesignSpace,
+    /// Objective terms.
+    pub objective: Objective,
+    solver: ModalSolver,
+    mass_lanes: MassLanes,
+    cg: Vector3<f64>,
+}
+
+/// A design's full assessment (for reports; allocates).
+#[derive(Debug, Clone)]
+pub struct Assessment {
+    /// Normalised coordinates.
+    pub u: Vec<f64>,
+    /// Decoded layout, SI.
+    pub layout: MountLayout,
+    /// Modes.
+    pub modal: ModalResult,
+    /// Objective terms.
+    pub terms: Terms,
+    /// Constraint violations.
+    pub violations: Violations,
+}
+
+thread_local! {
+    static SCRATCH: RefCell<Option<MountLayout>> = const { RefCell::new(None) };
+}
+
+impl DesignEvaluator {
+    /// Build from a problem with an `[optimize]` section; `base_dir` resolves catalogues.
+    pub fn new(problem: &Problem, base_dir: &Path) -> Result<Self, FieldError> {
+        let spec = problem.source.optimize.clone().ok_or_else(|| {
+            FieldError::new(
+                "optimize",
+                "the problem has no [optimize] section: nothing to optimize",
+            )
+        })?;
+        let space = DesignSpace::new(problem, &spec, base_dir)?;
+        let objective = Objective::new(problem, &spec.objective, space.ratio_limits.clone())?;
+        let m = problem.mass_matrix();
+        let solver = ModalSolver::new(&m)
+            .map_err(|e| FieldError::new("powertrain.inertia", e.to_string()))?;
+        let factor = MassFactor6::new(&m)
+            .ok_or_else(|| FieldError::new("powertrain.inertia", "mass matrix not positive definite"))?;
+        Ok(Self {
+            problem: problem.clone(),
+            space,
+            objective,
+            solver,
+            mass_lanes: MassLanes::splat(&factor),
+            cg: problem.powertrain.cg,
+        })
+    }
+
+    /// The CG, m.
+    pub fn cg(&self) -> &Vector3<f64> {
+        &self.cg
+    }
+
+    /// Full assessment of design `u` with the scalar modal solver.
+    pub fn assess(&self, u: &[f64]) -> Assessment {
+        let layout = self.space.decode(u);
+        let k = layout.stiffness_matrix(&self.cg);
+        let modal = self.solver.solve(&k);
+        let f: [f64; 6] = modal.frequencies_hz.into();
+        let (terms, violations) = self.objective.evaluate(&f, &modal.modes, &layout, &self.cg, &k);
+        Assessment {
+            u: u.to_vec(),
+            layout,
+            modal,
+            terms,
+            violations,
+        }
+    }
+
+    /// Cost of one design with the scalar solver, decoding into `layout` (a clone of the
+    /// nominal layout). Allocation-free.
+    pub fn cost_scalar(&self, u: &[f64], layout: &mut MountLayout) -> f64 {
+        self.space.decode_into(u, layout);
+        let k = layout.stiffness_matrix(&self.cg);
+        let modal = self.solver.solve(&k);
+        let f: [f64; 6] = modal.frequencies_hz.into();
+        self.objective.evaluate(&f, &modal.modes, layout, &self.cg, &k).0.total
+    }
+
+    fn eval_block(&self, points: &[f64], out: &mut [f64], layout: &mut MountLayout) {
+        let n = self.space.dim();
+        let count = out.len();
+        debug_assert!(count <= LANES);
+        let mut kl: KLanes = [[0.0; LANES]; 21];
+        let mut terms = [Terms::default(); LANES];
+        let mut viol = [Violations::default(); LANES];
+        let mut first = Matrix6::zeros();
+        for lane in 0..count {
+            let u = &points[lane * n..(lane + 1) * n];
+            self.space.decode_into(u, layout);
+            let k = layout.stiffness_matrix(&self.cg);
+            self.objective
+                .layout_terms(layout, &self.cg, &k, &mut terms[lane], &mut viol[lane]);
+            pack_lane(&k, lane, &mut kl);
+            if lane == 0 {
+                first = k;
+            }
+        }
+        // Pad a partial block with copies of its first problem.
+        for lane in count..LANES {
+            pack_lane(&first, lane, &mut kl);
+        }
+        let mut res = GenEigenLanes::default();
+        solve_lanes(&self.mass_lanes, &kl, &mut res);
+        for lane in 0..count {
+            let mut f = [0.0; 6];
+            let mut modes = Matrix6::zeros();
+            for j in 0..6 {
+                f[j] = res.eigenvalues[j][lane].max(0.0).sqrt() / (2.0 * PI);
+                for i in 0..6 {
+                    modes[(i, j)] = res.modes[j][i][lane];
+                }
+            }
+            let (t, v) = (&mut terms[lane], &mut viol[lane]);
+            self.objective.spectral_terms(&f, &modes, t, v);
+            self.objective.finish(t, v);
+            out[lane] = if t.total.is_finite() { t.total } else { NON_FINITE_COST };
+        }
+    }
+}
+
+impl BatchObjective for DesignEvaluator {
+    fn dim(&self) -> usize {
+        self.space.dim()
+    }
+
+    fn eval_batch(&self, points: &[f64], out: &mut [f64]) {
+        let n = self.space.dim();
+        SCRATCH.with(|cell| {
+            let mut slot = cell.borrow_mut();
+            let fits = slot
+                .as_ref()
+                .is_some_and(|l| l.mounts.len() == self.space.nominal.mounts.len());
+            if !fits {
+                *slot = Some(self.space.nominal.clone());
+            }
+            let layout = slot.as_mut().expect("scratch layout");
+            for (pc, oc) in points.chunks(n * LANES).zip(out.chunks_mut(LANES)) {
+                self.eval_block(pc, oc, layout);
+            }
+        });
+    }
+}

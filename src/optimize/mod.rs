@@ -1,0 +1,7 @@
+//! `mountopt optimize`: the mount-design objective ([`evaluator`]), the run driver with
+//! progress, checkpoints and resume ([`run`]), and the outputs ([`output`]).
+
+pub mod evaluator;
+pub mod output;
+
+pub use evaluator::{Assessment, DesignEvaluator};

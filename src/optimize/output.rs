@@ -1,0 +1,188 @@
+//! Outputs of `mountopt optimize`: `best.toml` (a complete problem file of the best
+//! layout, accepted as is by `mountopt analyze`), `mounts.csv` (the supplier sheet),
+//! `history.csv`, `summary.json`, and the before/after table.
+//!
+//! Values in `best.toml` and `mounts.csv` are in the problem file's own units (stated in
+//! the CSV's column names); `summary.json` is SI like every JSON output.
+
+use super::evaluator::{Assessment, DesignEvaluator};
+use crate::design::Param;
+use crate::frames::COORDINATE_NAMES;
+use crate::geometry::EulerSequence;
+use crate::ked::ked_percent;
+use crate::model::OrientationSource;
+use crate::problem::raw::{OrientationSpec, ProblemFile};
+use crate::search::HistoryRow;
+use crate::statics::solve_case;
+use nalgebra::Vector6;
+use std::fmt::Write;
+
+fn set_euler(o: &mut OrientationSpec, seq: EulerSequence, a: [f64; 3]) {
+    match seq {
+        EulerSequence::EulerZxz => o.euler_zxz = Some(a),
+        EulerSequence::EulerZyx => o.euler_zyx = Some(a),
+        EulerSequence::EulerXyz => o.euler_xyz = Some(a),
+    }
+}
+
+/// The problem file of design `a`: the source problem with the mounts replaced, in the
+/// source's units, without its `[optimize]` section.
+pub fn best_problem_file(ev: &DesignEvaluator, a: &Assessment, note: &str) -> ProblemFile {
+    let src = &ev.problem.source;
+    let u = &src.units;
+    let mut file = src.clone();
+    file.optimize = None;
+    file.description = Some(match &src.description {
+        Some(d) => format!("{d} | {note}"),
+        None => note.to_string(),
+    });
+    let parts = ev.space.parts_at(&a.u);
+    for (i, (spec, m)) in file.mounts.iter_mut().zip(&a.layout.mounts).enumerate() {
+        spec.position = (m.position / u.length_to_si()).into();
+        spec.stiffness = (m.rates / u.stiffness_to_si()).into();
+        let free_or_mirrored = ev.space.angles_free[i] || ev.space.mirrors.iter().any(|mi| mi.mount == i);
+        let source = ev.problem.layout.mounts[i].orientation_source;
+        spec.orientation = match source {
+            OrientationSource::Axes if !ev.space.angles_free[i] => {
+                let (c0, c1) = (m.axes.column(0), m.axes.column(1));
+                Some(OrientationSpec {
+                    u: Some([c0[0], c0[1], c0[2]]),
+                    v: Some([c1[0], c1[1], c1[2]]),
+                    ..Default::default()
+                })
+            }
+            OrientationSource::Default if !free_or_mirrored => None,
+            _ => {
+                let (seq, ang) = ev.space.angles_at(i, &a.u);
+                let mut o = OrientationSpec::default();
+                set_euler(&mut o, seq, ang.map(|x| x / u.angle_to_si()));
+                Some(o)
+            }
+        };
+        if let Some((_, part)) = parts.iter().find(|(mi, _)| *mi == i) {
+            let text = format!("catalogue part {}", part.part);
+            spec.note = Some(match &spec.note {
+                Some(n) => format!("{n}; {text}"),
+                None => text,
+            });
+        }
+    }
+    file
+}
+
+/// `mounts.csv`: per mount its name, part, position, orientation (Euler angles of its
+/// sequence and the u, v, w axes), rates, gravity reaction and deflection (local axes).
+pub fn mounts_csv(ev: &DesignEvaluator, a: &Assessment) -> Result<Vec<u8>, csv::Error> {
+    let u = &ev.problem.source.units;
+    let (ls, ks, an) = (u.length_symbol(), u.stiffness_symbol(), u.angle_symbol());
+    let k = a.layout.stiffness_matrix(ev.cg());
+    let g = -ev.problem.axes.vertical.into_inner() * ev.problem.powertrain.mass * ev.problem.criteria.gravity;
+    let grav = solve_case(&a.layout, ev.cg(), &k, "gravity", Vector6::new(g.x, g.y, g.z, 0.0, 0.0, 0.0));
+    let parts = ev.space.parts_at(&a.u);
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header: Vec<String> = vec!["mount".into(), "part".into()];
+    header.extend(["x", "y", "z"].iter().map(|c| format!("{c}_{ls}")));
+    header.push("euler_sequence".into());
+    header.extend(["a", "b", "c"].iter().map(|c| format!("euler_{c}_{an}")));
+    for ax in ["u", "v", "w"] {
+        header.extend(["x", "y", "z"].iter().map(|c| format!("{ax}_{c}")));
+    }
+    header.extend(["ku", "kv", "kw"].iter().map(|c| format!("{c}_{ks}")));
+    header.extend(["u", "v", "w"].iter().map(|c| format!("static_load_{c}_N")));
+    header.extend(["u", "v", "w"].iter().map(|c| format!("static_deflection_{c}_{ls}")));
+    w.write_record(&header)?;
+    for (i, m) in a.layout.mounts.iter().enumerate() {
+        let (seq, ang) = ev.space.angles_at(i, &a.u);
+        let part = parts
+            .iter()
+            .find(|(mi, _)| *mi == i)
+            .map(|(_, p)| p.part.clone())
+            .unwrap_or_default();
+        let mut row = vec![m.name.clone(), part];
+        row.extend((0..3).map(|c| format!("{:.6}", m.position[c] / u.length_to_si())));
+        row.push(seq.key().trim_start_matches("euler_").to_string());
+        row.extend(ang.iter().map(|x| format!("{:.6}", x / u.angle_to_si())));
+        for c in 0..3 {
+            row.extend((0..3).map(|r| format!("{:.9}", m.axes[(r, c)])));
+        }
+        row.extend((0..3).map(|c| format!("{:.6}", m.rates[c] / u.stiffness_to_si())));
+        let s = &grav.mounts[i];
+        row.extend(s.reaction_local_n.iter().map(|x| format!("{x:.3}")));
+        row.extend(s.deflection_local_m.iter().map(|x| format!("{:.6}", x / u.length_to_si())));
+        w.write_record(&row)?;
+    }
+    w.into_inner().map_err(|e| e.into_error().into())
+}
+
+/// `history.csv`: `evaluations,best_objective`.
+pub fn history_csv(rows: &[HistoryRow]) -> Result<Vec<u8>, csv::Error> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(["evaluations", "best_objective"])?;
+    for r in rows {
+        w.write_record([r.evaluations.to_string(), format!("{:.9}", r.best_cost)])?;
+    }
+    w.into_inner().map_err(|e| e.into_error().into())
+}
+
+/// One line per mode: frequency, dominant DOF and its KE share (vehicle axes).
+fn mode_cells(ev: &DesignEvaluator, a: &Assessment) -> Vec<String> {
+    let ked = ked_percent(ev.objective.mass(), &a.modal.modes);
+    (0..6)
+        .map(|j| {
+            let c = ked.column(j);
+            let k = (0..6).max_by(|&x, &y| c[x].total_cmp(&c[y])).unwrap_or(0);
+            format!("{:>8.3} Hz {:<3}{:>5.1} %", a.modal.frequencies_hz[j], COORDINATE_NAMES[k], c[k])
+        })
+        .collect()
+}
+
+/// The before/after table printed at the end of a run.
+pub fn before_after(ev: &DesignEvaluator, before: &Assessment, after: &Assessment) -> String {
+    let mut out = String::new();
+    let _ = writeln!(out, "{:<6}{:>26}   {:>26}", "mode", "before", "after");
+    let (b, a) = (mode_cells(ev, before), mode_cells(ev, after));
+    for j in 0..6 {
+        let _ = writeln!(out, "{:<6}{:>26}   {:>26}", j + 1, b[j], a[j]);
+    }
+    let rows = [
+        ("decoupling", before.terms.decoupling, after.terms.decoupling),
+        ("targets", before.terms.targets, after.terms.targets),
+        ("band", before.terms.band, after.terms.band),
+        ("separation", before.terms.separation, after.terms.separation),
+        ("statics", before.terms.statics, after.terms.statics),
+        ("ratio", before.terms.ratio, after.terms.ratio),
+        ("objective J", before.terms.total, after.terms.total),
+    ];
+    for (name, x, y) in rows {
+        let _ = writeln!(out, "{name:<12}{x:>20.6}   {y:>26.6}");
+    }
+    let f = |v: bool| if v { "yes" } else { "no" };
+    let _ = writeln!(
+        out,
+        "{:<12}{:>20}   {:>26}",
+        "feasible",
+        f(before.violations.feasible),
+        f(after.violations.feasible)
+    );
+    out
+}
+
+/// Labels and values of the design variables at `u`, in file units.
+pub fn variable_values(ev: &DesignEvaluator, u: &[f64]) -> Vec<(String, f64)> {
+    let units = &ev.problem.source.units;
+    ev.space
+        .variables
+        .iter()
+        .zip(u)
+        .map(|(v, &x)| {
+            let val = v.value(x);
+            let shown = match v.param {
+                Param::Rate(_) => val / units.stiffness_to_si(),
+                Param::Angle(_) => val / units.angle_to_si(),
+                Param::Position(_) => val / units.length_to_si(),
+                Param::Part => (x.clamp(0.0, 1.0) * v.hi).floor().min(v.hi - 1.0),
+            };
+            (v.label.clone(), shown)
+        })
+        .collect()
+}
