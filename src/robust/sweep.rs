@@ -1,0 +1,377 @@
+//! The sweep driver: evaluates samples `range` of a [`SweepSpec`] in parallel and
+//! accumulates every output, reproducibly.
+//!
+//! # Determinism
+//! Sample `k` depends on (seed, k) only (see `sampling`). Samples are grouped in fixed
+//! chunks `[c·C, (c+1)·C)` aligned to absolute sample indices (`C` =
+//! [`SweepOptions::chunk_size`]); each chunk is accumulated sequentially into its own
+//! accumulators, chunks run in parallel on rayon in waves, and the chunk results are
+//! folded into the running total strictly in chunk order. So the floating-point
+//! operations, and hence every bit of the result, are the same for any thread count.
+//! Counts, histograms and extremes are also independent of the chunk size; the moments
+//! change with it only by rounding. Memory: one wave (4 chunks per thread) of
+//! accumulators, independent of the number of samples.
+//!
+//! # Histogram range
+//! Bin edges must be fixed before sampling and equal in every shard. For
+//! [`RangeRule::Pilot`] they come from a pilot run over samples `0..P`
+//! (`P = min(pilot_samples, N)`), which are a function of the seed alone and so identical
+//! in every shard: with the pilot's finite min `a` and max `b`,
+//! `[a − m·(b − a), b + m·(b − a)]` (margin `m`, default 0.5; for a normal output a
+//! 1024-sample pilot spans about ±3.2σ, so the range is about ±6.4σ and 4096 bins resolve
+//! 0.003σ). A constant pilot gets a span of `10⁻⁶·max(|a|, 1)`. [`RangeRule::Fixed`] gives
+//! the edges directly (e.g. nominal ± a multiple of the tolerance). Values outside land in
+//! under/overflow; min and max stay exact. The pilot samples are evaluated again in the
+//! sweep proper (the pilot only sets edges).
+//!
+//! # Evaluator
+//! `eval(params, outputs)` gets the sampled parameter vector (spec order, parameter
+//! units) and writes the outputs (spec order, output units). `outputs` is pre-filled with
+//! NaN; a NaN or infinite output counts as a failed sample (`non_finite`).
+
+use super::error::{Result, RobustError};
+use super::histogram::{Histogram, DEFAULT_BINS};
+use super::limits::Limits;
+use super::output::OutputAccumulator;
+use super::partial::{fnv1a64_hex, Partial, RunIdentity, PARTIAL_FORMAT};
+use super::sampling::{Sampler, SamplingSpec};
+use super::shard::Shard;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::ops::Range;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Default chunk size C (samples per sequential accumulation unit).
+pub const DEFAULT_CHUNK_SIZE: u64 = 1024;
+/// Default pilot size P.
+pub const DEFAULT_PILOT_SAMPLES: u64 = 1024;
+/// Default pilot margin m.
+pub const DEFAULT_PILOT_MARGIN: f64 = 0.5;
+
+/// How an output's histogram edges are fixed (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum RangeRule {
+    /// Pilot min/max widened by `margin` times the pilot span on each side.
+    Pilot {
+        /// Margin as a fraction of the pilot span.
+        margin: f64,
+    },
+    /// Fixed edges `[lo, hi]`, output units.
+    Fixed {
+        /// Lower edge.
+        lo: f64,
+        /// Upper edge.
+        hi: f64,
+    },
+}
+
+impl Default for RangeRule {
+    fn default() -> Self {
+        RangeRule::Pilot {
+            margin: DEFAULT_PILOT_MARGIN,
+        }
+    }
+}
+
+/// One scalar output of the evaluator.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OutputSpec {
+    /// Name (unique), e.g. `"mode1.frequency_hz"`.
+    pub name: String,
+    /// Specification limits.
+    #[serde(default)]
+    pub limits: Limits,
+    /// Histogram range rule.
+    #[serde(default)]
+    pub range: RangeRule,
+}
+
+fn default_bins() -> usize {
+    DEFAULT_BINS
+}
+fn default_pilot() -> u64 {
+    DEFAULT_PILOT_SAMPLES
+}
+
+/// Everything that defines a sweep's result (and its identity).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepSpec {
+    /// Problem name.
+    pub problem_name: String,
+    /// Problem hash (caller's choice, e.g. [`fnv1a64_hex`] of the problem file).
+    pub problem_hash: String,
+    /// Tolerances, seed, samples, method.
+    pub sampling: SamplingSpec,
+    /// Outputs of the evaluator, in order.
+    pub outputs: Vec<OutputSpec>,
+    /// Histogram bins per output (default 4096).
+    #[serde(default = "default_bins")]
+    pub bins: usize,
+    /// Pilot size P for [`RangeRule::Pilot`] (default 1024).
+    #[serde(default = "default_pilot")]
+    pub pilot_samples: u64,
+}
+
+impl SweepSpec {
+    /// FNV-1a hash of the spec's JSON: any change of tolerances, outputs, limits or
+    /// histogram settings changes it.
+    pub fn spec_hash(&self) -> String {
+        fnv1a64_hex(serde_json::to_string(self).expect("spec serialises").as_bytes())
+    }
+
+    /// The run identity recorded in every partial of this spec.
+    pub fn identity(&self) -> RunIdentity {
+        RunIdentity {
+            problem_name: self.problem_name.clone(),
+            problem_hash: self.problem_hash.clone(),
+            seed: self.sampling.seed,
+            method: self.sampling.method,
+            total_samples: self.sampling.samples,
+            spec_hash: self.spec_hash(),
+            crate_version: env!("CARGO_PKG_VERSION").to_string(),
+        }
+    }
+}
+
+/// Progress callback: `(samples done, samples in range)`, called from the calling thread
+/// after each wave.
+pub type ProgressFn<'a> = &'a (dyn Fn(u64, u64) + Sync);
+
+/// Run-time options that do not change counts or histograms.
+#[derive(Clone, Copy)]
+pub struct SweepOptions<'a> {
+    /// Chunk size C (≥ 1). Keep it fixed for bit-identical moments across runs.
+    pub chunk_size: u64,
+    /// Progress callback.
+    pub progress: Option<ProgressFn<'a>>,
+    /// Stop flag, checked before each wave; a stopped sweep returns an incomplete partial.
+    pub stop: Option<&'a AtomicBool>,
+}
+
+impl Default for SweepOptions<'_> {
+    fn default() -> Self {
+        Self {
+            chunk_size: DEFAULT_CHUNK_SIZE,
+            progress: None,
+            stop: None,
+        }
+    }
+}
+
+fn validate_outputs(spec: &SweepSpec) -> Result<()> {
+    let bad = |name: &str, reason: String| RobustError::InvalidOutput {
+        output: name.to_string(),
+        reason,
+    };
+    if spec.outputs.is_empty() {
+        return Err(bad("", "no outputs".into()));
+    }
+    if spec.bins == 0 {
+        return Err(bad("", "bins must be >= 1".into()));
+    }
+    for (i, o) in spec.outputs.iter().enumerate() {
+        if spec.outputs[..i].iter().any(|p| p.name == o.name) {
+            return Err(bad(&o.name, "name used twice".into()));
+        }
+        match o.range {
+            RangeRule::Pilot { margin } if !(margin.is_finite() && margin >= 0.0) => {
+                return Err(bad(&o.name, format!("pilot margin {margin} must be >= 0")))
+            }
+            RangeRule::Fixed { lo, hi } if !(lo.is_finite() && hi.is_finite() && lo < hi) => {
+                return Err(bad(&o.name, format!("fixed range [{lo}, {hi}] is empty")))
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+/// Chunk `c` of `range` under chunk size `size`: `[c·size, (c+1)·size) ∩ range`.
+fn chunk_bounds(c: u64, size: u64, range: &Range<u64>) -> Range<u64> {
+    let start = (c * size).max(range.start);
+    let end = c.saturating_add(1).saturating_mul(size).min(range.end);
+    start..end
+}
+
+/// Histogram edges of every output for `spec` (pilot or fixed; see the module docs).
+pub fn histogram_edges<S, I, F>(spec: &SweepSpec, sampler: &Sampler, init: &I, eval: &F, chunk: u64) -> Result<Vec<(f64, f64)>>
+where
+    I: Fn() -> S + Sync,
+    F: Fn(&mut S, &[f64], &mut [f64]) + Sync,
+{
+    let n_out = spec.outputs.len();
+    let needs_pilot = spec.outputs.iter().any(|o| matches!(o.range, RangeRule::Pilot { .. }));
+    let mut lo = vec![f64::INFINITY; n_out];
+    let mut hi = vec![f64::NEG_INFINITY; n_out];
+    if needs_pilot {
+        let pilot = 0..spec.pilot_samples.min(spec.sampling.samples).max(1);
+        let chunks = pilot.end.div_ceil(chunk) as usize;
+        // min/max are exact and order-independent, so a plain parallel reduction is fine.
+        let extremes: Vec<(Vec<f64>, Vec<f64>)> = (0..chunks)
+            .into_par_iter()
+            .map(|c| {
+                let mut state = init();
+                let mut scratch = sampler.scratch();
+                let mut params = vec![0.0; sampler.dimension()];
+                let mut out = vec![f64::NAN; n_out];
+                let mut mn = vec![f64::INFINITY; n_out];
+                let mut mx = vec![f64::NEG_INFINITY; n_out];
+                for k in chunk_bounds(c as u64, chunk, &pilot) {
+                    sampler.sample(k, &mut scratch, &mut params);
+                    out.fill(f64::NAN);
+                    eval(&mut state, &params, &mut out);
+                    for (i, &y) in out.iter().enumerate() {
+                        if y.is_finite() {
+                            mn[i] = mn[i].min(y);
+                            mx[i] = mx[i].max(y);
+                        }
+                    }
+                }
+                (mn, mx)
+            })
+            .collect();
+        for (mn, mx) in extremes {
+            for i in 0..n_out {
+                lo[i] = lo[i].min(mn[i]);
+                hi[i] = hi[i].max(mx[i]);
+            }
+        }
+    }
+    spec.outputs
+        .iter()
+        .enumerate()
+        .map(|(i, o)| match o.range {
+            RangeRule::Fixed { lo, hi } => Ok((lo, hi)),
+            RangeRule::Pilot { margin } => {
+                if !(lo[i].is_finite() && hi[i].is_finite()) {
+                    return Err(RobustError::InvalidOutput {
+                        output: o.name.clone(),
+                        reason: "the pilot produced no finite value; give a fixed range".into(),
+                    });
+                }
+                let mut span = hi[i] - lo[i];
+                if !(span > 0.0) {
+                    span = 1e-6 * lo[i].abs().max(1.0);
+                }
+                Ok((lo[i] - margin * span, hi[i] + margin * span))
+            }
+        })
+        .collect()
+}
+
+/// Evaluate shard `shard` of `spec` with a stateless evaluator. See [`sweep_with_state`].
+pub fn sweep<F>(spec: &SweepSpec, shard: Shard, eval: F, options: &SweepOptions) -> Result<Partial>
+where
+    F: Fn(&[f64], &mut [f64]) + Sync,
+{
+    sweep_with_state(spec, shard, || (), |_: &mut (), p: &[f64], o: &mut [f64]| eval(p, o), options)
+}
+
+/// Evaluate samples `shard.range(N)` of `spec`; `init` makes one evaluator state per chunk
+/// (e.g. a model copy and solver workspace), `eval(state, params, outputs)` evaluates one
+/// sample. Returns the shard's [`Partial`] (incomplete if stopped).
+pub fn sweep_with_state<S, I, F>(spec: &SweepSpec, shard: Shard, init: I, eval: F, options: &SweepOptions) -> Result<Partial>
+where
+    I: Fn() -> S + Sync,
+    F: Fn(&mut S, &[f64], &mut [f64]) + Sync,
+{
+    let sampler = Sampler::new(&spec.sampling)?;
+    validate_outputs(spec)?;
+    let chunk = options.chunk_size.max(1);
+    let edges = histogram_edges(spec, &sampler, &init, &eval, chunk)?;
+    let template = spec
+        .outputs
+        .iter()
+        .zip(&edges)
+        .map(|(o, &(lo, hi))| {
+            let h = Histogram::new(lo, hi, spec.bins).map_err(|e| match e {
+                RobustError::InvalidOutput { reason, .. } => RobustError::InvalidOutput {
+                    output: o.name.clone(),
+                    reason,
+                },
+                e => e,
+            })?;
+            OutputAccumulator::new(&o.name, h, o.limits)
+        })
+        .collect::<Result<Vec<_>>>()?;
+
+    let range = shard.range(spec.sampling.samples);
+    let (mut total, done_end) = accumulate(&sampler, &template, range.clone(), &init, &eval, chunk, options);
+    if total.is_empty() {
+        total = template;
+    }
+    Ok(Partial {
+        format: PARTIAL_FORMAT,
+        identity: spec.identity(),
+        shard,
+        range: range.start..done_end,
+        complete: done_end == range.end,
+        outputs: total,
+    })
+}
+
+/// The chunked, wave-parallel, in-order accumulation over `range`. Returns the
+/// accumulators and the end of the samples done (`range.end` unless stopped).
+fn accumulate<S, I, F>(
+    sampler: &Sampler,
+    template: &[OutputAccumulator],
+    range: Range<u64>,
+    init: &I,
+    eval: &F,
+    chunk: u64,
+    options: &SweepOptions,
+) -> (Vec<OutputAccumulator>, u64)
+where
+    I: Fn() -> S + Sync,
+    F: Fn(&mut S, &[f64], &mut [f64]) + Sync,
+{
+    let mut total: Vec<OutputAccumulator> = template.iter().map(|o| o.empty_like()).collect();
+    if range.is_empty() {
+        return (total, range.end);
+    }
+    let first = range.start / chunk;
+    let last = range.end.div_ceil(chunk); // exclusive
+    let wave = (rayon::current_num_threads() * 4).max(1) as u64;
+    let n_in = range.end - range.start;
+    let mut done_end = range.start;
+    let mut c0 = first;
+    while c0 < last {
+        if options.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+            break;
+        }
+        let c1 = (c0 + wave).min(last);
+        let results: Vec<Vec<OutputAccumulator>> = (0..(c1 - c0) as usize)
+            .into_par_iter()
+            .map(|w| {
+                let c = c0 + w as u64;
+                let mut acc: Vec<OutputAccumulator> = template.iter().map(|o| o.empty_like()).collect();
+                let mut state = init();
+                let mut scratch = sampler.scratch();
+                let mut params = vec![0.0; sampler.dimension()];
+                let mut out = vec![f64::NAN; template.len()];
+                for k in chunk_bounds(c, chunk, &range) {
+                    sampler.sample(k, &mut scratch, &mut params);
+                    out.fill(f64::NAN);
+                    eval(&mut state, &params, &mut out);
+                    for (a, &y) in acc.iter_mut().zip(&out) {
+                        a.push(y);
+                    }
+                }
+                acc
+            })
+            .collect();
+        // Fold strictly in chunk order: the bit-determinism across thread counts.
+        for acc in &results {
+            for (t, a) in total.iter_mut().zip(acc) {
+                t.merge(a).expect("chunks share the template's edges and limits");
+            }
+        }
+        done_end = chunk_bounds(c1 - 1, chunk, &range).end;
+        if let Some(p) = options.progress {
+            p(done_end - range.start, n_in);
+        }
+        c0 = c1;
+    }
+    (total, done_end)
+}
