@@ -107,7 +107,9 @@ mod tests {
 
     #[test]
     fn is_a_bijection_for_many_sizes() {
-        for n in [1u64, 2, 3, 4, 5, 7, 8, 15, 16, 17, 100, 1000, 1023, 1025, 4097] {
+        for n in [
+            1u64, 2, 3, 4, 5, 7, 8, 15, 16, 17, 100, 1000, 1023, 1025, 4097,
+        ] {
             for key in [0u64, 1, 0xdead_beef] {
                 let p = FeistelPermutation::new(n, key);
                 let mut seen = vec![false; n as usize];

@@ -59,7 +59,7 @@ impl ViolationCounter {
     /// Zero counts against `limits`; a lower limit above the upper one is an error.
     pub fn new(limits: Limits) -> Result<Self> {
         if let (Some(l), Some(u)) = (limits.lower, limits.upper) {
-            if !(l < u) {
+            if l.is_nan() || u.is_nan() || l >= u {
                 return Err(RobustError::InvalidOutput {
                     output: String::new(),
                     reason: format!("lower limit {l} is not below upper limit {u}"),

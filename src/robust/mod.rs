@@ -63,12 +63,12 @@ pub use limits::{Capability, Limits, ViolationCounter};
 pub use output::{OutputAccumulator, OutputSummary};
 pub use partial::{fnv1a64_hex, merge_partials, Partial, RunIdentity, PARTIAL_FORMAT};
 pub use sampling::{
-    normal_cdf, normal_pdf, normal_quantile, CorrelationGroup, Distribution, Method, Parameter, SamplingSpec, Sampler, Scale,
-    Scratch,
+    normal_cdf, normal_pdf, normal_quantile, CorrelationGroup, Distribution, Method, Parameter,
+    Sampler, SamplingSpec, Scale, Scratch,
 };
 pub use shard::Shard;
 pub use stats::Moments;
 pub use sweep::{
-    histogram_edges, sweep, sweep_with_state, OutputSpec, ProgressFn, RangeRule, SweepOptions, SweepSpec, DEFAULT_CHUNK_SIZE,
-    DEFAULT_PILOT_MARGIN, DEFAULT_PILOT_SAMPLES,
+    histogram_edges, sweep, sweep_with_state, OutputSpec, ProgressFn, RangeRule, SweepOptions,
+    SweepSpec, DEFAULT_CHUNK_SIZE, DEFAULT_PILOT_MARGIN, DEFAULT_PILOT_SAMPLES,
 };

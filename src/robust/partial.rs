@@ -78,7 +78,9 @@ impl Partial {
 
     /// `true` for a complete single-shard run or a merged result.
     pub fn is_whole_run(&self) -> bool {
-        self.complete && self.shard == Shard::WHOLE && self.range == (0..self.identity.total_samples)
+        self.complete
+            && self.shard == Shard::WHOLE
+            && self.range == (0..self.identity.total_samples)
     }
 
     /// Summaries (percentiles, capability) of every output.
@@ -178,7 +180,8 @@ pub fn merge_partials(parts: &[Partial]) -> Result<Partial> {
         }
         *slot = Some(p);
     }
-    let mut outputs: Vec<OutputAccumulator> = first.outputs.iter().map(|o| o.empty_like()).collect();
+    let mut outputs: Vec<OutputAccumulator> =
+        first.outputs.iter().map(|o| o.empty_like()).collect();
     for (i, p) in by_index.iter().enumerate() {
         let p = p.ok_or(RobustError::MissingShard {
             index: i as u32,

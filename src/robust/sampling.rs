@@ -19,10 +19,13 @@
 //!   scale): with `α = lower/σ`, `β = upper/σ`,
 //!   `x = x₀ + s·σ·Φ⁻¹(Φ(α) + u·(Φ(β) − Φ(α)))`; evaluated on the mirrored interval when
 //!   `α > 0` so that the tail probabilities keep full relative precision.
-//! `Φ(z) = ½·erfc(−z/√2)` and `Φ⁻¹(p) = −√2·erfc⁻¹(2p)` come from `statrs`
-//! (`statrs::function::erf`, ports of Boost's rational approximations, accurate to a few
-//! ulp in both tails). `rand_distr` samples distributions but has no quantile functions,
-//! which Latin hypercube sampling and the copula below need.
+//!
+//! `Φ(z) = ½·erfc(−z/√2)` uses `libm::erfc` (the musl/FreeBSD msun port, < 1 ulp);
+//! `Φ⁻¹(p) = −√2·erfc⁻¹(2p)` uses `statrs::function::erf::erfc_inv` (Boost's rational
+//! approximations; `Φ⁻¹(0.975)` is within 1 ulp of 1.959963984540054). statrs's own `erfc`
+//! is not used: it is off by ~5·10⁻¹¹ relative at |z| = 1.96 (measured), libm's is exact
+//! to rounding. `rand_distr` samples distributions but has no quantile functions, which
+//! Latin hypercube sampling and the copula below need.
 //!
 //! # Latin hypercube
 //! With `N` = total samples, parameter `j` of sample `k` uses
@@ -46,13 +49,13 @@ use nalgebra::DMatrix;
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use statrs::function::erf::{erfc, erfc_inv};
+use statrs::function::erf::erfc_inv;
 use std::f64::consts::SQRT_2;
 
 /// Standard normal CDF `Φ(z) = ½·erfc(−z/√2)`.
 #[inline]
 pub fn normal_cdf(z: f64) -> f64 {
-    0.5 * erfc(-z / SQRT_2)
+    0.5 * libm::erfc(-z / SQRT_2)
 }
 
 /// Standard normal quantile `Φ⁻¹(p) = −√2·erfc⁻¹(2p)`, `p ∈ (0, 1)`.
@@ -198,7 +201,7 @@ enum Marginal {
 
 impl Marginal {
     #[inline]
-    fn from_uniform(&self, u: f64) -> f64 {
+    fn at_uniform(&self, u: f64) -> f64 {
         match *self {
             Marginal::Normal { s } => s * normal_quantile(u),
             Marginal::Uniform { h } => h * (2.0 * u - 1.0),
@@ -219,10 +222,10 @@ impl Marginal {
 
     /// Deviation from a standard normal `z` (the copula path).
     #[inline]
-    fn from_normal(&self, z: f64) -> f64 {
+    fn at_normal(&self, z: f64) -> f64 {
         match *self {
             Marginal::Normal { s } => s * z,
-            _ => self.from_uniform(normal_cdf(z).clamp(f64::MIN_POSITIVE, 1.0 - f64::EPSILON / 2.0)),
+            _ => self.at_uniform(normal_cdf(z).clamp(f64::MIN_POSITIVE, 1.0 - f64::EPSILON / 2.0)),
         }
     }
 }
@@ -308,7 +311,10 @@ fn compile_marginal(p: &Parameter) -> Result<Marginal> {
                 return Err(bad(p, format!("sigma = {sigma} must be finite and > 0")));
             }
             if lower.is_nan() || upper.is_nan() || lower >= upper {
-                return Err(bad(p, format!("truncation bounds [{lower}, {upper}] are empty")));
+                return Err(bad(
+                    p,
+                    format!("truncation bounds [{lower}, {upper}] are empty"),
+                ));
             }
             let (alpha, beta) = (lower / sigma, upper / sigma);
             let mirror = alpha > 0.0;
@@ -318,10 +324,12 @@ fn compile_marginal(p: &Parameter) -> Result<Marginal> {
                 (normal_cdf(alpha), normal_cdf(beta))
             };
             let p_width = p_hi - p_lo;
-            if !(p_width > 0.0) {
+            if p_width.is_nan() || p_width <= 0.0 {
                 return Err(bad(
                     p,
-                    format!("truncation [{lower}, {upper}] has no probability under N(0, {sigma}²)"),
+                    format!(
+                        "truncation [{lower}, {upper}] has no probability under N(0, {sigma}²)"
+                    ),
                 ));
             }
             Marginal::Truncated {
@@ -334,7 +342,12 @@ fn compile_marginal(p: &Parameter) -> Result<Marginal> {
     })
 }
 
-fn compile_group(gi: usize, g: &CorrelationGroup, index_of: &dyn Fn(&str) -> Option<usize>, used: &mut [bool]) -> Result<CompiledGroup> {
+fn compile_group(
+    gi: usize,
+    g: &CorrelationGroup,
+    index_of: &dyn Fn(&str) -> Option<usize>,
+    used: &mut [bool],
+) -> Result<CompiledGroup> {
     let m = g.members.len();
     let mut members = Vec::with_capacity(m);
     for name in &g.members {
@@ -354,7 +367,10 @@ fn compile_group(gi: usize, g: &CorrelationGroup, index_of: &dyn Fn(&str) -> Opt
         members.push(i);
     }
     if g.matrix.len() != m || g.matrix.iter().any(|r| r.len() != m) {
-        return Err(RobustError::CorrelationShape { group: gi, members: m });
+        return Err(RobustError::CorrelationShape {
+            group: gi,
+            members: m,
+        });
     }
     for (r, row) in g.matrix.iter().enumerate() {
         for (c, &v) in row.iter().enumerate() {
@@ -367,7 +383,11 @@ fn compile_group(gi: usize, g: &CorrelationGroup, index_of: &dyn Fn(&str) -> Opt
                 });
             }
             if v != g.matrix[c][r] {
-                return Err(RobustError::CorrelationNotSymmetric { group: gi, row: r, col: c });
+                return Err(RobustError::CorrelationNotSymmetric {
+                    group: gi,
+                    row: r,
+                    col: c,
+                });
             }
         }
         if row[r] != 1.0 {
@@ -385,10 +405,13 @@ fn compile_group(gi: usize, g: &CorrelationGroup, index_of: &dyn Fn(&str) -> Opt
         .l();
     // nalgebra's Cholesky accepts semi-definite matrices up to rounding; demand a
     // strictly positive pivot so that degenerate groups are refused, not sampled.
-    if (0..m).any(|i| !(l[(i, i)] > 1e-12)) {
+    if (0..m).any(|i| l[(i, i)].is_nan() || l[(i, i)] <= 1e-12) {
         return Err(RobustError::CorrelationNotPositiveDefinite { group: gi });
     }
-    let chol = (0..m).flat_map(|r| (0..m).map(move |c| (r, c))).map(|(r, c)| l[(r, c)]).collect();
+    let chol = (0..m)
+        .flat_map(|r| (0..m).map(move |c| (r, c)))
+        .map(|(r, c)| l[(r, c)])
+        .collect();
     Ok(CompiledGroup { members, chol })
 }
 
@@ -491,7 +514,7 @@ impl Sampler {
         self.uniforms(k, u);
         for j in 0..out.len() {
             if !self.grouped[j] {
-                out[j] = self.nominal[j] + self.marginals[j].from_uniform(u[j]);
+                out[j] = self.nominal[j] + self.marginals[j].at_uniform(u[j]);
             }
         }
         let z = &mut scratch.z;
@@ -504,7 +527,7 @@ impl Sampler {
             for (r, &j) in g.members.iter().enumerate() {
                 let row = &g.chol[r * m..r * m + r + 1];
                 let zc: f64 = row.iter().zip(&z[..=r]).map(|(l, z)| l * z).sum();
-                out[j] = self.nominal[j] + self.marginals[j].from_normal(zc);
+                out[j] = self.nominal[j] + self.marginals[j].at_normal(zc);
             }
         }
     }
@@ -529,7 +552,10 @@ mod tests {
         // (the sampler draws from the mirrored side there, see `Marginal::Truncated`).
         for z in [-8.0, -5.0, -2.0, -0.3, 0.0, 0.7, 3.0] {
             let p = normal_cdf(z);
-            assert!((normal_quantile(p) - z).abs() < 1e-9 * (1.0 + z.abs()), "{z}");
+            assert!(
+                (normal_quantile(p) - z).abs() < 1e-9 * (1.0 + z.abs()),
+                "{z}"
+            );
         }
         assert!((normal_cdf(1.959_963_984_540_054) - 0.975).abs() < 1e-15);
     }

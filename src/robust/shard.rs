@@ -101,9 +101,24 @@ mod tests {
 
     #[test]
     fn parses_and_rejects() {
-        assert_eq!("2/3".parse::<Shard>().unwrap(), Shard { index: 2, count: 3 });
+        assert_eq!(
+            "2/3".parse::<Shard>().unwrap(),
+            Shard { index: 2, count: 3 }
+        );
         assert_eq!(" 0/1 ".parse::<Shard>().unwrap(), Shard::WHOLE);
-        for bad in ["3/3", "4/3", "0/0", "garbage", "1/", "/3", "-1/3", "+1/3", "1/3/4", "a/b", "99999999999/3"] {
+        for bad in [
+            "3/3",
+            "4/3",
+            "0/0",
+            "garbage",
+            "1/",
+            "/3",
+            "-1/3",
+            "+1/3",
+            "1/3/4",
+            "a/b",
+            "99999999999/3",
+        ] {
             assert!(
                 matches!(bad.parse::<Shard>(), Err(RobustError::InvalidShard { .. })),
                 "{bad}"

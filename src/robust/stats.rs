@@ -156,7 +156,12 @@ mod tests {
         let (mean, var) = two_pass(&xs);
         assert_eq!(m.count, 1000);
         assert!((m.mean - mean).abs() <= 1e-15 * mean.abs());
-        assert!((m.variance() - var).abs() <= 1e-9 * var, "{} {}", m.variance(), var);
+        assert!(
+            (m.variance() - var).abs() <= 1e-9 * var,
+            "{} {}",
+            m.variance(),
+            var
+        );
         assert_eq!(m.min, xs.iter().cloned().fold(f64::INFINITY, f64::min));
         assert_eq!(m.max, xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max));
     }

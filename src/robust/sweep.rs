@@ -117,7 +117,11 @@ impl SweepSpec {
     /// FNV-1a hash of the spec's JSON: any change of tolerances, outputs, limits or
     /// histogram settings changes it.
     pub fn spec_hash(&self) -> String {
-        fnv1a64_hex(serde_json::to_string(self).expect("spec serialises").as_bytes())
+        fnv1a64_hex(
+            serde_json::to_string(self)
+                .expect("spec serialises")
+                .as_bytes(),
+        )
     }
 
     /// The run identity recorded in every partial of this spec.
@@ -195,13 +199,22 @@ fn chunk_bounds(c: u64, size: u64, range: &Range<u64>) -> Range<u64> {
 }
 
 /// Histogram edges of every output for `spec` (pilot or fixed; see the module docs).
-pub fn histogram_edges<S, I, F>(spec: &SweepSpec, sampler: &Sampler, init: &I, eval: &F, chunk: u64) -> Result<Vec<(f64, f64)>>
+pub fn histogram_edges<S, I, F>(
+    spec: &SweepSpec,
+    sampler: &Sampler,
+    init: &I,
+    eval: &F,
+    chunk: u64,
+) -> Result<Vec<(f64, f64)>>
 where
     I: Fn() -> S + Sync,
     F: Fn(&mut S, &[f64], &mut [f64]) + Sync,
 {
     let n_out = spec.outputs.len();
-    let needs_pilot = spec.outputs.iter().any(|o| matches!(o.range, RangeRule::Pilot { .. }));
+    let needs_pilot = spec
+        .outputs
+        .iter()
+        .any(|o| matches!(o.range, RangeRule::Pilot { .. }));
     let mut lo = vec![f64::INFINITY; n_out];
     let mut hi = vec![f64::NEG_INFINITY; n_out];
     if needs_pilot {
@@ -251,7 +264,7 @@ where
                     });
                 }
                 let mut span = hi[i] - lo[i];
-                if !(span > 0.0) {
+                if span <= 0.0 {
                     span = 1e-6 * lo[i].abs().max(1.0);
                 }
                 Ok((lo[i] - margin * span, hi[i] + margin * span))
@@ -265,13 +278,25 @@ pub fn sweep<F>(spec: &SweepSpec, shard: Shard, eval: F, options: &SweepOptions)
 where
     F: Fn(&[f64], &mut [f64]) + Sync,
 {
-    sweep_with_state(spec, shard, || (), |_: &mut (), p: &[f64], o: &mut [f64]| eval(p, o), options)
+    sweep_with_state(
+        spec,
+        shard,
+        || (),
+        |_: &mut (), p: &[f64], o: &mut [f64]| eval(p, o),
+        options,
+    )
 }
 
 /// Evaluate samples `shard.range(N)` of `spec`; `init` makes one evaluator state per chunk
 /// (e.g. a model copy and solver workspace), `eval(state, params, outputs)` evaluates one
 /// sample. Returns the shard's [`Partial`] (incomplete if stopped).
-pub fn sweep_with_state<S, I, F>(spec: &SweepSpec, shard: Shard, init: I, eval: F, options: &SweepOptions) -> Result<Partial>
+pub fn sweep_with_state<S, I, F>(
+    spec: &SweepSpec,
+    shard: Shard,
+    init: I,
+    eval: F,
+    options: &SweepOptions,
+) -> Result<Partial>
 where
     I: Fn() -> S + Sync,
     F: Fn(&mut S, &[f64], &mut [f64]) + Sync,
@@ -297,7 +322,15 @@ where
         .collect::<Result<Vec<_>>>()?;
 
     let range = shard.range(spec.sampling.samples);
-    let (mut total, done_end) = accumulate(&sampler, &template, range.clone(), &init, &eval, chunk, options);
+    let (mut total, done_end) = accumulate(
+        &sampler,
+        &template,
+        range.clone(),
+        &init,
+        &eval,
+        chunk,
+        options,
+    );
     if total.is_empty() {
         total = template;
     }
@@ -345,7 +378,8 @@ where
             .into_par_iter()
             .map(|w| {
                 let c = c0 + w as u64;
-                let mut acc: Vec<OutputAccumulator> = template.iter().map(|o| o.empty_like()).collect();
+                let mut acc: Vec<OutputAccumulator> =
+                    template.iter().map(|o| o.empty_like()).collect();
                 let mut state = init();
                 let mut scratch = sampler.scratch();
                 let mut params = vec![0.0; sampler.dimension()];
@@ -364,7 +398,8 @@ where
         // Fold strictly in chunk order: the bit-determinism across thread counts.
         for acc in &results {
             for (t, a) in total.iter_mut().zip(acc) {
-                t.merge(a).expect("chunks share the template's edges and limits");
+                t.merge(a)
+                    .expect("chunks share the template's edges and limits");
             }
         }
         done_end = chunk_bounds(c1 - 1, chunk, &range).end;
