@@ -666,20 +666,28 @@ fn progress_and_stop() {
     assert!(p.complete);
     assert_eq!(last.load(Ordering::Relaxed), 10_000);
 
-    // Stop after the first wave: a shorter, incomplete partial that merge refuses.
+    // Stop after the first wave (2 threads: 8 chunks of 1024 < 10 000 samples): a shorter,
+    // incomplete partial that merge refuses.
     let stop = AtomicBool::new(false);
     let stopper = |_: u64, _: u64| stop.store(true, Ordering::Relaxed);
-    let q = sweep(
-        &s,
-        Shard::new(1, 2).unwrap(),
-        mixed_eval,
-        &SweepOptions {
-            progress: Some(&stopper),
-            stop: Some(&stop),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .unwrap();
+    let q = pool
+        .install(|| {
+            sweep(
+                &s,
+                Shard::new(1, 2).unwrap(),
+                mixed_eval,
+                &SweepOptions {
+                    progress: Some(&stopper),
+                    stop: Some(&stop),
+                    ..Default::default()
+                },
+            )
+        })
+        .unwrap();
     assert!(!q.complete && q.samples() > 0 && q.samples() < 10_000);
     assert_eq!(
         q.outputs[0].moments.count + q.outputs[0].non_finite,

@@ -88,7 +88,7 @@ impl Partial {
         self.outputs.iter().map(|o| o.summary()).collect()
     }
 
-    /// Pretty JSON text.
+    /// Compact JSON text (floats round-trip exactly: serde_json's `float_roundtrip`).
     pub fn to_json(&self) -> String {
         serde_json::to_string(self).expect("a Partial always serialises")
     }

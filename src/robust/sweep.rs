@@ -174,6 +174,16 @@ fn validate_outputs(spec: &SweepSpec) -> Result<()> {
     if spec.bins == 0 {
         return Err(bad("", "bins must be >= 1".into()));
     }
+    let needs_pilot = spec
+        .outputs
+        .iter()
+        .any(|o| matches!(o.range, RangeRule::Pilot { .. }));
+    if needs_pilot && spec.pilot_samples.min(spec.sampling.samples) < 2 {
+        return Err(bad(
+            "",
+            "a pilot range needs at least 2 pilot samples (pilot_samples and samples >= 2)".into(),
+        ));
+    }
     for (i, o) in spec.outputs.iter().enumerate() {
         if spec.outputs[..i].iter().any(|p| p.name == o.name) {
             return Err(bad(&o.name, "name used twice".into()));
@@ -218,7 +228,7 @@ where
     let mut lo = vec![f64::INFINITY; n_out];
     let mut hi = vec![f64::NEG_INFINITY; n_out];
     if needs_pilot {
-        let pilot = 0..spec.pilot_samples.min(spec.sampling.samples).max(1);
+        let pilot = 0..spec.pilot_samples.min(spec.sampling.samples);
         let chunks = pilot.end.div_ceil(chunk) as usize;
         // min/max are exact and order-independent, so a plain parallel reduction is fine.
         let extremes: Vec<(Vec<f64>, Vec<f64>)> = (0..chunks)
@@ -322,7 +332,7 @@ where
         .collect::<Result<Vec<_>>>()?;
 
     let range = shard.range(spec.sampling.samples);
-    let (mut total, done_end) = accumulate(
+    let (total, done_end) = accumulate(
         &sampler,
         &template,
         range.clone(),
@@ -331,9 +341,6 @@ where
         chunk,
         options,
     );
-    if total.is_empty() {
-        total = template;
-    }
     Ok(Partial {
         format: PARTIAL_FORMAT,
         identity: spec.identity(),
@@ -409,4 +416,126 @@ where
         c0 = c1;
     }
     (total, done_end)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robust::sampling::{Distribution, Method, Parameter, Scale};
+
+    fn spec(outputs: Vec<OutputSpec>) -> SweepSpec {
+        SweepSpec {
+            problem_name: "unit".into(),
+            problem_hash: "0".into(),
+            sampling: SamplingSpec {
+                seed: 2,
+                samples: 3000,
+                method: Method::MonteCarlo,
+                parameters: vec![Parameter {
+                    name: "x".into(),
+                    nominal: 1.0,
+                    scale: Scale::Absolute,
+                    distribution: Distribution::Normal { sigma: 0.1 },
+                }],
+                correlations: vec![],
+            },
+            outputs,
+            bins: 64,
+            pilot_samples: 100,
+        }
+    }
+
+    fn out(name: &str, range: RangeRule) -> OutputSpec {
+        OutputSpec {
+            name: name.into(),
+            limits: Limits::default(),
+            range,
+        }
+    }
+
+    #[test]
+    fn constant_output_gets_a_nonempty_range() {
+        let s = spec(vec![out("c", RangeRule::default())]);
+        let p = sweep(
+            &s,
+            Shard::WHOLE,
+            |_, o| o[0] = 5.0,
+            &SweepOptions::default(),
+        )
+        .unwrap();
+        let sum = &p.summaries()[0];
+        assert_eq!((sum.min, sum.max, sum.p50), (5.0, 5.0, 5.0));
+        assert_eq!(sum.std, 0.0);
+        assert!(sum.capability.sigma_level.is_none());
+    }
+
+    #[test]
+    fn pilot_range_brackets_the_pilot_and_is_shard_independent() {
+        let s = spec(vec![out("y", RangeRule::Pilot { margin: 0.5 })]);
+        let a = sweep(
+            &s,
+            Shard::new(0, 3).unwrap(),
+            |p, o| o[0] = p[0],
+            &SweepOptions::default(),
+        )
+        .unwrap();
+        let b = sweep(
+            &s,
+            Shard::new(2, 3).unwrap(),
+            |p, o| o[0] = p[0],
+            &SweepOptions::default(),
+        )
+        .unwrap();
+        assert_eq!(
+            a.outputs[0].histogram.lo.to_bits(),
+            b.outputs[0].histogram.lo.to_bits()
+        );
+        assert_eq!(
+            a.outputs[0].histogram.hi.to_bits(),
+            b.outputs[0].histogram.hi.to_bits()
+        );
+        // 100 normal pilot values span ≈ ±2.5σ; with the margin the range is ≈ ±5σ.
+        let (lo, hi) = (a.outputs[0].histogram.lo, a.outputs[0].histogram.hi);
+        assert!(
+            lo < 1.0 - 0.3 && hi > 1.0 + 0.3 && lo > 1.0 - 1.0 && hi < 1.0 + 1.0,
+            "[{lo}, {hi}]"
+        );
+    }
+
+    #[test]
+    fn invalid_output_specs_are_refused() {
+        let ok = |_: &[f64], o: &mut [f64]| o[0] = 1.0;
+        let opts = SweepOptions::default();
+        let mut s = spec(vec![out("y", RangeRule::default())]);
+        s.pilot_samples = 1;
+        assert!(matches!(
+            sweep(&s, Shard::WHOLE, ok, &opts),
+            Err(RobustError::InvalidOutput { .. })
+        ));
+        let s = spec(vec![out("y", RangeRule::Fixed { lo: 1.0, hi: 1.0 })]);
+        assert!(matches!(
+            sweep(&s, Shard::WHOLE, ok, &opts),
+            Err(RobustError::InvalidOutput { .. })
+        ));
+        let s = spec(vec![
+            out("y", RangeRule::default()),
+            out("y", RangeRule::default()),
+        ]);
+        assert!(matches!(
+            sweep(&s, Shard::WHOLE, ok, &opts),
+            Err(RobustError::InvalidOutput { .. })
+        ));
+        let s = spec(vec![]);
+        assert!(matches!(
+            sweep(&s, Shard::WHOLE, ok, &opts),
+            Err(RobustError::InvalidOutput { .. })
+        ));
+        // An evaluator that always fails leaves the pilot without a finite value.
+        let s = spec(vec![out("y", RangeRule::default())]);
+        let nan = |_: &[f64], o: &mut [f64]| o[0] = f64::NAN;
+        assert!(matches!(
+            sweep(&s, Shard::WHOLE, nan, &opts),
+            Err(RobustError::InvalidOutput { .. })
+        ));
+    }
 }
