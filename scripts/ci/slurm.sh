@@ -112,6 +112,7 @@ SlurmdUser=root
 AuthType=auth/munge
 CredType=cred/munge
 MpiDefault=none
+MailProg=/bin/true
 ProctrackType=proctrack/linuxproc
 TaskPlugin=task/none
 JobAcctGatherType=jobacct_gather/none
@@ -197,17 +198,18 @@ cleanup() {
 }
 trap cleanup EXIT
 
-# Wait (bounded: 60 s) until the node is idle; resume it if an earlier run left it down.
+# Wait (bounded: 60 s) until the node is idle (or already running jobs of a reused
+# cluster: mix/alloc); resume it if an earlier run left it down or drained.
 state=""
 for i in $(seq 60); do
     state=$(sinfo -h -N -n "$node" -o %t 2>/dev/null | head -1)
-    [[ $state == idle ]] && break
+    [[ $state == idle || $state == mix || $state == alloc ]] && break
     if [[ $state == down* || $state == drain* ]] && ((i % 5 == 1)); then
         scontrol update NodeName="$node" State=RESUME 2>/dev/null || true
     fi
     sleep 1
 done
-[[ $state == idle ]] || { sinfo -N -l >&2; tail -20 "$log_dir/slurmd.log" >&2; die "node $node is '$state', not idle, after 60 s"; }
+[[ $state == idle || $state == mix || $state == alloc ]] || { sinfo -N -l >&2; tail -20 "$log_dir/slurmd.log" >&2; die "node $node is '$state', not up, after 60 s"; }
 log "cluster up: $(sinfo -h -o '%P %a %D %t %C') ($(elapsed) s)"
 
 [[ -n $work ]] || work=$(mktemp -d /tmp/mountopt-slurm.XXXXXX)
