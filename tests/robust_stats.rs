@@ -8,7 +8,31 @@
 //! deterministic; the bounds say how far a correct implementation could be off.
 
 use mountopt::robust::*;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+
+/// Allocator that counts allocations made on threads that opted in (the test thread and
+/// the threads of a rayon pool built with a `start_handler`), so that tests running in
+/// parallel do not disturb the count.
+struct Counting;
+static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+thread_local! {
+    static COUNT_HERE: Cell<bool> = const { Cell::new(false) };
+}
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if COUNT_HERE.with(|c| c.get()) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+#[global_allocator]
+static GLOBAL: Counting = Counting;
 
 fn param(name: &str, nominal: f64, scale: Scale, distribution: Distribution) -> Parameter {
     Parameter {
@@ -961,4 +985,44 @@ fn bad_shards_and_merges_are_typed_errors() {
         Partial::read_json(&path),
         Err(RobustError::Io { .. })
     ));
+}
+
+/// Sampling and accumulation allocate nothing per sample; the sweep allocates per chunk.
+#[test]
+fn no_allocation_per_sample() {
+    let s = mixed_spec(Method::LatinHypercube, 100_000);
+    let sampler = Sampler::new(&s.sampling).unwrap();
+    let mut scratch = sampler.scratch();
+    let mut x = vec![0.0; sampler.dimension()];
+    let mut acc = OutputAccumulator::new(
+        "y",
+        Histogram::new(0.0, 1.0, 4096).unwrap(),
+        Limits::default(),
+    )
+    .unwrap();
+    COUNT_HERE.with(|c| c.set(true));
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    for k in 0..10_000 {
+        sampler.sample(k, &mut scratch, &mut x);
+        acc.push(x[2]);
+    }
+    let sampled = ALLOCATIONS.load(Ordering::Relaxed) - before;
+    assert_eq!(sampled, 0, "allocations while sampling and accumulating");
+
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .start_handler(|_| COUNT_HERE.with(|c| c.set(true)))
+        .build()
+        .unwrap();
+    let before = ALLOCATIONS.load(Ordering::Relaxed);
+    let p = pool.install(|| sweep(&s, Shard::WHOLE, mixed_eval, &SweepOptions::default()).unwrap());
+    let swept = ALLOCATIONS.load(Ordering::Relaxed) - before;
+    COUNT_HERE.with(|c| c.set(false));
+    assert!(p.complete);
+    // ~98 chunks + the pilot, each a handful of buffers: far below one per sample.
+    assert!(
+        swept < 100_000 / 20,
+        "{swept} allocations for 100 000 samples"
+    );
+    println!("sweep of 100 000 samples: {swept} allocations");
 }
