@@ -21,6 +21,7 @@ pub mod objective;
 pub mod optimize;
 pub mod problem;
 pub mod report;
+pub mod robust;
 pub mod search;
 pub mod statics;
 pub mod tra;
