@@ -3,5 +3,6 @@
 
 pub mod evaluator;
 pub mod output;
+pub mod run;
 
 pub use evaluator::{Assessment, DesignEvaluator};

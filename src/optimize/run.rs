@@ -1,0 +1,317 @@
+//! The optimization run: search settings from the problem and the command line, the
+//! run record that ties a checkpoint to its problem and seed, checkpointed search with
+//! stop flag and progress, and the writing of every output file (atomically).
+//!
+//! Files in the output directory: `checkpoint.json` (search state, rewritten every
+//! `checkpoint_seconds`), `run.json` (problem hash, seed, budget: a resume must match
+//! it), and at the end `best.toml`, `summary.json`, `history.csv`, `mounts.csv`.
+
+use super::evaluator::{Assessment, DesignEvaluator};
+use super::output;
+use crate::error::FieldError;
+use crate::io::write_atomic;
+use crate::problem::raw::ProblemFile;
+use crate::robust::fnv1a64_hex;
+use crate::search::{
+    resume, search, Checkpoint, CheckpointPolicy, Progress, RunControl, SearchConfig,
+    SearchError, SearchResult,
+};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+/// Default evaluation budget of one run.
+pub const DEFAULT_BUDGET: u64 = 20_000;
+/// Default checkpoint interval, seconds.
+pub const DEFAULT_CHECKPOINT_SECONDS: f64 = 30.0;
+
+/// Errors of a run.
+#[derive(Debug, thiserror::Error)]
+pub enum OptimizeError {
+    /// Bad settings or a resume that does not match (exit code 2).
+    #[error("{0}")]
+    Input(String),
+    /// The search engine failed.
+    #[error("search failed: {0}")]
+    Search(#[from] SearchError),
+    /// Writing an output failed.
+    #[error("writing `{path}`: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+}
+
+/// `run.json`: what a checkpoint belongs to.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunRecord {
+    /// Problem name.
+    pub problem: String,
+    /// FNV-1a hash of the problem file's canonical JSON form.
+    pub problem_hash: String,
+    /// Root seed.
+    pub seed: u64,
+    /// Evaluation budget.
+    pub budget: u64,
+    /// mountopt version.
+    pub version: String,
+}
+
+/// Stable fingerprint of a problem file (canonical JSON of the parsed file).
+pub fn problem_hash(file: &ProblemFile) -> String {
+    fnv1a64_hex(serde_json::to_string(file).unwrap_or_default().as_bytes())
+}
+
+/// The search settings: `[optimize.solver]` of the problem, then the command line's
+/// `seed` and `budget` if given.
+pub fn search_config(
+    ev: &DesignEvaluator,
+    seed: Option<u64>,
+    budget: Option<u64>,
+) -> Result<SearchConfig, FieldError> {
+    let s = ev
+        .problem
+        .source
+        .optimize
+        .as_ref()
+        .map(|o| o.solver)
+        .unwrap_or_default();
+    let bad = |field: &str, e: SearchError| FieldError::new(format!("optimize.solver.{field}"), e.to_string());
+    let mut c = SearchConfig::default()
+        .with_seed(seed.or(s.seed).unwrap_or(0))
+        .with_budget(budget.or(s.budget).unwrap_or(DEFAULT_BUDGET))
+        .map_err(|e| bad("budget", e))?;
+    if let Some(p) = s.particles {
+        c = c.with_swarm_size(p).map_err(|e| bad("particles", e))?;
+    }
+    if let Some(r) = s.restarts {
+        c = c.with_max_restarts(r as u64).map_err(|e| bad("restarts", e))?;
+    }
+    if let Some(p) = s.polish {
+        c = c.with_polish_count(p).map_err(|e| bad("polish", e))?;
+    }
+    if let Some(f) = s.swarm_fraction {
+        c = c.with_swarm_fraction(f).map_err(|e| bad("swarm_fraction", e))?;
+    }
+    Ok(c)
+}
+
+/// Checkpoint interval of a problem, seconds.
+pub fn checkpoint_seconds(ev: &DesignEvaluator) -> f64 {
+    ev.problem
+        .source
+        .optimize
+        .as_ref()
+        .and_then(|o| o.solver.checkpoint_seconds)
+        .unwrap_or(DEFAULT_CHECKPOINT_SECONDS)
+}
+
+/// A finished (or interrupted) run.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    /// What the engine returned.
+    pub result: SearchResult,
+    /// The nominal design.
+    pub before: Assessment,
+    /// The best design, re-assessed with the scalar solver.
+    pub after: Assessment,
+    /// Wall time of this process's part of the run, s.
+    pub wall_seconds: f64,
+    /// Settings used.
+    pub config: SearchConfig,
+    /// Whether this run continued a checkpoint.
+    pub resumed: bool,
+}
+
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> OptimizeError + '_ {
+    move |source| OptimizeError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Run (or resume) the search, checkpointing into `dir`.
+pub fn optimize(
+    ev: &DesignEvaluator,
+    config: SearchConfig,
+    dir: &Path,
+    resume_run: bool,
+    stop: Option<&AtomicBool>,
+    progress: Option<&mut dyn Progress>,
+) -> Result<Outcome, OptimizeError> {
+    let record = RunRecord {
+        problem: ev.problem.name.clone(),
+        problem_hash: problem_hash(&ev.problem.source),
+        seed: config.seed(),
+        budget: config.budget(),
+        version: env!("CARGO_PKG_VERSION").to_string(),
+    };
+    let ck_path = dir.join("checkpoint.json");
+    let rec_path = dir.join("run.json");
+    let checkpoint = if resume_run {
+        let text = std::fs::read_to_string(&rec_path).map_err(|e| {
+            OptimizeError::Input(format!(
+                "--resume `{}`: cannot read run.json ({e}); is this an optimize output directory?",
+                dir.display()
+            ))
+        })?;
+        let saved: RunRecord = serde_json::from_str(&text)
+            .map_err(|e| OptimizeError::Input(format!("`{}`: {e}", rec_path.display())))?;
+        if saved.problem_hash != record.problem_hash {
+            return Err(OptimizeError::Input(format!(
+                "--resume `{}`: the checkpoint belongs to a different problem (problem {:?}, hash {}; this file is {:?}, hash {})",
+                dir.display(),
+                saved.problem,
+                saved.problem_hash,
+                record.problem,
+                record.problem_hash
+            )));
+        }
+        if saved.seed != record.seed || saved.budget != record.budget {
+            return Err(OptimizeError::Input(format!(
+                "--resume `{}`: the checkpoint was made with seed {} and budget {}, not seed {} and budget {}; \
+                 pass the same --seed and --budget (or none)",
+                dir.display(),
+                saved.seed,
+                saved.budget,
+                record.seed,
+                record.budget
+            )));
+        }
+        Some(Checkpoint::load(&ck_path).map_err(|e| {
+            OptimizeError::Input(format!("--resume `{}`: {e}", ck_path.display()))
+        })?)
+    } else {
+        None
+    };
+    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
+    let rec_json = serde_json::to_string_pretty(&record).unwrap_or_default();
+    write_atomic(&rec_path, rec_json.as_bytes()).map_err(io_err(&rec_path))?;
+
+    let policy = CheckpointPolicy::new(&ck_path).with_every_seconds(checkpoint_seconds(ev))?;
+    let mut control = RunControl::new().with_checkpoint(policy);
+    if let Some(s) = stop {
+        control = control.with_stop(s);
+    }
+    if let Some(p) = progress {
+        control = control.with_progress(p);
+    }
+    let start = Instant::now();
+    let resumed = checkpoint.is_some();
+    let result = match checkpoint {
+        Some(c) => resume(ev, c, &mut control)?,
+        None => search(ev, config.clone(), &mut control)?,
+    };
+    let wall_seconds = start.elapsed().as_secs_f64();
+    let before = ev.assess(&ev.space.nominal_coordinates());
+    let after = ev.assess(&result.best_point);
+    Ok(Outcome {
+        result,
+        before,
+        after,
+        wall_seconds,
+        config,
+        resumed,
+    })
+}
+
+/// `summary.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary<'a> {
+    /// Problem name.
+    pub problem: &'a str,
+    /// mountopt version.
+    pub version: &'static str,
+    /// Root seed.
+    pub seed: u64,
+    /// Objective of the best design (scalar re-assessment).
+    pub objective: f64,
+    /// Its terms.
+    pub terms: crate::objective::Terms,
+    /// Its constraint violations and feasibility.
+    pub violations: crate::objective::Violations,
+    /// The nominal design's objective and terms.
+    pub nominal: crate::objective::Terms,
+    /// Best design's frequencies, Hz.
+    pub frequencies_hz: [f64; 6],
+    /// Nominal frequencies, Hz.
+    pub nominal_frequencies_hz: [f64; 6],
+    /// Evaluations used.
+    pub evaluations: u64,
+    /// Budget.
+    pub budget: u64,
+    /// Wall time of the last process, s.
+    pub wall_seconds: f64,
+    /// The run continued a checkpoint.
+    pub resumed: bool,
+    /// The run was stopped before its end (best so far).
+    pub interrupted: bool,
+    /// Solver settings.
+    pub solver: &'a SearchConfig,
+    /// Design variables at the optimum (file units), by label.
+    pub variables: Vec<(String, f64)>,
+    /// Best point in normalised coordinates.
+    pub best_point: &'a [f64],
+    /// Phases of the search.
+    pub phases: &'a [crate::search::PhaseInfo],
+}
+
+/// Write `best.toml`, `summary.json`, `history.csv` and `mounts.csv` into `dir`.
+pub fn write_outputs(ev: &DesignEvaluator, o: &Outcome, dir: &Path) -> Result<(), OptimizeError> {
+    let note = format!(
+        "best layout of mountopt optimize (seed {}, J = {:.6}{})",
+        o.config.seed(),
+        o.after.terms.total,
+        if o.result.interrupted { ", interrupted run" } else { "" }
+    );
+    let best = output::best_problem_file(ev, &o.after, &note);
+    let toml_text = toml::to_string(&best)
+        .map_err(|e| OptimizeError::Input(format!("serialising best.toml: {e}")))?;
+    let header = format!("# {note}\n# Written by mountopt {}.\n", env!("CARGO_PKG_VERSION"));
+    let summary = Summary {
+        problem: &ev.problem.name,
+        version: env!("CARGO_PKG_VERSION"),
+        seed: o.config.seed(),
+        objective: o.after.terms.total,
+        terms: o.after.terms,
+        violations: o.after.violations,
+        nominal: o.before.terms,
+        frequencies_hz: o.after.modal.frequencies_hz.into(),
+        nominal_frequencies_hz: o.before.modal.frequencies_hz.into(),
+        evaluations: o.result.evaluations,
+        budget: o.config.budget(),
+        wall_seconds: o.wall_seconds,
+        resumed: o.resumed,
+        interrupted: o.result.interrupted,
+        solver: &o.config,
+        variables: output::variable_values(ev, &o.after.u),
+        best_point: &o.after.u,
+        phases: &o.result.phases,
+    };
+    let files: [(&str, Vec<u8>); 4] = [
+        ("best.toml", format!("{header}{toml_text}").into_bytes()),
+        (
+            "summary.json",
+            serde_json::to_string_pretty(&summary)
+                .map_err(|e| OptimizeError::Input(format!("serialising summary.json: {e}")))?
+                .into_bytes(),
+        ),
+        (
+            "history.csv",
+            output::history_csv(&o.result.history)
+                .map_err(|e| OptimizeError::Input(format!("history.csv: {e}")))?,
+        ),
+        (
+            "mounts.csv",
+            output::mounts_csv(ev, &o.after).map_err(|e| OptimizeError::Input(format!("mounts.csv: {e}")))?,
+        ),
+    ];
+    for (name, bytes) in files {
+        let p = dir.join(name);
+        write_atomic(&p, &bytes).map_err(io_err(&p))?;
+    }
+    Ok(())
+}
