@@ -509,3 +509,41 @@ fn in_memory_continue_after_stop_and_wrong_dimension() {
     assert!(Search::resume(&g, ck).is_err());
     assert!(Checkpoint::from_json("{\"format\":\"other\"}").is_err());
 }
+
+#[test]
+fn time_based_checkpoints_and_stop_before_start() {
+    let f = resume_objective();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("timed.json");
+    let seen = Mutex::new(None);
+    let halt = AtomicBool::new(false);
+    let mut cb = |p: &ProgressInfo| {
+        if p.iterations == 10 {
+            *seen.lock().unwrap() = Some(Checkpoint::load(&path).unwrap().iterations());
+            halt.store(true, Ordering::SeqCst);
+        }
+    };
+    let policy = CheckpointPolicy::new(&path)
+        .with_every_seconds(1e-6)
+        .unwrap();
+    let r = search(
+        &f,
+        resume_config(),
+        &mut RunControl::new()
+            .with_stop(&halt)
+            .with_progress(&mut cb)
+            .with_checkpoint(policy),
+    )
+    .unwrap();
+    assert!(r.interrupted);
+    let at = seen.into_inner().unwrap().unwrap();
+    assert!((1..=9).contains(&at), "checkpoint of iteration {at}");
+    // A stop flag raised before the start: nothing evaluated, still resumable.
+    let stop = AtomicBool::new(true);
+    let mut s = Search::new(&f, resume_config()).unwrap();
+    let r = s.run(&mut RunControl::new().with_stop(&stop)).unwrap();
+    assert!(r.interrupted && r.evaluations == 0 && r.best_cost.is_nan());
+    let reference = search(&f, resume_config(), &mut RunControl::new()).unwrap();
+    let done = resume(&f, s.checkpoint(), &mut RunControl::new()).unwrap();
+    assert_eq!(json(&done), json(&reference));
+}

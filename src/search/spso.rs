@@ -48,6 +48,10 @@ use serde::{Deserialize, Serialize};
 use super::objective::{BatchObjective, Evaluator};
 use super::SearchError;
 
+/// Velocities and centre offsets below this (box units) are set to zero. Far below any
+/// meaningful step, and it keeps every product of two such numbers a normal float.
+const TINY: f64 = 1e-150;
+
 /// Settings of one SPSO-2011 swarm (all quantities dimensionless, in box units).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SpsoConfig {
@@ -75,7 +79,7 @@ pub struct SpsoConfig {
 pub enum RadiusLaw {
     /// `ρ = r·U`: uniform in radius, so samples are denser near `G`. The default: on
     /// 10-D Rosenbrock (40 particles, 80 000 evaluations, seeds 0–9) it reached
-    /// 0.037–0.051, against 9.9–109 for `UniformVolume` (`examples/swarm_probe.rs`).
+    /// 0.037–0.051, against 7.1–109 for `UniformVolume` (`examples/swarm_probe.rs`).
     UniformRadius,
     /// `ρ = r·U^{1/n}`: uniform in the ball's volume; in high dimension almost all
     /// samples lie near the surface, which keeps the swarm exploring.
@@ -158,8 +162,9 @@ pub struct Spso {
     fx: Vec<f64>,
     /// Cost of the personal bests.
     fp: Vec<f64>,
-    /// `informs[i·S + j]`: particle `i` informs particle `j`.
-    informs: Vec<bool>,
+    /// Particles informed by particle `i`: `links[i·(K+1) .. (i+1)·(K+1)]`, itself
+    /// first, then `K` drawn at random (repeats allowed).
+    links: Vec<u32>,
     /// Index of the best personal best.
     best: usize,
     /// Best cost at the last significant improvement.
@@ -171,6 +176,9 @@ pub struct Spso {
     /// Evaluations spent by this swarm.
     evaluations: u64,
     initialised: bool,
+    /// Best informant of each particle, recomputed at the start of every iteration.
+    #[serde(skip)]
+    best_informant: Vec<usize>,
     #[serde(skip)]
     scratch_g: Vec<f64>,
     #[serde(skip)]
@@ -190,7 +198,7 @@ impl Spso {
         if dim == 0 {
             return Err(invalid("dim", "need at least one variable".into()));
         }
-        let s = config.swarm_size;
+        let (s, k) = (config.swarm_size, config.informants);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         rng.set_stream(stream);
         Ok(Self {
@@ -202,13 +210,14 @@ impl Spso {
             p: vec![0.0; s * dim],
             fx: vec![0.0; s],
             fp: vec![0.0; s],
-            informs: vec![false; s * s],
+            links: vec![0; s * (k + 1)],
             best: 0,
             stall_reference: 0.0,
             stall: 0,
             improved: true,
             evaluations: 0,
             initialised: false,
+            best_informant: vec![0; s],
             scratch_g: vec![0.0; dim],
             scratch_z: vec![0.0; dim],
         })
@@ -251,12 +260,11 @@ impl Spso {
 
     fn redraw_topology(&mut self) {
         let s = self.config.swarm_size;
-        self.informs.iter_mut().for_each(|l| *l = false);
+        let k = self.config.informants + 1;
         for i in 0..s {
-            self.informs[i * s + i] = true;
-            for _ in 0..self.config.informants {
-                let j = self.rng.random_range(0..s);
-                self.informs[i * s + j] = true;
+            self.links[i * k] = i as u32;
+            for m in 1..k {
+                self.links[i * k + m] = self.rng.random_range(0..s) as u32;
             }
         }
     }
@@ -272,21 +280,30 @@ impl Spso {
         b
     }
 
-    fn best_informant(&self, j: usize) -> usize {
-        let s = self.config.swarm_size;
-        let mut l = j;
-        for i in 0..s {
-            if self.informs[i * s + j] && self.fp[i] < self.fp[l] {
-                l = i;
+    /// For every particle `j`, the informant with the lowest personal-best cost
+    /// (`j` itself on ties with `j`, otherwise the lowest index): O(S·K).
+    fn update_best_informants(&mut self) {
+        let k = self.config.informants + 1;
+        for (j, l) in self.best_informant.iter_mut().enumerate() {
+            *l = j;
+        }
+        for (i, targets) in self.links.chunks_exact(k).enumerate() {
+            for &t in targets {
+                let t = t as usize;
+                if self.fp[i] < self.fp[self.best_informant[t]] {
+                    self.best_informant[t] = i;
+                }
             }
         }
-        l
     }
 
     fn ensure_scratch(&mut self) {
         if self.scratch_g.len() != self.dim {
             self.scratch_g = vec![0.0; self.dim];
             self.scratch_z = vec![0.0; self.dim];
+        }
+        if self.best_informant.len() != self.config.swarm_size {
+            self.best_informant = vec![0; self.config.swarm_size];
         }
     }
 
@@ -298,7 +315,8 @@ impl Spso {
             self.config.acceleration,
             self.config.max_velocity,
         );
-        let l = self.best_informant(j);
+        let l = self.best_informant[j];
+        let (c3, c2) = (c / 3.0, c / 2.0);
         let r = j * n..(j + 1) * n;
         let mut radius2 = 0.0;
         for d in 0..n {
@@ -306,12 +324,15 @@ impl Spso {
             let p = self.p[r.start + d];
             let g = if l != j {
                 let lb = self.p[l * n + d];
-                x + c * (p + lb - 2.0 * x) / 3.0
+                x + c3 * (p + lb - 2.0 * x)
             } else {
-                x + c * (p - x) / 2.0
+                x + c2 * (p - x)
             };
-            self.scratch_g[d] = g;
-            radius2 += (g - x) * (g - x);
+            // Flush differences below TINY to zero: in a collapsed swarm they decay
+            // geometrically into subnormals, whose arithmetic is ~100× slower.
+            let dg = if (g - x).abs() < TINY { 0.0 } else { g - x };
+            self.scratch_g[d] = x + dg;
+            radius2 += dg * dg;
         }
         let mut znorm2 = 0.0;
         for d in 0..n {
@@ -333,6 +354,9 @@ impl Spso {
             let k = r.start + d;
             let xp = self.scratch_g[d] + scale * self.scratch_z[d];
             let mut v = (w * self.v[k] + xp - self.x[k]).clamp(-vmax, vmax);
+            if v.abs() < TINY {
+                v = 0.0;
+            }
             let mut x = self.x[k] + v;
             if x < 0.0 {
                 x = 0.0;
@@ -434,6 +458,7 @@ impl<B: BatchObjective + ?Sized> Solver<Evaluator<'_, B>, PopulationState<Vec<f6
         if !self.improved {
             self.redraw_topology();
         }
+        self.update_best_informants();
         for j in 0..self.config.swarm_size {
             self.move_particle(j);
         }

@@ -328,9 +328,10 @@ pub struct HistoryRow {
 /// Outcome of a search.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SearchResult {
-    /// Best point found, box coordinates `u ∈ [0,1]ⁿ`.
+    /// Best point found, box coordinates `u ∈ [0,1]ⁿ` (all NaN if the run was stopped
+    /// before its first evaluation).
     pub best_point: Vec<f64>,
-    /// Its (sanitised) cost.
+    /// Its (sanitised) cost (NaN if nothing was evaluated).
     pub best_cost: f64,
     /// Objective evaluations used (≤ budget).
     pub evaluations: u64,
