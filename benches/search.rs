@@ -70,6 +70,29 @@ fn bench_evaluator(c: &mut Criterion) {
     g.finish();
 }
 
+/// About 1.5 µs per point, like one mount evaluation: chunk size vs. rayon overhead
+/// for a 40-point batch (one swarm iteration).
+fn bench_chunking(c: &mut Criterion) {
+    let mut g = c.benchmark_group("evaluator_slow_40_points");
+    let f = PointwiseObjective::new(10, |u: &[f64]| {
+        let mut acc = 0.0;
+        for k in 0..100 {
+            acc += (u[k % 10] * k as f64).sin();
+        }
+        acc
+    });
+    let pts: Vec<f64> = (0..400).map(|i| (i % 97) as f64 / 97.0).collect();
+    let mut out = vec![0.0; 40];
+    g.throughput(Throughput::Elements(40));
+    for chunk in [64usize, 20, 10] {
+        let ev = Evaluator::new(&f, chunk, 1e30).unwrap();
+        g.bench_with_input(BenchmarkId::new("chunk", chunk), &chunk, |b, _| {
+            b.iter(|| ev.eval(black_box(&pts), &mut out))
+        });
+    }
+    g.finish();
+}
+
 fn bench_spso_iteration(c: &mut Criterion) {
     let mut g = c.benchmark_group("spso_iteration_10d");
     let f = trivial(10);
@@ -141,6 +164,7 @@ fn main() {
     quality_table();
     let mut c = Criterion::default().configure_from_args();
     bench_evaluator(&mut c);
+    bench_chunking(&mut c);
     bench_spso_iteration(&mut c);
     bench_nm_iteration(&mut c);
     bench_search(&mut c);

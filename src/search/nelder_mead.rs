@@ -8,7 +8,7 @@
 //!     u_d = (1 − cos(π t_d)) / 2          (component-wise, u ∈ [0,1]ⁿ)
 //! ```
 //!
-//! a smooth, even, 2-periodic map of ℝ onto [0,1]: every point ever evaluated is inside
+//! a smooth, even, 2-periodic map of ℝ onto \[0,1\]: every point ever evaluated is inside
 //! the box, and a minimiser on a face (`u_d = 0` at `t_d = 0`, `u_d = 1` at `t_d = 1`) is
 //! an ordinary interior minimum in `t` (`du/dt = 0` there), so it stays reachable.
 //! The inverse used to start from a box point is `t_d = arccos(1 − 2u_d)/π ∈ [0,1]`.
@@ -40,7 +40,7 @@ pub fn to_box(t: f64) -> f64 {
     (0.5 * (1.0 - (PI * t).cos())).clamp(0.0, 1.0)
 }
 
-/// A preimage of `u` under [`to_box`]: `t = arccos(1 − 2u)/π ∈ [0,1]` (`u` is clamped to [0,1]).
+/// A preimage of `u` under [`to_box`]: `t = arccos(1 − 2u)/π ∈ [0,1]` (`u` is clamped to \[0,1\]).
 #[inline]
 pub fn from_box(u: f64) -> f64 {
     (1.0 - 2.0 * u.clamp(0.0, 1.0)).acos() / PI

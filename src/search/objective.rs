@@ -30,7 +30,7 @@ pub const DEFAULT_CHUNK: usize = 64;
 /// (used by Nelder–Mead's standard-deviation test) stays finite.
 pub const DEFAULT_PENALTY: f64 = 1.0e30;
 
-/// A cost over the unit box [0,1]^n, evaluated for many points at once.
+/// A cost over the unit box \[0,1\]^n, evaluated for many points at once.
 pub trait BatchObjective: Sync {
     /// Number of design variables `n`.
     fn dim(&self) -> usize;

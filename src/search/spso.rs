@@ -23,9 +23,12 @@
 //! particles drawn at random; the links are redrawn after every iteration in which
 //! the swarm's best cost did not improve.
 //!
-//! Departures from the reference: the swarm is updated synchronously (all moves, then
-//! one batch evaluation), so that one iteration is one batch for the parallel
-//! evaluator; initial velocities `U(−xᵢ, 1 − xᵢ)` are also clamped to `v_max`.
+//! Departures from the reference code: the swarm is updated synchronously (all moves,
+//! then one batch evaluation; the reference moves and evaluates particles one by one in
+//! a random order), so that one iteration is one batch for the parallel evaluator; the
+//! random topology draws exactly `K` informees per particle (the reference links each
+//! pair with probability `1 − (1 − 1/S)^K`, the same on average); velocities are clamped
+//! to `v_max` (the reference does not clamp) and steps below 1e-150 are flushed to zero.
 //!
 //! Stagnation: if the best cost has not improved by more than
 //! `stall_tolerance·|f_ref|` during `stall_iterations` iterations, [`Solver::terminate`]
@@ -77,7 +80,8 @@ pub struct SpsoConfig {
 /// for a hypersphere of radius `r` in `n` dimensions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum RadiusLaw {
-    /// `ρ = r·U`: uniform in radius, so samples are denser near `G`. The default: on
+    /// `ρ = r·U`: uniform in radius, so samples are denser near `G`; this is also the
+    /// default of Clerc's reference SPSO-2011 C code (`alea_sphere`). The default: on
     /// 10-D Rosenbrock (40 particles, 80 000 evaluations, seeds 0–9) it reached
     /// 0.037–0.051, against 7.1–109 for `UniformVolume` (`examples/swarm_probe.rs`).
     UniformRadius,

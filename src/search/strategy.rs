@@ -235,9 +235,20 @@ impl SearchConfig {
             .min(self.budget)
     }
 
-    /// Checks the cross-field constraints (each setter checks its own field).
+    /// Checks every field (as the setters do, so that a deserialised configuration is
+    /// checked too) and the cross-field constraint budget ≥ swarm size.
     pub fn validate(&self) -> Result<(), SearchError> {
-        self.swarm.validate()?;
+        self.clone()
+            .with_budget(self.budget)?
+            .with_swarm(self.swarm.clone())?
+            .with_swarm_fraction(self.swarm_fraction)?
+            .with_max_restarts(self.max_restarts)?
+            .with_polish_count(self.polish_count)?
+            .with_polish_distinct(self.polish_distinct)?
+            .with_nm_step(self.nm_step)?
+            .with_nm_sd_tolerance(self.nm_sd_tolerance)?
+            .with_chunk(self.chunk)?
+            .with_penalty(self.penalty)?;
         if self.budget < self.swarm.swarm_size as u64 {
             return Err(invalid(
                 "budget",
@@ -980,8 +991,14 @@ mod tests {
         assert!(c.clone().with_chunk(0).is_err());
         assert!(c.clone().with_penalty(f64::INFINITY).is_err());
         assert!(c.clone().with_swarm_size(1).is_err());
-        let small = c.with_budget(10).unwrap();
+        let small = c.clone().with_budget(10).unwrap();
         assert!(small.validate().is_err());
+        // A deserialised configuration is checked field by field too.
+        let mut v = serde_json::to_value(&c).unwrap();
+        v["nm_step"] = serde_json::json!(-1.0);
+        let bad: SearchConfig = serde_json::from_value(v).unwrap();
+        assert!(bad.validate().is_err());
+        assert!(c.validate().is_ok());
         let f = PointwiseObjective::new(2, sphere);
         assert!(Search::new(&f, small).is_err());
     }
