@@ -12,6 +12,36 @@
 //!   Rastrigin, boundary optimum, non-finite regions).
 //!
 //! Units: box coordinates are dimensionless; costs are in the objective's own units.
+//!
+//! # Example
+//!
+//! ```
+//! use std::sync::atomic::AtomicBool;
+//! use mountopt::search::{
+//!     resume, search, Checkpoint, CheckpointPolicy, PointwiseObjective, ProgressInfo,
+//!     RunControl, SearchConfig,
+//! };
+//!
+//! // Any `BatchObjective`; here a point-wise cost with its minimum at (0.3, 1).
+//! let f = PointwiseObjective::new(2, |u: &[f64]| (u[0] - 0.3).powi(2) + (u[1] - 1.2).powi(2));
+//! let config = SearchConfig::default().with_seed(7).with_budget(5_000)?;
+//! let dir = tempfile::tempdir().unwrap();
+//! let path = dir.path().join("search.json");
+//! let stop = AtomicBool::new(false); // e.g. set by a Ctrl-C handler
+//! let mut last = 0.0;
+//! let mut progress = |p: &ProgressInfo| last = p.done_fraction;
+//! let mut control = RunControl::new()
+//!     .with_stop(&stop)
+//!     .with_progress(&mut progress)
+//!     .with_checkpoint(CheckpointPolicy::new(&path).with_every_seconds(60.0)?);
+//! let r = search(&f, config, &mut control)?;
+//! assert!(!r.interrupted && r.evaluations <= 5_000);
+//! assert!((r.best_point[0] - 0.3).abs() < 1e-5 && r.best_point[1] == 1.0);
+//! // The final checkpoint is a finished search: resuming returns the same result.
+//! let again = resume(&f, Checkpoint::load(&path)?, &mut RunControl::new())?;
+//! assert_eq!(again, r);
+//! # Ok::<(), mountopt::search::SearchError>(())
+//! ```
 
 pub mod checkpoint;
 pub mod nelder_mead;

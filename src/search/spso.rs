@@ -487,8 +487,9 @@ impl<B: BatchObjective + ?Sized> Solver<Evaluator<'_, B>, PopulationState<Vec<f6
         } else {
             self.stall += 1;
         }
-        let kv = argmin::kv!("stall" => self.stall; "improved" => self.improved;);
-        Ok((self.write_state(state), Some(kv)))
+        // No KV for observers: building one allocates, and this is the hot loop.
+        // Observers see the state (best cost, iteration, best individual).
+        Ok((self.write_state(state), None))
     }
 
     fn terminate(&mut self, _state: &PopulationState<Vec<f64>, f64>) -> TerminationStatus {
@@ -547,6 +548,40 @@ mod tests {
             assert!((x - 0.3).abs() < 1e-4, "{best:?}");
         }
         assert!(res.state().get_best_cost() < 1e-8);
+    }
+
+    /// Counts observer calls and checks that the best cost it sees never increases.
+    struct Watch(std::rc::Rc<std::cell::RefCell<(u64, f64)>>);
+    impl argmin::core::observers::Observe<PopulationState<Vec<f64>, f64>> for Watch {
+        fn observe_iter(
+            &mut self,
+            state: &PopulationState<Vec<f64>, f64>,
+            _kv: &KV,
+        ) -> Result<(), argmin::core::Error> {
+            let mut w = self.0.borrow_mut();
+            assert!(state.get_best_cost() <= w.1);
+            *w = (w.0 + 1, state.get_best_cost());
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn argmin_observers_see_every_iteration() {
+        let f = PointwiseObjective::new(3, sphere);
+        let ev = Evaluator::with_defaults(&f).unwrap();
+        let solver = Spso::new(3, SpsoConfig::default(), 7, 0).unwrap();
+        let seen = std::rc::Rc::new(std::cell::RefCell::new((0u64, f64::INFINITY)));
+        let res = Executor::new(ev, solver)
+            .configure(|s| s.max_iters(25))
+            .add_observer(
+                Watch(seen.clone()),
+                argmin::core::observers::ObserverMode::Always,
+            )
+            .ctrlc(false)
+            .run()
+            .unwrap();
+        assert_eq!(seen.borrow().0, 25);
+        assert_eq!(seen.borrow().1, res.state().get_best_cost());
     }
 
     #[test]
