@@ -1,7 +1,8 @@
 //! Quality probe: 10-D Rosenbrock (x = −5 + 10u), 40 particles, 80 000 evaluations,
 //! seeds 0–9. Prints, per seed, the best cost of one SPSO-2011 swarm run through
-//! argmin's Executor (no restarts) and of the full default strategy
-//! (multi-start swarm + Nelder–Mead polish) under the same budget.
+//! argmin's Executor (no restarts; default radius law and uniform-in-volume), of
+//! argmin 0.11's own `ParticleSwarm` on the same box (ChaCha8 seeded the same way),
+//! and of the full default strategy (multi-start swarm + Nelder–Mead polish).
 //!
 //! `cargo run --release --example swarm_probe`
 
@@ -12,11 +13,12 @@ use mountopt::search::{search, Evaluator, RadiusLaw, RunControl, SearchConfig, S
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let f = Rosenbrock { dim: 10 };
     let budget = 80_000u64;
-    println!("seed  swarm_best_f (default)  swarm_best_f (volume)   strategy_best_f         strategy_evals  swarms");
+    println!("seed  swarm_best_f (default)  swarm_best_f (volume)   argmin_pso_best_f       strategy_best_f         strategy_evals  swarms");
     let (mut worst_swarm, mut worst_strategy) = (0.0f64, 0.0f64);
     for seed in 0..10u64 {
         let swarm_best = swarm_only(&f, seed, budget, RadiusLaw::UniformRadius)?;
         let volume_best = swarm_only(&f, seed, budget, RadiusLaw::UniformVolume)?;
+        let argmin_best = argmin_pso(seed, budget)?;
 
         let config = SearchConfig::default()
             .with_seed(seed)
@@ -24,7 +26,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let r = search(&f, config, &mut RunControl::new())?;
         let swarms = r.phases.iter().filter(|p| p.kind.name() == "swarm").count();
         println!(
-            "{seed:>4}  {swarm_best:<22.6e}  {volume_best:<22.6e}  {:<22.6e}  {:>14}  {swarms:>6}",
+            "{seed:>4}  {swarm_best:<22.6e}  {volume_best:<22.6e}  {argmin_best:<22.6e}  {:<22.6e}  {:>14}  {swarms:>6}",
             r.best_cost, r.evaluations
         );
         worst_swarm = worst_swarm.max(swarm_best);
@@ -49,6 +51,30 @@ fn swarm_only(
     };
     let solver = Spso::new(10, cfg, seed, 0)?;
     let res = Executor::new(Evaluator::with_defaults(f)?, solver)
+        .configure(|s| s.max_iters(budget / 40 - 1))
+        .ctrlc(false)
+        .run()?;
+    assert_eq!(res.problem().counts["cost_count"], budget);
+    Ok(res.state().get_best_cost())
+}
+
+struct RosenbrockCost;
+
+impl argmin::core::CostFunction for RosenbrockCost {
+    type Param = Vec<f64>;
+    type Output = f64;
+    fn cost(&self, u: &Vec<f64>) -> Result<f64, argmin::core::Error> {
+        Ok(Rosenbrock::value(u))
+    }
+}
+
+/// argmin 0.11's `ParticleSwarm` on [0,1]^10, 40 particles, 40 + 1999 × 40 evaluations.
+fn argmin_pso(seed: u64, budget: u64) -> Result<f64, Box<dyn std::error::Error>> {
+    use argmin::solver::particleswarm::ParticleSwarm;
+    use rand::SeedableRng;
+    let solver = ParticleSwarm::new((vec![0.0; 10], vec![1.0; 10]), 40)
+        .with_rng_generator(rand_chacha::ChaCha8Rng::seed_from_u64(seed));
+    let res = Executor::new(RosenbrockCost, solver)
         .configure(|s| s.max_iters(budget / 40 - 1))
         .ctrlc(false)
         .run()?;
