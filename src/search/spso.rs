@@ -23,9 +23,12 @@
 //! particles drawn at random; the links are redrawn after every iteration in which
 //! the swarm's best cost did not improve.
 //!
-//! Departures from the reference: the swarm is updated synchronously (all moves, then
-//! one batch evaluation), so that one iteration is one batch for the parallel
-//! evaluator; initial velocities `U(−xᵢ, 1 − xᵢ)` are also clamped to `v_max`.
+//! Departures from the reference code: the swarm is updated synchronously (all moves,
+//! then one batch evaluation; the reference moves and evaluates particles one by one in
+//! a random order), so that one iteration is one batch for the parallel evaluator; the
+//! random topology draws exactly `K` informees per particle (the reference links each
+//! pair with probability `1 − (1 − 1/S)^K`, the same on average); velocities are clamped
+//! to `v_max` (the reference does not clamp) and steps below 1e-150 are flushed to zero.
 //!
 //! Stagnation: if the best cost has not improved by more than
 //! `stall_tolerance·|f_ref|` during `stall_iterations` iterations, [`Solver::terminate`]
@@ -47,6 +50,10 @@ use serde::{Deserialize, Serialize};
 
 use super::objective::{BatchObjective, Evaluator};
 use super::SearchError;
+
+/// Velocities and centre offsets below this (box units) are set to zero. Far below any
+/// meaningful step, and it keeps every product of two such numbers a normal float.
+const TINY: f64 = 1e-150;
 
 /// Settings of one SPSO-2011 swarm (all quantities dimensionless, in box units).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -73,9 +80,10 @@ pub struct SpsoConfig {
 /// for a hypersphere of radius `r` in `n` dimensions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum RadiusLaw {
-    /// `ρ = r·U`: uniform in radius, so samples are denser near `G`. The default: on
+    /// `ρ = r·U`: uniform in radius, so samples are denser near `G`; this is also the
+    /// default of Clerc's reference SPSO-2011 C code (`alea_sphere`). The default: on
     /// 10-D Rosenbrock (40 particles, 80 000 evaluations, seeds 0–9) it reached
-    /// 0.037–0.051, against 9.9–109 for `UniformVolume` (`examples/swarm_probe.rs`).
+    /// 0.037–0.051, against 7.1–109 for `UniformVolume` (`examples/swarm_probe.rs`).
     UniformRadius,
     /// `ρ = r·U^{1/n}`: uniform in the ball's volume; in high dimension almost all
     /// samples lie near the surface, which keeps the swarm exploring.
@@ -158,8 +166,9 @@ pub struct Spso {
     fx: Vec<f64>,
     /// Cost of the personal bests.
     fp: Vec<f64>,
-    /// `informs[i·S + j]`: particle `i` informs particle `j`.
-    informs: Vec<bool>,
+    /// Particles informed by particle `i`: `links[i·(K+1) .. (i+1)·(K+1)]`, itself
+    /// first, then `K` drawn at random (repeats allowed).
+    links: Vec<u32>,
     /// Index of the best personal best.
     best: usize,
     /// Best cost at the last significant improvement.
@@ -171,6 +180,9 @@ pub struct Spso {
     /// Evaluations spent by this swarm.
     evaluations: u64,
     initialised: bool,
+    /// Best informant of each particle, recomputed at the start of every iteration.
+    #[serde(skip)]
+    best_informant: Vec<usize>,
     #[serde(skip)]
     scratch_g: Vec<f64>,
     #[serde(skip)]
@@ -190,7 +202,7 @@ impl Spso {
         if dim == 0 {
             return Err(invalid("dim", "need at least one variable".into()));
         }
-        let s = config.swarm_size;
+        let (s, k) = (config.swarm_size, config.informants);
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         rng.set_stream(stream);
         Ok(Self {
@@ -202,13 +214,14 @@ impl Spso {
             p: vec![0.0; s * dim],
             fx: vec![0.0; s],
             fp: vec![0.0; s],
-            informs: vec![false; s * s],
+            links: vec![0; s * (k + 1)],
             best: 0,
             stall_reference: 0.0,
             stall: 0,
             improved: true,
             evaluations: 0,
             initialised: false,
+            best_informant: vec![0; s],
             scratch_g: vec![0.0; dim],
             scratch_z: vec![0.0; dim],
         })
@@ -251,12 +264,11 @@ impl Spso {
 
     fn redraw_topology(&mut self) {
         let s = self.config.swarm_size;
-        self.informs.iter_mut().for_each(|l| *l = false);
+        let k = self.config.informants + 1;
         for i in 0..s {
-            self.informs[i * s + i] = true;
-            for _ in 0..self.config.informants {
-                let j = self.rng.random_range(0..s);
-                self.informs[i * s + j] = true;
+            self.links[i * k] = i as u32;
+            for m in 1..k {
+                self.links[i * k + m] = self.rng.random_range(0..s) as u32;
             }
         }
     }
@@ -272,21 +284,30 @@ impl Spso {
         b
     }
 
-    fn best_informant(&self, j: usize) -> usize {
-        let s = self.config.swarm_size;
-        let mut l = j;
-        for i in 0..s {
-            if self.informs[i * s + j] && self.fp[i] < self.fp[l] {
-                l = i;
+    /// For every particle `j`, the informant with the lowest personal-best cost
+    /// (`j` itself on ties with `j`, otherwise the lowest index): O(S·K).
+    fn update_best_informants(&mut self) {
+        let k = self.config.informants + 1;
+        for (j, l) in self.best_informant.iter_mut().enumerate() {
+            *l = j;
+        }
+        for (i, targets) in self.links.chunks_exact(k).enumerate() {
+            for &t in targets {
+                let t = t as usize;
+                if self.fp[i] < self.fp[self.best_informant[t]] {
+                    self.best_informant[t] = i;
+                }
             }
         }
-        l
     }
 
     fn ensure_scratch(&mut self) {
         if self.scratch_g.len() != self.dim {
             self.scratch_g = vec![0.0; self.dim];
             self.scratch_z = vec![0.0; self.dim];
+        }
+        if self.best_informant.len() != self.config.swarm_size {
+            self.best_informant = vec![0; self.config.swarm_size];
         }
     }
 
@@ -298,7 +319,8 @@ impl Spso {
             self.config.acceleration,
             self.config.max_velocity,
         );
-        let l = self.best_informant(j);
+        let l = self.best_informant[j];
+        let (c3, c2) = (c / 3.0, c / 2.0);
         let r = j * n..(j + 1) * n;
         let mut radius2 = 0.0;
         for d in 0..n {
@@ -306,12 +328,15 @@ impl Spso {
             let p = self.p[r.start + d];
             let g = if l != j {
                 let lb = self.p[l * n + d];
-                x + c * (p + lb - 2.0 * x) / 3.0
+                x + c3 * (p + lb - 2.0 * x)
             } else {
-                x + c * (p - x) / 2.0
+                x + c2 * (p - x)
             };
-            self.scratch_g[d] = g;
-            radius2 += (g - x) * (g - x);
+            // Flush differences below TINY to zero: in a collapsed swarm they decay
+            // geometrically into subnormals, whose arithmetic is ~100× slower.
+            let dg = if (g - x).abs() < TINY { 0.0 } else { g - x };
+            self.scratch_g[d] = x + dg;
+            radius2 += dg * dg;
         }
         let mut znorm2 = 0.0;
         for d in 0..n {
@@ -333,6 +358,9 @@ impl Spso {
             let k = r.start + d;
             let xp = self.scratch_g[d] + scale * self.scratch_z[d];
             let mut v = (w * self.v[k] + xp - self.x[k]).clamp(-vmax, vmax);
+            if v.abs() < TINY {
+                v = 0.0;
+            }
             let mut x = self.x[k] + v;
             if x < 0.0 {
                 x = 0.0;
@@ -434,6 +462,7 @@ impl<B: BatchObjective + ?Sized> Solver<Evaluator<'_, B>, PopulationState<Vec<f6
         if !self.improved {
             self.redraw_topology();
         }
+        self.update_best_informants();
         for j in 0..self.config.swarm_size {
             self.move_particle(j);
         }
@@ -458,8 +487,9 @@ impl<B: BatchObjective + ?Sized> Solver<Evaluator<'_, B>, PopulationState<Vec<f6
         } else {
             self.stall += 1;
         }
-        let kv = argmin::kv!("stall" => self.stall; "improved" => self.improved;);
-        Ok((self.write_state(state), Some(kv)))
+        // No KV for observers: building one allocates, and this is the hot loop.
+        // Observers see the state (best cost, iteration, best individual).
+        Ok((self.write_state(state), None))
     }
 
     fn terminate(&mut self, _state: &PopulationState<Vec<f64>, f64>) -> TerminationStatus {
@@ -518,6 +548,40 @@ mod tests {
             assert!((x - 0.3).abs() < 1e-4, "{best:?}");
         }
         assert!(res.state().get_best_cost() < 1e-8);
+    }
+
+    /// Counts observer calls and checks that the best cost it sees never increases.
+    struct Watch(std::rc::Rc<std::cell::RefCell<(u64, f64)>>);
+    impl argmin::core::observers::Observe<PopulationState<Vec<f64>, f64>> for Watch {
+        fn observe_iter(
+            &mut self,
+            state: &PopulationState<Vec<f64>, f64>,
+            _kv: &KV,
+        ) -> Result<(), argmin::core::Error> {
+            let mut w = self.0.borrow_mut();
+            assert!(state.get_best_cost() <= w.1);
+            *w = (w.0 + 1, state.get_best_cost());
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn argmin_observers_see_every_iteration() {
+        let f = PointwiseObjective::new(3, sphere);
+        let ev = Evaluator::with_defaults(&f).unwrap();
+        let solver = Spso::new(3, SpsoConfig::default(), 7, 0).unwrap();
+        let seen = std::rc::Rc::new(std::cell::RefCell::new((0u64, f64::INFINITY)));
+        let res = Executor::new(ev, solver)
+            .configure(|s| s.max_iters(25))
+            .add_observer(
+                Watch(seen.clone()),
+                argmin::core::observers::ObserverMode::Always,
+            )
+            .ctrlc(false)
+            .run()
+            .unwrap();
+        assert_eq!(seen.borrow().0, 25);
+        assert_eq!(seen.borrow().1, res.state().get_best_cost());
     }
 
     #[test]
