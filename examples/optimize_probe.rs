@@ -1,44 +1,48 @@
-//! Yardstick probe: the default strategy on a problem for seeds 0–9, printing
-//! seed, J, evaluations and wall seconds.
-//! Run: `cargo run --release --example optimize_probe -- problems/thesis-stiffness.toml`.
+//! Yardstick probe: `mountopt optimize`'s default strategy on a problem for seeds
+//! 0..N, printing seed, J, evaluations and wall seconds (the table in the README).
+//! Run: `cargo run --release --example optimize_probe -- problems/thesis-stiffness.toml [N] [BUDGET]`.
 
+use mountopt::optimize::run::search_config;
 use mountopt::optimize::DesignEvaluator;
-use mountopt::search::{search, RunControl, SearchConfig};
+use mountopt::search::{search, RunControl};
 use std::path::Path;
 use std::time::Instant;
 
 fn main() {
-    let path = std::env::args().nth(1).unwrap_or_else(|| "problems/thesis-stiffness.toml".into());
-    let seeds: u64 = std::env::args().nth(2).and_then(|s| s.parse().ok()).unwrap_or(10);
+    let mut args = std::env::args().skip(1);
+    let path = args
+        .next()
+        .unwrap_or_else(|| "problems/thesis-stiffness.toml".into());
+    let seeds: u64 = args.next().and_then(|s| s.parse().ok()).unwrap_or(10);
+    let budget: Option<u64> = args.next().and_then(|s| s.parse().ok());
     let p = mountopt::problem::load(Path::new(&path)).expect("problem");
-    let ev = DesignEvaluator::new(&p, Path::new(&path).parent().unwrap()).expect("design space");
-    let budget = p.source.optimize.as_ref().and_then(|o| o.solver.budget).unwrap_or(20_000);
-    let budget: u64 = std::env::args().nth(3).and_then(|s| s.parse().ok()).unwrap_or(budget);
+    let ev = DesignEvaluator::new(&p, Path::new(&path).parent().unwrap_or(Path::new(".")))
+        .expect("design space");
     let nominal = ev.assess(&ev.space.nominal_coordinates());
+    let threads = rayon::current_num_threads();
     println!(
-        "problem {path}: {} variables, budget {budget}, nominal J {:.6}",
+        "problem {path}: {} variables, nominal J {:.6}, {threads} threads",
         ev.space.dim(),
         nominal.terms.total
     );
-    println!("{:>4} {:>12} {:>8} {:>8}", "seed", "J", "evals", "seconds");
+    println!(
+        "{:>4} {:>12} {:>8} {:>8} {:>8}",
+        "seed", "J", "evals", "seconds", "feasible"
+    );
+    let mut worst: f64 = f64::NEG_INFINITY;
+    let mut slowest: f64 = 0.0;
     for seed in 0..seeds {
-        let env = |k: &str, d: f64| std::env::var(k).ok().and_then(|v| v.parse().ok()).unwrap_or(d);
-        let cfg = SearchConfig::default()
-            .with_seed(seed)
-            .with_budget(budget)
-            .unwrap()
-            .with_swarm_fraction(env("SF", 0.8))
-            .unwrap()
-            .with_polish_count(env("PC", 3.0) as usize)
-            .unwrap()
-            .with_polish_distinct(env("PD", 0.05))
-            .unwrap()
-            .with_swarm_size(env("SS", 40.0) as usize)
-            .unwrap();
+        let cfg = search_config(&ev, Some(seed), budget).expect("config");
         let t = Instant::now();
         let r = search(&ev, cfg, &mut RunControl::default()).expect("search");
         let secs = t.elapsed().as_secs_f64();
         let a = ev.assess(&r.best_point);
-        println!("{seed:>4} {:>12.6} {:>8} {:>8.3}   (engine J {:.6})", a.terms.total, r.evaluations, secs, r.best_cost);
+        worst = worst.max(a.terms.total);
+        slowest = slowest.max(secs);
+        println!(
+            "{seed:>4} {:>12.6} {:>8} {:>8.3} {:>8}",
+            a.terms.total, r.evaluations, secs, a.violations.feasible
+        );
     }
+    println!("worst J {worst:.6}, slowest run {slowest:.3} s");
 }

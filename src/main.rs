@@ -157,7 +157,14 @@ fn optimize(
             dir.display()
         );
     }
-    let outcome = match run::optimize(&ev, config, &dir, resume.is_some(), Some(&STOP), Some(&mut reporter)) {
+    let outcome = match run::optimize(
+        &ev,
+        config,
+        &dir,
+        resume.is_some(),
+        Some(&STOP),
+        Some(&mut reporter),
+    ) {
         Ok(o) => o,
         Err(run::OptimizeError::Input(m)) => return Err(InputError::Argument(m).into()),
         Err(e) => return Err(e.into()),
@@ -166,7 +173,10 @@ fn optimize(
         b.finish_and_clear();
     }
     run::write_outputs(&ev, &outcome, &dir)?;
-    println!("{}", mountopt::optimize::output::before_after(&ev, &outcome.before, &outcome.after));
+    println!(
+        "{}",
+        mountopt::optimize::output::before_after(&ev, &outcome.before, &outcome.after)
+    );
     println!(
         "{} evaluations in {:.2} s; outputs in {}",
         outcome.result.evaluations,
@@ -243,7 +253,9 @@ fn main() -> ExitCode {
         }
     };
     let result = match &cli.command {
-        Command::Analyze { file, json, out } => analyze(file, *json, out.as_deref()).map(|()| false),
+        Command::Analyze { file, json, out } => {
+            analyze(file, *json, out.as_deref()).map(|()| false)
+        }
         Command::Optimize {
             file,
             seed,
@@ -251,7 +263,14 @@ fn main() -> ExitCode {
             resume,
             quiet,
             budget,
-        } => optimize(file, *seed, out.as_deref(), resume.as_deref(), *quiet, *budget),
+        } => optimize(
+            file,
+            *seed,
+            out.as_deref(),
+            resume.as_deref(),
+            *quiet,
+            *budget,
+        ),
     };
     match result {
         Ok(false) => ExitCode::SUCCESS,

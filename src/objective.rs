@@ -370,13 +370,25 @@ impl Objective {
 
     /// Terms that depend on the modes: decoupling, targets, band, separation.
     #[inline]
-    pub fn spectral_terms(&self, f: &[f64; 6], modes: &Matrix6<f64>, t: &mut Terms, v: &mut Violations) {
+    pub fn spectral_terms(
+        &self,
+        f: &[f64; 6],
+        modes: &Matrix6<f64>,
+        t: &mut Terms,
+        v: &mut Violations,
+    ) {
         let ke = self.ke_fractions(modes, self.frame);
         self.decoupling_terms(&ke, t);
         for tg in &self.targets {
-            let e = if tg.frame == self.frame { ke } else { self.ke_fractions(modes, tg.frame) };
+            let e = if tg.frame == self.frame {
+                ke
+            } else {
+                self.ke_fractions(modes, tg.frame)
+            };
             let j = tg.mode.unwrap_or_else(|| {
-                (0..6).max_by(|&a, &b| e[(tg.dof, a)].total_cmp(&e[(tg.dof, b)])).unwrap_or(0)
+                (0..6)
+                    .max_by(|&a, &b| e[(tg.dof, a)].total_cmp(&e[(tg.dof, b)]))
+                    .unwrap_or(0)
             });
             let short = (tg.min_fraction - e[(tg.dof, j)]).max(0.0);
             t.targets += tg.rho * short * short;
@@ -421,8 +433,16 @@ impl Objective {
         for r in &self.ratio_limits {
             let m = &layout.mounts[r.mount];
             let ratio = m.rates[r.a] / m.rates[r.b];
-            let below = if r.lo > 0.0 { ((r.lo - ratio) / r.lo).max(0.0) } else { 0.0 };
-            let above = if ratio.is_finite() { ((ratio - r.hi) / r.hi.max(1e-300)).max(0.0) } else { 1.0 };
+            let below = if r.lo > 0.0 {
+                ((r.lo - ratio) / r.lo).max(0.0)
+            } else {
+                0.0
+            };
+            let above = if ratio.is_finite() {
+                ((ratio - r.hi) / r.hi.max(1e-300)).max(0.0)
+            } else {
+                1.0
+            };
             t.ratio += self.rho_ratio * (below * below + above * above);
             v.ratio_relative = v.ratio_relative.max(below.max(above));
         }

@@ -239,14 +239,14 @@ impl<T: Real> Jacobi<T> {
         macro_rules! round {
             ($r:literal) => {
                 self.round::<
-                                    { ROUNDS[$r][0].0 },
-                                    { ROUNDS[$r][0].1 },
-                                    { ROUNDS[$r][1].0 },
-                                    { ROUNDS[$r][1].1 },
-                                    { ROUNDS[$r][2].0 },
-                                    { ROUNDS[$r][2].1 },
-                                    VECTORS,
-                                >()
+                                                    { ROUNDS[$r][0].0 },
+                                                    { ROUNDS[$r][0].1 },
+                                                    { ROUNDS[$r][1].0 },
+                                                    { ROUNDS[$r][1].1 },
+                                                    { ROUNDS[$r][2].0 },
+                                                    { ROUNDS[$r][2].1 },
+                                                    VECTORS,
+                                                >()
             };
         }
         round!(0);

@@ -33,6 +33,7 @@ pub struct DesignEvaluator {
     /// Objective terms.
     pub objective: Objective,
     solver: ModalSolver,
+    factor: MassFactor6,
     mass_lanes: MassLanes,
     cg: Vector3<f64>,
 }
@@ -52,6 +53,9 @@ pub struct Assessment {
     pub violations: Violations,
 }
 
+/// Blocks of at most this many designs use the scalar kernel.
+const SCALAR_BELOW: usize = 2;
+
 thread_local! {
     static SCRATCH: RefCell<Option<MountLayout>> = const { RefCell::new(None) };
 }
@@ -70,14 +74,16 @@ impl DesignEvaluator {
         let m = problem.mass_matrix();
         let solver = ModalSolver::new(&m)
             .map_err(|e| FieldError::new("powertrain.inertia", e.to_string()))?;
-        let factor = MassFactor6::new(&m)
-            .ok_or_else(|| FieldError::new("powertrain.inertia", "mass matrix not positive definite"))?;
+        let factor = MassFactor6::new(&m).ok_or_else(|| {
+            FieldError::new("powertrain.inertia", "mass matrix not positive definite")
+        })?;
         Ok(Self {
             problem: problem.clone(),
             space,
             objective,
             solver,
             mass_lanes: MassLanes::splat(&factor),
+            factor,
             cg: problem.powertrain.cg,
         })
     }
@@ -93,7 +99,9 @@ impl DesignEvaluator {
         let k = layout.stiffness_matrix(&self.cg);
         let modal = self.solver.solve(&k);
         let f: [f64; 6] = modal.frequencies_hz.into();
-        let (terms, violations) = self.objective.evaluate(&f, &modal.modes, &layout, &self.cg, &k);
+        let (terms, violations) = self
+            .objective
+            .evaluate(&f, &modal.modes, &layout, &self.cg, &k);
         Assessment {
             u: u.to_vec(),
             layout,
@@ -110,7 +118,25 @@ impl DesignEvaluator {
         let k = layout.stiffness_matrix(&self.cg);
         let modal = self.solver.solve(&k);
         let f: [f64; 6] = modal.frequencies_hz.into();
-        self.objective.evaluate(&f, &modal.modes, layout, &self.cg, &k).0.total
+        self.objective
+            .evaluate(&f, &modal.modes, layout, &self.cg, &k)
+            .0
+            .total
+    }
+
+    /// One design through the scalar Jacobi kernel (Nelder–Mead's single points: a SIMD
+    /// block of one would do eight problems' work).
+    fn eval_single(&self, u: &[f64], layout: &mut MountLayout) -> f64 {
+        self.space.decode_into(u, layout);
+        let k = layout.stiffness_matrix(&self.cg);
+        let (mut t, mut v) = (Terms::default(), Violations::default());
+        self.objective
+            .layout_terms(layout, &self.cg, &k, &mut t, &mut v);
+        let g = self.factor.solve(&k);
+        let f: [f64; 6] = g.eigenvalues.map(|l| l.max(0.0).sqrt() / (2.0 * PI)).into();
+        self.objective.spectral_terms(&f, &g.modes, &mut t, &mut v);
+        self.objective.finish(&mut t, &mut v);
+        t.total
     }
 
     fn eval_block(&self, points: &[f64], out: &mut [f64], layout: &mut MountLayout) {
@@ -150,7 +176,11 @@ impl DesignEvaluator {
             let (t, v) = (&mut terms[lane], &mut viol[lane]);
             self.objective.spectral_terms(&f, &modes, t, v);
             self.objective.finish(t, v);
-            out[lane] = if t.total.is_finite() { t.total } else { NON_FINITE_COST };
+            out[lane] = if t.total.is_finite() {
+                t.total
+            } else {
+                NON_FINITE_COST
+            };
         }
     }
 }
@@ -172,7 +202,13 @@ impl BatchObjective for DesignEvaluator {
             }
             let layout = slot.as_mut().expect("scratch layout");
             for (pc, oc) in points.chunks(n * LANES).zip(out.chunks_mut(LANES)) {
-                self.eval_block(pc, oc, layout);
+                if oc.len() <= SCALAR_BELOW {
+                    for (p, o) in pc.chunks_exact(n).zip(oc.iter_mut()) {
+                        *o = self.eval_single(p, layout);
+                    }
+                } else {
+                    self.eval_block(pc, oc, layout);
+                }
             }
         });
     }

@@ -40,7 +40,8 @@ pub fn best_problem_file(ev: &DesignEvaluator, a: &Assessment, note: &str) -> Pr
     for (i, (spec, m)) in file.mounts.iter_mut().zip(&a.layout.mounts).enumerate() {
         spec.position = (m.position / u.length_to_si()).into();
         spec.stiffness = (m.rates / u.stiffness_to_si()).into();
-        let free_or_mirrored = ev.space.angles_free[i] || ev.space.mirrors.iter().any(|mi| mi.mount == i);
+        let free_or_mirrored =
+            ev.space.angles_free[i] || ev.space.mirrors.iter().any(|mi| mi.mount == i);
         let source = ev.problem.layout.mounts[i].orientation_source;
         spec.orientation = match source {
             OrientationSource::Axes if !ev.space.angles_free[i] => {
@@ -76,8 +77,16 @@ pub fn mounts_csv(ev: &DesignEvaluator, a: &Assessment) -> Result<Vec<u8>, csv::
     let u = &ev.problem.source.units;
     let (ls, ks, an) = (u.length_symbol(), u.stiffness_symbol(), u.angle_symbol());
     let k = a.layout.stiffness_matrix(ev.cg());
-    let g = -ev.problem.axes.vertical.into_inner() * ev.problem.powertrain.mass * ev.problem.criteria.gravity;
-    let grav = solve_case(&a.layout, ev.cg(), &k, "gravity", Vector6::new(g.x, g.y, g.z, 0.0, 0.0, 0.0));
+    let g = -ev.problem.axes.vertical.into_inner()
+        * ev.problem.powertrain.mass
+        * ev.problem.criteria.gravity;
+    let grav = solve_case(
+        &a.layout,
+        ev.cg(),
+        &k,
+        "gravity",
+        Vector6::new(g.x, g.y, g.z, 0.0, 0.0, 0.0),
+    );
     let parts = ev.space.parts_at(&a.u);
     let mut w = csv::Writer::from_writer(Vec::new());
     let mut header: Vec<String> = vec!["mount".into(), "part".into()];
@@ -89,7 +98,11 @@ pub fn mounts_csv(ev: &DesignEvaluator, a: &Assessment) -> Result<Vec<u8>, csv::
     }
     header.extend(["ku", "kv", "kw"].iter().map(|c| format!("{c}_{ks}")));
     header.extend(["u", "v", "w"].iter().map(|c| format!("static_load_{c}_N")));
-    header.extend(["u", "v", "w"].iter().map(|c| format!("static_deflection_{c}_{ls}")));
+    header.extend(
+        ["u", "v", "w"]
+            .iter()
+            .map(|c| format!("static_deflection_{c}_{ls}")),
+    );
     w.write_record(&header)?;
     for (i, m) in a.layout.mounts.iter().enumerate() {
         let (seq, ang) = ev.space.angles_at(i, &a.u);
@@ -108,7 +121,11 @@ pub fn mounts_csv(ev: &DesignEvaluator, a: &Assessment) -> Result<Vec<u8>, csv::
         row.extend((0..3).map(|c| format!("{:.6}", m.rates[c] / u.stiffness_to_si())));
         let s = &grav.mounts[i];
         row.extend(s.reaction_local_n.iter().map(|x| format!("{x:.3}")));
-        row.extend(s.deflection_local_m.iter().map(|x| format!("{:.6}", x / u.length_to_si())));
+        row.extend(
+            s.deflection_local_m
+                .iter()
+                .map(|x| format!("{:.6}", x / u.length_to_si())),
+        );
         w.write_record(&row)?;
     }
     w.into_inner().map_err(|e| e.into_error().into())
@@ -131,7 +148,10 @@ fn mode_cells(ev: &DesignEvaluator, a: &Assessment) -> Vec<String> {
         .map(|j| {
             let c = ked.column(j);
             let k = (0..6).max_by(|&x, &y| c[x].total_cmp(&c[y])).unwrap_or(0);
-            format!("{:>8.3} Hz {:<3}{:>5.1} %", a.modal.frequencies_hz[j], COORDINATE_NAMES[k], c[k])
+            format!(
+                "{:>8.3} Hz {:<3}{:>5.1} %",
+                a.modal.frequencies_hz[j], COORDINATE_NAMES[k], c[k]
+            )
         })
         .collect()
 }
@@ -145,10 +165,18 @@ pub fn before_after(ev: &DesignEvaluator, before: &Assessment, after: &Assessmen
         let _ = writeln!(out, "{:<6}{:>26}   {:>26}", j + 1, b[j], a[j]);
     }
     let rows = [
-        ("decoupling", before.terms.decoupling, after.terms.decoupling),
+        (
+            "decoupling",
+            before.terms.decoupling,
+            after.terms.decoupling,
+        ),
         ("targets", before.terms.targets, after.terms.targets),
         ("band", before.terms.band, after.terms.band),
-        ("separation", before.terms.separation, after.terms.separation),
+        (
+            "separation",
+            before.terms.separation,
+            after.terms.separation,
+        ),
         ("statics", before.terms.statics, after.terms.statics),
         ("ratio", before.terms.ratio, after.terms.ratio),
         ("objective J", before.terms.total, after.terms.total),

@@ -13,16 +13,29 @@ use crate::io::write_atomic;
 use crate::problem::raw::ProblemFile;
 use crate::robust::fnv1a64_hex;
 use crate::search::{
-    resume, search, Checkpoint, CheckpointPolicy, Progress, RunControl, SearchConfig,
-    SearchError, SearchResult,
+    resume, search, Checkpoint, CheckpointPolicy, Progress, RunControl, SearchConfig, SearchError,
+    SearchResult,
 };
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
-/// Default evaluation budget of one run.
-pub const DEFAULT_BUDGET: u64 = 20_000;
+/// Default evaluation budget of one run (well under a second on two cores for the
+/// shipped yardsticks; see the README's table).
+pub const DEFAULT_BUDGET: u64 = 200_000;
+/// Default particles per swarm.
+pub const DEFAULT_PARTICLES: usize = 20;
+/// Default iteration cap of one swarm, per design variable (`4·n` iterations).
+pub const SWARM_ITERATIONS_PER_VARIABLE: u64 = 4;
+/// Default share of the budget for the swarms of each round.
+pub const DEFAULT_SWARM_FRACTION: f64 = 0.2;
+/// Default number of distinct candidates polished per round.
+pub const DEFAULT_POLISH: usize = 2;
+/// Share of the budget kept for the final Nelder–Mead restarts from the best.
+pub const DEFAULT_REFINE_FRACTION: f64 = 0.1;
+/// Nelder–Mead convergence: standard deviation of the simplex's costs.
+pub const NM_SD_TOLERANCE: f64 = 1e-11;
 /// Default checkpoint interval, seconds.
 pub const DEFAULT_CHECKPOINT_SECONDS: f64 = 30.0;
 
@@ -79,22 +92,32 @@ pub fn search_config(
         .as_ref()
         .map(|o| o.solver)
         .unwrap_or_default();
-    let bad = |field: &str, e: SearchError| FieldError::new(format!("optimize.solver.{field}"), e.to_string());
+    let bad = |field: &str, e: SearchError| {
+        FieldError::new(format!("optimize.solver.{field}"), e.to_string())
+    };
+    // Tuned on the shipped yardsticks (README): many short rounds of small swarms, each
+    // round's best two candidates polished by Nelder–Mead, and a final refinement.
+    let n = ev.space.dim() as u64;
     let mut c = SearchConfig::default()
         .with_seed(seed.or(s.seed).unwrap_or(0))
         .with_budget(budget.or(s.budget).unwrap_or(DEFAULT_BUDGET))
-        .map_err(|e| bad("budget", e))?;
-    if let Some(p) = s.particles {
-        c = c.with_swarm_size(p).map_err(|e| bad("particles", e))?;
-    }
+        .map_err(|e| bad("budget", e))?
+        .with_swarm_size(s.particles.unwrap_or(DEFAULT_PARTICLES))
+        .map_err(|e| bad("particles", e))?
+        .with_swarm_iterations((SWARM_ITERATIONS_PER_VARIABLE * n).max(20))
+        .map_err(|e| bad("swarm_iterations", e))?
+        .with_swarm_fraction(s.swarm_fraction.unwrap_or(DEFAULT_SWARM_FRACTION))
+        .map_err(|e| bad("swarm_fraction", e))?
+        .with_polish_count(s.polish.unwrap_or(DEFAULT_POLISH))
+        .map_err(|e| bad("polish", e))?
+        .with_refine_fraction(DEFAULT_REFINE_FRACTION)
+        .map_err(|e| bad("refine", e))?
+        .with_nm_sd_tolerance(NM_SD_TOLERANCE)
+        .map_err(|e| bad("nm_sd_tolerance", e))?;
     if let Some(r) = s.restarts {
-        c = c.with_max_restarts(r as u64).map_err(|e| bad("restarts", e))?;
-    }
-    if let Some(p) = s.polish {
-        c = c.with_polish_count(p).map_err(|e| bad("polish", e))?;
-    }
-    if let Some(f) = s.swarm_fraction {
-        c = c.with_swarm_fraction(f).map_err(|e| bad("swarm_fraction", e))?;
+        c = c
+            .with_max_restarts(r as u64)
+            .map_err(|e| bad("restarts", e))?;
     }
     Ok(c)
 }
@@ -181,9 +204,11 @@ pub fn optimize(
                 record.budget
             )));
         }
-        Some(Checkpoint::load(&ck_path).map_err(|e| {
-            OptimizeError::Input(format!("--resume `{}`: {e}", ck_path.display()))
-        })?)
+        Some(
+            Checkpoint::load(&ck_path).map_err(|e| {
+                OptimizeError::Input(format!("--resume `{}`: {e}", ck_path.display()))
+            })?,
+        )
     } else {
         None
     };
@@ -265,12 +290,19 @@ pub fn write_outputs(ev: &DesignEvaluator, o: &Outcome, dir: &Path) -> Result<()
         "best layout of mountopt optimize (seed {}, J = {:.6}{})",
         o.config.seed(),
         o.after.terms.total,
-        if o.result.interrupted { ", interrupted run" } else { "" }
+        if o.result.interrupted {
+            ", interrupted run"
+        } else {
+            ""
+        }
     );
     let best = output::best_problem_file(ev, &o.after, &note);
     let toml_text = toml::to_string(&best)
         .map_err(|e| OptimizeError::Input(format!("serialising best.toml: {e}")))?;
-    let header = format!("# {note}\n# Written by mountopt {}.\n", env!("CARGO_PKG_VERSION"));
+    let header = format!(
+        "# {note}\n# Written by mountopt {}.\n",
+        env!("CARGO_PKG_VERSION")
+    );
     let summary = Summary {
         problem: &ev.problem.name,
         version: env!("CARGO_PKG_VERSION"),
@@ -306,7 +338,8 @@ pub fn write_outputs(ev: &DesignEvaluator, o: &Outcome, dir: &Path) -> Result<()
         ),
         (
             "mounts.csv",
-            output::mounts_csv(ev, &o.after).map_err(|e| OptimizeError::Input(format!("mounts.csv: {e}")))?,
+            output::mounts_csv(ev, &o.after)
+                .map_err(|e| OptimizeError::Input(format!("mounts.csv: {e}")))?,
         ),
     ];
     for (name, bytes) in files {

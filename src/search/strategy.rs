@@ -61,6 +61,20 @@ pub struct SearchConfig {
     nm_sd_tolerance: f64,
     chunk: usize,
     penalty: f64,
+    #[serde(default = "default_rounds")]
+    rounds: bool,
+    #[serde(default = "default_swarm_iterations")]
+    swarm_iterations: u64,
+    #[serde(default)]
+    refine_fraction: f64,
+}
+
+fn default_swarm_iterations() -> u64 {
+    u64::MAX
+}
+
+fn default_rounds() -> bool {
+    true
 }
 
 impl Default for SearchConfig {
@@ -81,11 +95,53 @@ impl Default for SearchConfig {
             nm_sd_tolerance: 1e-12,
             chunk: DEFAULT_CHUNK,
             penalty: DEFAULT_PENALTY,
+            rounds: true,
+            swarm_iterations: u64::MAX,
+            refine_fraction: 0.0,
         }
     }
 }
 
 impl SearchConfig {
+    /// Whether to repeat rounds (swarms, then polish) while the budget lasts (default
+    /// true); with `false` the run ends after the first polish phase.
+    pub fn with_rounds(mut self, rounds: bool) -> Self {
+        self.rounds = rounds;
+        self
+    }
+    /// Whether rounds repeat.
+    pub fn rounds(&self) -> bool {
+        self.rounds
+    }
+    /// End each swarm after at most this many iterations (default: no limit; swarms end
+    /// by stagnation or budget).
+    pub fn with_swarm_iterations(mut self, n: u64) -> Result<Self, SearchError> {
+        if n == 0 {
+            return Err(invalid("swarm_iterations", "must be at least 1".into()));
+        }
+        self.swarm_iterations = n;
+        Ok(self)
+    }
+    /// Share of the budget kept for the final refinement (Nelder–Mead restarted from the
+    /// overall best while it improves; default 0 = none).
+    pub fn with_refine_fraction(mut self, f: f64) -> Result<Self, SearchError> {
+        if !(0.0..1.0).contains(&f) {
+            return Err(invalid(
+                "refine_fraction",
+                format!("must be in [0, 1), got {f}"),
+            ));
+        }
+        self.refine_fraction = f;
+        Ok(self)
+    }
+    /// Budget share of the final refinement.
+    pub fn refine_fraction(&self) -> f64 {
+        self.refine_fraction
+    }
+    /// Iteration cap of one swarm.
+    pub fn swarm_iterations(&self) -> u64 {
+        self.swarm_iterations
+    }
     /// Root seed of every random stream.
     pub fn with_seed(mut self, seed: u64) -> Self {
         self.seed = seed;
@@ -305,6 +361,8 @@ pub enum PhaseEnd {
     Converged,
     /// Its share of the budget could not pay for another iteration.
     BudgetExhausted,
+    /// The swarm reached its iteration cap.
+    IterationLimit,
     /// The run was stopped during this phase (only in results of interrupted runs).
     Interrupted,
 }
@@ -464,6 +522,19 @@ pub(crate) struct SearchState {
     pub(crate) evaluations: u64,
     pub(crate) iterations: u64,
     swarm_evaluations: u64,
+    /// Round number (a round = swarms, then their polish); rounds repeat while the
+    /// budget lasts.
+    round: u64,
+    /// Evaluation count at which the current round's swarm share ends.
+    swarm_limit: u64,
+    /// Restart index of the next swarm.
+    next_restart: u64,
+    /// In the final refinement (Nelder–Mead restarts from the overall best).
+    #[serde(default)]
+    refining: bool,
+    /// Best cost when the current refinement polish started.
+    #[serde(default)]
+    refine_from: f64,
     best: Option<Candidate>,
     history: Vec<HistoryRow>,
     phases: Vec<PhaseInfo>,
@@ -561,6 +632,11 @@ impl<'a, B: BatchObjective + ?Sized> Search<'a, B> {
             evaluations: 0,
             iterations: 0,
             swarm_evaluations: 0,
+            round: 0,
+            swarm_limit: 0,
+            next_restart: 0,
+            refining: false,
+            refine_from: 0.0,
             best: None,
             history: Vec::new(),
             phases: Vec::new(),
@@ -570,6 +646,8 @@ impl<'a, B: BatchObjective + ?Sized> Search<'a, B> {
                 run: None,
             },
         };
+        let mut state = state;
+        state.swarm_limit = state.config.swarm_budget();
         Ok(Self { evaluator, state })
     }
 
@@ -726,11 +804,14 @@ impl<'a, B: BatchObjective + ?Sized> Search<'a, B> {
     ) -> Result<(Phase, bool), SearchError> {
         let cfg = &self.state.config;
         let s = cfg.swarm.swarm_size as u64;
-        let left = cfg.swarm_budget() - self.state.swarm_evaluations;
+        let left = self
+            .state
+            .swarm_limit
+            .saturating_sub(self.state.evaluations);
         match run {
             None => {
                 if left < s || restart >= cfg.max_restarts {
-                    return Ok((self.start_polish(), false));
+                    return Ok((self.start_polish(restart), false));
                 }
                 let mut solver = Spso::new(self.state.dim, cfg.swarm.clone(), cfg.seed, restart)?;
                 let before = solver.evaluations();
@@ -762,6 +843,8 @@ impl<'a, B: BatchObjective + ?Sized> Search<'a, B> {
                     Solver::<Evaluator<'a, B>, _>::terminate_internal(&mut r.solver, &r.state)
                 {
                     Some(PhaseEnd::Stagnated)
+                } else if r.iterations >= cfg.swarm_iterations {
+                    Some(PhaseEnd::IterationLimit)
                 } else if left < s {
                     Some(PhaseEnd::BudgetExhausted)
                 } else {
@@ -822,7 +905,8 @@ impl<'a, B: BatchObjective + ?Sized> Search<'a, B> {
         });
     }
 
-    fn start_polish(&mut self) -> Phase {
+    fn start_polish(&mut self, next_restart: u64) -> Phase {
+        self.state.next_restart = next_restart;
         let cfg = &self.state.config;
         let pool = std::mem::take(&mut self.state.candidates);
         let queue = distinct_best(pool, cfg.polish_count, cfg.polish_distinct);
@@ -847,9 +931,15 @@ impl<'a, B: BatchObjective + ?Sized> Search<'a, B> {
         let (init_cost, iter_cost) = (n + 1, n + 2);
         match run {
             None => {
-                let left = cfg.budget - self.state.evaluations;
+                // Outside the refinement, the refinement's reserve is not available.
+                let reserve = if self.state.refining {
+                    0
+                } else {
+                    (cfg.refine_fraction * cfg.budget as f64).ceil() as u64
+                };
+                let left = (cfg.budget - self.state.evaluations).saturating_sub(reserve);
                 if index >= queue.len() || left < init_cost + iter_cost {
-                    return Ok((Phase::Done, false));
+                    return Ok((self.next_round(), false));
                 }
                 let share = left / (queue.len() - index) as u64;
                 let allowance = if share >= init_cost + iter_cost {
@@ -932,6 +1022,48 @@ impl<'a, B: BatchObjective + ?Sized> Search<'a, B> {
                     true,
                 ))
             }
+        }
+    }
+
+    /// After a round's polish: start another round (new swarms on fresh streams, then
+    /// their polish) if the budget left can pay for a swarm initialisation and a polish,
+    /// else finish.
+    fn next_round(&mut self) -> Phase {
+        let cfg = &self.state.config;
+        let left = cfg.budget - self.state.evaluations;
+        let s = cfg.swarm.swarm_size as u64;
+        let n = self.state.dim as u64;
+        let reserve = (cfg.refine_fraction * cfg.budget as f64).ceil() as u64;
+        let round_left = left.saturating_sub(reserve);
+        if cfg.rounds
+            && !self.state.refining
+            && round_left >= 2 * s + 2 * (n + 2)
+            && self.state.next_restart < cfg.max_restarts
+        {
+            self.state.round += 1;
+            self.state.swarm_limit = self.state.evaluations
+                + ((cfg.swarm_fraction * round_left as f64).ceil() as u64).max(s);
+            return Phase::Swarm {
+                restart: self.state.next_restart,
+                run: None,
+            };
+        }
+        // Refinement: Nelder–Mead restarted from the overall best while it improves
+        // (a converged simplex can be degenerate; a fresh one removes that).
+        let Some(best) = self.state.best.clone() else {
+            return Phase::Done;
+        };
+        let improved = !self.state.refining
+            || best.cost < self.state.refine_from - 1e-12 * best.cost.abs().max(1e-300);
+        if cfg.refine_fraction <= 0.0 || !improved || left < 2 * (n + 2) {
+            return Phase::Done;
+        }
+        self.state.refining = true;
+        self.state.refine_from = best.cost;
+        Phase::Polish {
+            queue: vec![best],
+            index: 0,
+            run: None,
         }
     }
 
