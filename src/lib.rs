@@ -1,1 +1,2 @@
 //! mountopt: powertrain mounting-system analysis and design.
+pub mod vehicle;
