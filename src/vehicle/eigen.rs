@@ -510,7 +510,7 @@ mod tests {
         assert!(err_inv < 1e-13, "inverted low-mode error {err_inv}");
         // the high mode carries ≈ ε·λ_max/λ_min relative error in the inverted form
         assert!((inv.eigenvalues[1] - hi).abs() / hi < 1e-6);
-        check_modes(&k, &m, &inv, 1e-9);
+        check_modes(&k, &m, &inv, 1e-6);
         let direct = solve_generalized(
             &k,
             &m,
