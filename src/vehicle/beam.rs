@@ -217,9 +217,7 @@ impl BeamElement {
     /// Global consistent mass `Tᵀ m T`.
     pub fn global_mass(&self) -> Matrix12 {
         let t = transformation(&self.frame.rotation);
-        t.transpose()
-            * local_mass(self.rho, &self.section, self.frame.length, self.torsion)
-            * t
+        t.transpose() * local_mass(self.rho, &self.section, self.frame.length, self.torsion) * t
     }
 
     /// Element mass `ρ A L` (kg).
@@ -285,7 +283,10 @@ mod tests {
         let scale = k.abs().max();
         for (i, r) in rigid_modes(&xi, &xj).iter().enumerate() {
             let f = k * r;
-            assert!(f.abs().max() < 1e-9 * scale, "rigid mode {i} strains the beam");
+            assert!(
+                f.abs().max() < 1e-9 * scale,
+                "rigid mode {i} strains the beam"
+            );
         }
         // translational rigid mode: rᵀ M r = ρ A L for each direction
         for r in rigid_modes(&xi, &xj).iter().take(3) {

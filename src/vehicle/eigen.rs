@@ -366,11 +366,7 @@ impl GeneralizedEigen {
             shapes.column_mut(c).copy_from(&self.vectors.column(idx));
         }
         // φ = L⁻ᵀ y, then scale to φᵀ M φ = 1 (φᵀ M φ = μ after the solve).
-        solve_upper_triangular_in_place(
-            view(&self.factor).transpose(),
-            view_mut(&mut shapes),
-            par,
-        );
+        solve_upper_triangular_in_place(view(&self.factor).transpose(), view_mut(&mut shapes), par);
         for (c, &(idx, _)) in picked.iter().enumerate() {
             let scale = 1.0 / self.values[idx].sqrt();
             shapes.column_mut(c).scale_mut(scale);
@@ -407,11 +403,7 @@ impl GeneralizedEigen {
             count += 1;
         }
         let mut shapes = self.vectors.columns(0, count).into_owned();
-        solve_upper_triangular_in_place(
-            view(&self.factor).transpose(),
-            view_mut(&mut shapes),
-            par,
-        );
+        solve_upper_triangular_in_place(view(&self.factor).transpose(), view_mut(&mut shapes), par);
         Ok(Modes {
             eigenvalues: self.values[..count].to_vec(),
             shapes,

@@ -38,7 +38,9 @@ pub enum SectionError {
         value: f64,
     },
     /// A wall is too thick for the outer dimension it sits in.
-    #[error("section wall {wall} m ({what}) leaves no hollow inside the outer dimension {outer} m")]
+    #[error(
+        "section wall {wall} m ({what}) leaves no hollow inside the outer dimension {outer} m"
+    )]
     WallTooThick {
         /// Which wall / dimension pair.
         what: &'static str,
@@ -310,7 +312,8 @@ mod tests {
         .unwrap();
         // parallel-axis sum for Iz of the I: two flanges + web
         let d = (h - tf) / 2.0;
-        let iz = 2.0 * (b * tf.powi(3) / 12.0 + b * tf * d * d) + tw * (h - 2.0 * tf).powi(3) / 12.0;
+        let iz =
+            2.0 * (b * tf.powi(3) / 12.0 + b * tf * d * d) + tw * (h - 2.0 * tf).powi(3) / 12.0;
         assert!(rel(i.iz, iz) < 1e-12);
         let c = Section::Channel {
             height: h,
@@ -363,9 +366,10 @@ mod tests {
 
     #[test]
     fn serde_round_trip_with_kind_tag() {
-        let s: Section =
-            toml::from_str("kind = \"rectangular_hollow\"\nheight = 0.1\nwidth = 0.05\nwall = 0.004")
-                .unwrap();
+        let s: Section = toml::from_str(
+            "kind = \"rectangular_hollow\"\nheight = 0.1\nwidth = 0.05\nwall = 0.004",
+        )
+        .unwrap();
         assert_eq!(
             s,
             Section::RectangularHollow {
