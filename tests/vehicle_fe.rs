@@ -374,7 +374,12 @@ fn example_frame_report_and_sanity() {
         },
     );
     for (a, b) in held.eigenvalues.iter().zip(&held_direct.eigenvalues) {
-        assert!((a - b).abs() < 1e-9 * b, "{a} vs {b}");
+        assert!(
+            (a - b).abs() < 1e-9 * b,
+            "{a} vs {b}: {:?} vs {:?}",
+            held.frequencies_hz(),
+            held_direct.frequencies_hz()
+        );
     }
     let (sm, susp) = modes_of(&example_ladder_frame_with_suspension(), &opts);
     let s = susp.frequencies_hz();
@@ -392,7 +397,7 @@ fn example_frame_report_and_sanity() {
 
 /// Rigid-frame limit of the frame on suspension: project K_springs and M on the six
 /// rigid-body motions of the frame plus the four wheel DOFs (exact as E → ∞).
-fn rigid_limit(model: &FrameModel, k: &DMatrix<f64>, m: &DMatrix<f64>) -> Vec<f64> {
+fn rigid_limit(model: &FrameModel, m: &DMatrix<f64>) -> Vec<f64> {
     let n = model.n_dofs();
     let mut basis = DMatrix::zeros(n, 10);
     for (node_i, node) in model.nodes.iter().enumerate() {
@@ -421,7 +426,6 @@ fn rigid_limit(model: &FrameModel, k: &DMatrix<f64>, m: &DMatrix<f64>) -> Vec<f6
     let mut bare = model.clone();
     bare.elements.clear();
     bare.assemble_into(&mut kb, &mut mb, 0);
-    let _ = k;
     let kr = basis.transpose() * &kb * &basis;
     let mr = basis.transpose() * m * &basis;
     let modes = solve_generalized(&kr, &mr, &EigenOptions::default()).unwrap();
@@ -499,7 +503,7 @@ fn stiff_frame_case(factor: f64, tol: f64) {
     }
     let model = spec.build().unwrap();
     let (k, m) = model.assemble();
-    let limit = rigid_limit(&model, &k, &m);
+    let limit = rigid_limit(&model, &m);
     let inv = solve_generalized(&k, &m, &EigenOptions::default()).unwrap();
     let dir = solve_generalized(
         &k,
@@ -512,9 +516,9 @@ fn stiff_frame_case(factor: f64, tol: f64) {
     .unwrap();
     let (mut e_inv, mut e_dir): (f64, f64) = (0.0, 0.0);
     // modes 3..10: bounce, pitch, roll and four wheel hops (0..3 are free rigid motions)
-    for i in 3..10 {
-        e_inv = e_inv.max((inv.eigenvalues[i] - limit[i]).abs() / limit[i]);
-        e_dir = e_dir.max((dir.eigenvalues[i] - limit[i]).abs() / limit[i]);
+    for (i, l) in limit.iter().enumerate().take(10).skip(3) {
+        e_inv = e_inv.max((inv.eigenvalues[i] - l).abs() / l);
+        e_dir = e_dir.max((dir.eigenvalues[i] - l).abs() / l);
     }
     println!("E×{factor:e} frame on suspension, soft modes vs rigid-frame limit: inverted {e_inv:.2e}, mass-Cholesky {e_dir:.2e}");
     assert!(e_inv < tol, "inverted: {e_inv}");

@@ -77,14 +77,14 @@ pub fn local_frame(
 ) -> Result<LocalFrame, BeamError> {
     let d = xj - xi;
     let length = d.norm();
-    if !(length > 1e-12) {
+    if length.is_nan() || length <= 1e-12 {
         return Err(BeamError::ZeroLength);
     }
     let e1 = d / length;
     let upn = up.norm();
     let perp = up - e1 * up.dot(&e1);
     // Parallel (or zero) up: the component orthogonal to the axis vanishes.
-    if !(upn > 0.0) || perp.norm() < 1e-8 * upn {
+    if upn.is_nan() || upn <= 0.0 || perp.norm() < 1e-8 * upn {
         return Err(BeamError::OrientationParallel {
             up: [up.x, up.y, up.z],
             axis: [e1.x, e1.y, e1.z],

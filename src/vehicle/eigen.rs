@@ -18,6 +18,10 @@
 //!   the lowest ones lose `ε·λ_max/λ₁` relative accuracy (≈ 4e-4 for a frame with
 //!   E × 10⁴ under soft mounts). Needs `M` positive definite; accepts an indefinite `K`.
 //!
+//! The mass-Cholesky path runs faer's eigensolver with implicit QR only (no
+//! divide-and-conquer, which lost up to 4e-4 in low eigenvalues of such graded reduced
+//! matrices, see `evd`), so it is about 2× slower than the inverted path.
+//!
 //! [`Formulation::Auto`] uses the inverted form and falls back to the mass Cholesky only
 //! if `K − σM` is not positive definite (an indefinite `K`).
 //!
@@ -35,7 +39,9 @@ use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt::factor::{
     cholesky_in_place, cholesky_in_place_scratch, LltRegularization,
 };
-use faer::linalg::evd::{self_adjoint_evd, self_adjoint_evd_scratch, ComputeEigenvectors};
+use faer::linalg::evd::{
+    self_adjoint_evd, self_adjoint_evd_scratch, ComputeEigenvectors, SelfAdjointEvdParams,
+};
 use faer::linalg::triangular_solve::{
     solve_lower_triangular_in_place, solve_upper_triangular_in_place,
 };
@@ -214,7 +220,7 @@ impl GeneralizedEigen {
             }
         }
         let diag: Vec<f64> = (0..n).map(|i| self.factor[(i, i)]).collect();
-        if diag.iter().any(|&d| !(d > 0.0)) {
+        if diag.iter().any(|&d| d.is_nan() || d <= 0.0) {
             return None;
         }
         let stack = MemStack::new(&mut self.mem);
@@ -234,7 +240,7 @@ impl GeneralizedEigen {
         let mut ratio = f64::INFINITY;
         for (i, d) in diag.iter().enumerate() {
             let l = self.factor[(i, i)];
-            if !(l > 0.0) || !l.is_finite() {
+            if l.is_nan() || l <= 0.0 || !l.is_finite() {
                 return None;
             }
             ratio = ratio.min(l * l / d);
@@ -260,16 +266,26 @@ impl GeneralizedEigen {
         }
     }
 
-    fn evd(&mut self, par: Par) -> Result<(), EigenError> {
+    /// Symmetric EVD of `reduced`. `qr_only` disables faer's divide-and-conquer
+    /// (used above 128 × 128 by default): on the graded matrices of the mass-Cholesky
+    /// reduction (eigenvalues spanning 1e5 … 1e15) divide-and-conquer was measured to
+    /// lose up to 4e-4 relative accuracy in low eigenvalues of the example frame, while
+    /// the implicit-QR path matches nalgebra to 1e-11; the inverted reduction's low modes
+    /// (largest μ) are unaffected, so it keeps the ~2× faster divide-and-conquer.
+    fn evd(&mut self, par: Par, qr_only: bool) -> Result<(), EigenError> {
         let n = self.n;
         let stack = MemStack::new(&mut self.mem);
+        let mut params: faer::Spec<SelfAdjointEvdParams, f64> = Default::default();
+        if qr_only {
+            params.config.recursion_threshold = usize::MAX;
+        }
         self_adjoint_evd(
             view(&self.reduced),
             faer::ColMut::from_slice_mut(&mut self.values).as_diagonal_mut(),
             Some(view_mut(&mut self.vectors)),
             par,
             stack,
-            Default::default(),
+            params,
         )
         .map_err(|_| EigenError::NoConvergence)?;
         debug_assert_eq!(self.values.len(), n);
@@ -342,7 +358,7 @@ impl GeneralizedEigen {
             },
         };
         self.reduce(m, par);
-        self.evd(par)?;
+        self.evd(par, false)?;
         // μ ascending from faer: walk from the largest μ (lowest λ) down.
         let mu_max = self.values.iter().cloned().fold(0.0f64, f64::max);
         let cap = opts.max_modes.unwrap_or(n);
@@ -350,7 +366,7 @@ impl GeneralizedEigen {
         for idx in (0..n).rev() {
             let mu = self.values[idx];
             // massless directions: μ at roundoff level means infinite frequency.
-            if !(mu > 1e-14 * mu_max) || picked.len() >= cap {
+            if mu.is_nan() || mu <= 1e-14 * mu_max || picked.len() >= cap {
                 break;
             }
             let lambda = 1.0 / mu + shift;
@@ -391,7 +407,7 @@ impl GeneralizedEigen {
             return Err(EigenError::NotPositiveDefinite("M"));
         }
         self.reduce(k, par);
-        self.evd(par)?;
+        self.evd(par, true)?;
         let cap = opts.max_modes.unwrap_or(n);
         let mut count = 0;
         while count < n.min(cap) {

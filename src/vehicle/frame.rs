@@ -512,7 +512,7 @@ impl FrameSpec {
             let b = lookup(by, &mem.end)?;
             let (xa, xb) = (nodes[a].position, nodes[b].position);
             let length = (xb - xa).norm();
-            if !(length > 1e-9) {
+            if length.is_nan() || length <= 1e-9 {
                 return Err(FrameError::ZeroLengthMember(mem.name.clone()));
             }
             let section: SectionProperties =
