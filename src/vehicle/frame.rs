@@ -865,8 +865,43 @@ impl FrameModel {
                     (!dofs.is_empty()).then_some((i, dofs))
                 })
                 .collect(),
+            wheels: self
+                .wheels
+                .iter()
+                .map(|w| ExportWheel {
+                    name: w.name.clone(),
+                    node: w.node,
+                    dof: w.dof,
+                    suspension_stiffness: w.ks,
+                    unsprung_mass: w.mu,
+                    tyre_stiffness: w.kt,
+                })
+                .collect(),
+            point_masses: self
+                .masses
+                .iter()
+                .map(|m| (m.node, m.mass, m.rotary))
+                .collect(),
+            ground_springs: self.springs.iter().map(|g| (g.node, g.dof, g.k)).collect(),
         }
     }
+}
+
+/// A wheel station in [`MeshExport`] (node is a mesh node index).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ExportWheel {
+    /// Name.
+    pub name: String,
+    /// Mesh node index.
+    pub node: usize,
+    /// Travel DOF.
+    pub dof: Dof,
+    /// k_s (N/m).
+    pub suspension_stiffness: f64,
+    /// m_u (kg).
+    pub unsprung_mass: f64,
+    /// k_t (N/m).
+    pub tyre_stiffness: f64,
 }
 
 /// A mesh node in [`MeshExport`].
@@ -907,7 +942,8 @@ pub struct ExportElement {
     pub local_z: [f64; 3],
 }
 
-/// The mesh as plain data: nodes, elements, held DOFs (`(node index, dofs)`).
+/// The mesh as plain data: nodes, elements, held DOFs (`(node index, dofs)`), wheels,
+/// point masses and ground springs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MeshExport {
     /// Mesh nodes.
@@ -916,6 +952,12 @@ pub struct MeshExport {
     pub elements: Vec<ExportElement>,
     /// Held DOFs per node.
     pub held: Vec<(usize, Vec<Dof>)>,
+    /// Wheel stations.
+    pub wheels: Vec<ExportWheel>,
+    /// Point masses `(node, mass kg, rotary inertia kg·m² about x, y, z)`.
+    pub point_masses: Vec<(usize, f64, [f64; 3])>,
+    /// Ground springs `(node, dof, stiffness)`.
+    pub ground_springs: Vec<(usize, Dof, f64)>,
 }
 
 /// The example ladder frame's section: rectangular hollow 100 mm tall (local y,
