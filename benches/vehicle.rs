@@ -28,7 +28,10 @@ fn bench(c: &mut Criterion) {
 
     let mut solver = GeneralizedEigen::new(n);
     for (name, opts) in [
-        ("assemble_and_all_modes_586_inverted_seq", EigenOptions::default()),
+        (
+            "assemble_and_all_modes_586_inverted_seq",
+            EigenOptions::default(),
+        ),
         (
             "assemble_and_all_modes_586_inverted_rayon",
             EigenOptions {

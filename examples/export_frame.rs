@@ -37,7 +37,11 @@ fn main() -> anyhow::Result<()> {
     let mut configs = serde_json::Map::new();
     for (name, spec, rigid) in [
         ("free", example_ladder_frame(), 6),
-        ("held_at_suspension", example_ladder_frame_held_at_suspension(), 0),
+        (
+            "held_at_suspension",
+            example_ladder_frame_held_at_suspension(),
+            0,
+        ),
         // vertical suspension only: x, z translations and yaw stay free
         ("on_suspension", example_ladder_frame_with_suspension(), 3),
     ] {

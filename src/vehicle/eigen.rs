@@ -210,13 +210,23 @@ impl GeneralizedEigen {
         self.n
     }
 
-    /// Factors `a` (copied into `self.factor`) as `L Lᵀ`; returns the smallest pivot
-    /// ratio `L_ii² / a_ii`, or `None` if not positive definite.
-    fn factor(&mut self, a: impl Fn(usize, usize) -> f64, par: Par) -> Option<f64> {
+    /// Factors `a + c·b` (copied into `self.factor`, column-major slices) as `L Lᵀ`;
+    /// returns the smallest pivot ratio `L_ii² / (a + c b)_ii`, or `None` if not
+    /// positive definite.
+    fn factor(
+        &mut self,
+        a: &DMatrix<f64>,
+        b: Option<(&DMatrix<f64>, f64)>,
+        par: Par,
+    ) -> Option<f64> {
         let n = self.n;
-        for j in 0..n {
-            for i in 0..n {
-                self.factor[(i, j)] = a(i, j);
+        let dst = self.factor.as_mut_slice();
+        match b {
+            None => dst.copy_from_slice(a.as_slice()),
+            Some((b, c)) => {
+                for ((d, x), y) in dst.iter_mut().zip(a.as_slice()).zip(b.as_slice()) {
+                    *d = x + c * y;
+                }
             }
         }
         let diag: Vec<f64> = (0..n).map(|i| self.factor[(i, i)]).collect();
@@ -248,22 +258,18 @@ impl GeneralizedEigen {
         Some(ratio)
     }
 
-    /// Forms `reduced = L⁻¹ B L⁻ᵀ` (symmetrised) from `self.factor` and symmetric `b`.
+    /// Forms `reduced = L⁻¹ B L⁻ᵀ` from `self.factor` and symmetric `b`.
     fn reduce(&mut self, b: &DMatrix<f64>, par: Par) {
-        let n = self.n;
         self.reduced.copy_from(b);
         // X = L⁻¹ B
         solve_lower_triangular_in_place(view(&self.factor), view_mut(&mut self.reduced), par);
-        // C = L⁻¹ Xᵀ = L⁻¹ B L⁻ᵀ  (B symmetric)
-        self.reduced.transpose_mut();
-        solve_lower_triangular_in_place(view(&self.factor), view_mut(&mut self.reduced), par);
-        for j in 0..n {
-            for i in 0..j {
-                let s = 0.5 * (self.reduced[(i, j)] + self.reduced[(j, i)]);
-                self.reduced[(i, j)] = s;
-                self.reduced[(j, i)] = s;
-            }
-        }
+        // C = L⁻¹ Xᵀ = L⁻¹ B L⁻ᵀ (B symmetric), solved in place on the transposed view:
+        // the storage then holds Cᵀ = C. Only its lower triangle is read by the EVD.
+        solve_lower_triangular_in_place(
+            view(&self.factor),
+            view_mut(&mut self.reduced).transpose_mut(),
+            par,
+        );
     }
 
     /// Symmetric EVD of `reduced`. `qr_only` disables faer's divide-and-conquer
@@ -341,16 +347,16 @@ impl GeneralizedEigen {
                 if !(s.is_finite() && s <= 0.0) {
                     return Err(EigenError::BadShift(s));
                 }
-                if self.factor(|i, j| k[(i, j)] - s * m[(i, j)], par).is_none() {
+                if self.factor(k, Some((m, -s)), par).is_none() {
                     return Err(EigenError::NotPositiveDefinite("K − σM"));
                 }
                 s
             }
-            Shift::Auto => match self.factor(|i, j| k[(i, j)], par) {
+            Shift::Auto => match self.factor(k, None, par) {
                 Some(r) if r >= SINGULAR_PIVOT_RATIO => 0.0,
                 _ => {
                     let s = AUTO_SHIFT;
-                    if self.factor(|i, j| k[(i, j)] - s * m[(i, j)], par).is_none() {
+                    if self.factor(k, Some((m, -s)), par).is_none() {
                         return Err(EigenError::NotPositiveDefinite("K − σM"));
                     }
                     s
@@ -403,7 +409,7 @@ impl GeneralizedEigen {
         par: Par,
     ) -> Result<Modes, EigenError> {
         let n = self.n;
-        if self.factor(|i, j| m[(i, j)], par).is_none() {
+        if self.factor(m, None, par).is_none() {
             return Err(EigenError::NotPositiveDefinite("M"));
         }
         self.reduce(k, par);

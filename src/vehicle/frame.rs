@@ -700,6 +700,11 @@ impl FrameModel {
             })
     }
 
+    /// Position (m) of a named node.
+    pub fn node_position(&self, name: &str) -> Result<Vector3<f64>, FrameError> {
+        Ok(self.nodes[self.node(name)?].position)
+    }
+
     /// Free DOF index of a named node's DOF (`Ok(None)` if held).
     pub fn node_dof(&self, name: &str, dof: Dof) -> Result<Option<usize>, FrameError> {
         Ok(self.dofs.node_dof(self.node(name)?, dof))
@@ -1258,9 +1263,8 @@ mod tests {
         model.assemble_into(&mut k, &mut m, 6);
         let kmount = Matrix3::new(150e3, 1e3, 0.0, 1e3, 700e3, 0.0, 0.0, 0.0, 150e3);
         let cg = Vector3::new(-0.045, 0.45, -1.65);
-        let node = model.node(EXAMPLE_FRONT_MOUNT_NODE).unwrap();
         let mount = Vector3::new(-0.05, 0.275, -1.42);
-        let d = mount - model.nodes[node].position;
+        let d = mount - model.node_position(EXAMPLE_FRONT_MOUNT_NODE).unwrap();
         let body = PointLink::rigid_body(0, &(mount - cg));
         let frame = model.point_link(EXAMPLE_FRONT_MOUNT_NODE, &d, 6).unwrap();
         let before = k.clone();
