@@ -32,6 +32,11 @@
 //! `≈ ε (λ − σ)² / (|σ| λ)`, i.e. below 1e-12 for modes from 1 mHz to 100 Hz. Rigid-body
 //! modes come out as `λ ≈ 0` (a few ε·|σ|).
 //!
+//! **Floating stiff structures.** For a free-floating, very stiff frame on soft springs
+//! the limit is no longer the reduction but the round-off of the assembled `K` in the
+//! frame's rigid-body null space (≈ 10 ε ‖K_frame‖ / k_spring relative: ~3e-6 for the
+//! example frame at E × 10⁴); [`super::reduction::RigidBodySplit`] removes it.
+//!
 //! Eigenvectors are mass-normalised (`Φᵀ M Φ = I`) and sorted by ascending λ.
 //! Units: whatever `K` and `M` are in; for SI, λ in rad²/s² and f = √λ / 2π in Hz.
 

@@ -778,6 +778,15 @@ impl FrameModel {
     /// # Panics
     /// If the matrices are smaller than `offset + self.n_dofs()`.
     pub fn assemble_into(&self, k: &mut DMatrix<f64>, m: &mut DMatrix<f64>, offset: usize) {
+        self.assemble_beams_into(k, m, offset);
+        self.assemble_attachments_into(k, m, offset);
+    }
+
+    /// Adds only the beam elements' `K` and `M` (the frame's own structure).
+    ///
+    /// # Panics
+    /// If the matrices are smaller than `offset + self.n_dofs()`.
+    pub fn assemble_beams_into(&self, k: &mut DMatrix<f64>, m: &mut DMatrix<f64>, offset: usize) {
         let need = offset + self.n_dofs();
         assert!(k.nrows() >= need && k.ncols() >= need && m.nrows() >= need && m.ncols() >= need);
         let map = &self.dofs;
@@ -797,6 +806,21 @@ impl FrameModel {
                 }
             }
         }
+    }
+
+    /// Adds only the attachments: point masses, ground springs, wheel stations.
+    ///
+    /// # Panics
+    /// If the matrices are smaller than `offset + self.n_dofs()`.
+    pub fn assemble_attachments_into(
+        &self,
+        k: &mut DMatrix<f64>,
+        m: &mut DMatrix<f64>,
+        offset: usize,
+    ) {
+        let need = offset + self.n_dofs();
+        assert!(k.nrows() >= need && k.ncols() >= need && m.nrows() >= need && m.ncols() >= need);
+        let map = &self.dofs;
         for pm in &self.masses {
             for (c, dof) in Dof::ALL.iter().enumerate() {
                 let v = if c < 3 { pm.mass } else { pm.rotary[c - 3] };
@@ -825,6 +849,46 @@ impl FrameModel {
                 }
             }
         }
+    }
+
+    /// The frame's six rigid-body motions about the global origin (columns
+    /// `ux, uy, uz, θx, θy, θz`) as an `n_total × 6` matrix, frame free DOF `i` at row
+    /// `offset + i`; zero on held DOFs' neighbours' absent rows, on wheels and on any
+    /// other system DOF. For [`super::reduction::RigidBodySplit`].
+    pub fn rigid_body_basis(&self, n_total: usize, offset: usize) -> DMatrix<f64> {
+        let mut r = DMatrix::zeros(n_total, 6);
+        for (i, node) in self.nodes.iter().enumerate() {
+            let t = rigid_link(&node.position);
+            for (c, d) in Dof::ALL.iter().enumerate() {
+                let Some(g) = self.dofs.node_dof(i, *d) else {
+                    continue;
+                };
+                for b in 0..6 {
+                    r[(g + offset, b)] = if c < 3 {
+                        t[(c, b)]
+                    } else if b == c {
+                        1.0
+                    } else {
+                        0.0
+                    };
+                }
+            }
+        }
+        r
+    }
+
+    /// System DOF indices of the six DOFs of a named node (a reference for
+    /// [`super::reduction::RigidBodySplit`]); `None` if any is held.
+    pub fn node_dofs(&self, name: &str, offset: usize) -> Result<Option<[usize; 6]>, FrameError> {
+        let n = self.node(name)?;
+        let mut out = [0; 6];
+        for (c, d) in Dof::ALL.iter().enumerate() {
+            match self.dofs.node_dof(n, *d) {
+                Some(g) => out[c] = g + offset,
+                None => return Ok(None),
+            }
+        }
+        Ok(Some(out))
     }
 
     /// Plain-data export of the mesh (for independent solvers).

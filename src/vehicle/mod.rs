@@ -8,8 +8,10 @@
 //! - [`beam`]: 12-DOF Euler–Bernoulli beam, consistent mass, local axes.
 //! - [`frame`]: nodes, members, meshing, DOF map, K/M assembly, suspension, couplings.
 //! - [`eigen`]: dense `K φ = λ M φ` (inverted / mass-Cholesky reductions via faer).
+//! - [`reduction`]: rigid-body / flexible split for a floating stiff frame.
 
 pub mod beam;
 pub mod eigen;
 pub mod frame;
+pub mod reduction;
 pub mod section;
