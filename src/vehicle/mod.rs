@@ -6,9 +6,57 @@
 //!
 //! - [`section`]: cross-section properties (box, channel, I, explicit).
 //! - [`beam`]: 12-DOF Euler–Bernoulli beam, consistent mass, local axes.
-//! - [`frame`]: nodes, members, meshing, DOF map, K/M assembly, suspension, couplings.
+//! - [`frame`]: nodes, members, meshing, DOF map, K/M assembly, suspension, couplings,
+//!   the example ladder frame.
 //! - [`eigen`]: dense `K φ = λ M φ` (inverted / mass-Cholesky reductions via faer).
 //! - [`reduction`]: rigid-body / flexible split for a floating stiff frame.
+//!
+//! # Coupling a 6-DOF rigid body (the powertrain) to a frame
+//!
+//! System DOFs `[body x, y, z, rx, ry, rz | frame free DOFs | unsprung DOFs]`; a mount
+//! at global point `p` with global 3×3 stiffness `k` joins the body point
+//! `B(p − cg) q_b` to the frame point `T(p − x_node) u_node`:
+//!
+//! ```
+//! use mountopt::vehicle::frame::*;
+//! use mountopt::vehicle::eigen::{solve_generalized, EigenOptions};
+//! use nalgebra::{DMatrix, Matrix3, Vector3};
+//!
+//! // a 1 m beam held at one end (a small stand-in for the ladder frame)
+//! let spec = FrameSpec {
+//!     nodes: vec![
+//!         Node { name: "a".into(), position: [0.0, 0.0, 0.0] },
+//!         Node { name: "b".into(), position: [0.0, 0.0, -1.0] },
+//!     ],
+//!     members: vec![Member {
+//!         name: "rail".into(), start: "a".into(), end: "b".into(),
+//!         section: EXAMPLE_SECTION, material: Material::steel(),
+//!         up: [0.0, 1.0, 0.0], torsional_mass: Default::default(),
+//!     }],
+//!     max_element_length: 0.25,
+//!     point_masses: vec![], ground_springs: vec![], wheels: vec![],
+//!     supports: vec![Support { node: "a".into(), dofs: Dof::ALL.to_vec() }],
+//! };
+//! let frame = spec.build()?;
+//! let n = 6 + frame.n_dofs();
+//! let (mut k, mut m) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
+//! frame.assemble_into(&mut k, &mut m, 6); // frame DOFs after the body's six
+//! // body: 20 kg, inertia 0.5 kg·m² about each axis, CG 0.2 m above node "b"
+//! for i in 0..3 { m[(i, i)] = 20.0; m[(i + 3, i + 3)] = 0.5; }
+//! let cg = Vector3::new(0.0, 0.2, -1.0);
+//! let p = Vector3::new(0.0, 0.05, -1.0); // mount point
+//! let body = PointLink::rigid_body(0, &(p - cg));
+//! let node = frame.point_link("b", &(p - frame.node_position("b")?), 6)?;
+//! add_point_spring(&mut k, &body, &node, &Matrix3::from_diagonal_element(1e5));
+//! // two more mounts, to ground: three non-collinear points fix the body fully
+//! for q in [Vector3::new(0.1, 0.35, -1.0), Vector3::new(-0.1, 0.35, -0.9)] {
+//!     add_point_spring(&mut k, &PointLink::rigid_body(0, &(q - cg)), &PointLink::ground(),
+//!                      &Matrix3::from_diagonal_element(1e5));
+//! }
+//! let modes = solve_generalized(&k, &m, &EigenOptions::default())?;
+//! assert!(modes.frequencies_hz()[0] > 0.1);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 pub mod beam;
 pub mod eigen;
