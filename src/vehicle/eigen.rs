@@ -15,8 +15,10 @@
 //!   frequency) and are dropped.
 //! - **Mass Cholesky** ([`Formulation::MassCholesky`]): `M = L Lᵀ`, `C = L⁻¹ K L⁻ᵀ`,
 //!   `C y = λ y`, `φ = L⁻ᵀ y`. All eigenvalues carry an absolute error `≈ ε·λ_max`, so
-//!   the lowest ones lose `ε·λ_max/λ₁` relative accuracy (≈ 4e-4 for a frame with
-//!   E × 10⁴ under soft mounts). Needs `M` positive definite; accepts an indefinite `K`.
+//!   the lowest ones lose `ε·λ_max/λ₁` relative accuracy (measured with E × 10⁴ on the
+//!   example frame: 1e-8 for a 5 Hz oscillator on the held frame, where the inverted
+//!   form gives 2e-16; 6e-5 for the floating frame's suspension modes). Needs `M`
+//!   positive definite; accepts an indefinite `K`.
 //!
 //! The mass-Cholesky path runs faer's eigensolver with implicit QR only (no
 //! divide-and-conquer, which lost up to 4e-4 in low eigenvalues of such graded reduced
@@ -29,8 +31,9 @@
 //! [`Shift::Auto`] the solver first factors `K` unshifted; if that fails, or a Cholesky
 //! pivot falls below `1e-9` of its diagonal entry (a numerically singular `K`), it uses
 //! `σ = −(2π · 1 Hz)²`. The low-mode relative error of the shifted form is
-//! `≈ ε (λ − σ)² / (|σ| λ)`, i.e. below 1e-12 for modes from 1 mHz to 100 Hz. Rigid-body
-//! modes come out as `λ ≈ 0` (a few ε·|σ|).
+//! `≈ ε (λ − σ)² / (|σ| λ)`, i.e. at most 1e-11 for modes from 0.05 Hz to 200 Hz.
+//! Rigid-body modes come out as `λ ≈ 0` (measured: |f| ≲ 1e-4 Hz on the example frame).
+//! Pass [`Shift::Value`] to choose `σ` yourself (e.g. near the band of interest).
 //!
 //! **Floating stiff structures.** For a free-floating, very stiff frame on soft springs
 //! the limit is no longer the reduction but the round-off of the assembled `K` in the
@@ -172,6 +175,8 @@ pub struct GeneralizedEigen {
     reduced: DMatrix<f64>,
     vectors: DMatrix<f64>,
     values: Vec<f64>,
+    diag: Vec<f64>,
+    picked: Vec<(usize, f64)>,
     mem: MemBuffer,
 }
 
@@ -206,6 +211,8 @@ impl GeneralizedEigen {
             reduced: DMatrix::zeros(n, n),
             vectors: DMatrix::zeros(n, n),
             values: vec![0.0; n],
+            diag: vec![0.0; n],
+            picked: Vec::with_capacity(n),
             mem: MemBuffer::new(req),
         }
     }
@@ -234,8 +241,10 @@ impl GeneralizedEigen {
                 }
             }
         }
-        let diag: Vec<f64> = (0..n).map(|i| self.factor[(i, i)]).collect();
-        if diag.iter().any(|&d| d.is_nan() || d <= 0.0) {
+        for i in 0..n {
+            self.diag[i] = self.factor[(i, i)];
+        }
+        if self.diag.iter().any(|&d| d.is_nan() || d <= 0.0) {
             return None;
         }
         let stack = MemStack::new(&mut self.mem);
@@ -253,7 +262,7 @@ impl GeneralizedEigen {
             return None;
         }
         let mut ratio = f64::INFINITY;
-        for (i, d) in diag.iter().enumerate() {
+        for (i, d) in self.diag.iter().enumerate() {
             let l = self.factor[(i, i)];
             if l.is_nan() || l <= 0.0 || !l.is_finite() {
                 return None;
@@ -373,7 +382,8 @@ impl GeneralizedEigen {
         // μ ascending from faer: walk from the largest μ (lowest λ) down.
         let mu_max = self.values.iter().cloned().fold(0.0f64, f64::max);
         let cap = opts.max_modes.unwrap_or(n);
-        let mut picked: Vec<(usize, f64)> = Vec::new();
+        let mut picked = std::mem::take(&mut self.picked);
+        picked.clear();
         for idx in (0..n).rev() {
             let mu = self.values[idx];
             // massless directions: μ at roundoff level means infinite frequency.
@@ -398,8 +408,10 @@ impl GeneralizedEigen {
             let scale = 1.0 / self.values[idx].sqrt();
             shapes.column_mut(c).scale_mut(scale);
         }
+        let eigenvalues = picked.iter().map(|p| p.1).collect();
+        self.picked = picked;
         Ok(Modes {
-            eigenvalues: picked.iter().map(|p| p.1).collect(),
+            eigenvalues,
             shapes,
             formulation: Formulation::Inverted,
             shift,
