@@ -853,8 +853,8 @@ impl FrameModel {
 
     /// The frame's six rigid-body motions about the global origin (columns
     /// `ux, uy, uz, θx, θy, θz`) as an `n_total × 6` matrix, frame free DOF `i` at row
-    /// `offset + i`; zero on held DOFs' neighbours' absent rows, on wheels and on any
-    /// other system DOF. For [`super::reduction::RigidBodySplit`].
+    /// `offset + i`; zero on wheels and on any other system DOF (held DOFs have no row).
+    /// For [`super::reduction::RigidBodySplit`] of a floating (unsupported) frame.
     pub fn rigid_body_basis(&self, n_total: usize, offset: usize) -> DMatrix<f64> {
         let mut r = DMatrix::zeros(n_total, 6);
         for (i, node) in self.nodes.iter().enumerate() {
