@@ -26,3 +26,4 @@ pub mod search;
 pub mod statics;
 pub mod tra;
 pub mod units;
+pub mod vehicle;
