@@ -187,7 +187,7 @@ fn bench(c: &mut Criterion) {
             kl
         })
         .collect();
-    for backend in [Backend::Portable, Backend::Avx2, Backend::Avx512] {
+    for backend in [Backend::Portable, Backend::Avx2] {
         if !backend.is_available() {
             continue;
         }

@@ -3,7 +3,7 @@
 //! vector `[f64; LANES]` (the batched path, see [`super::lanes`]). Both paths
 //! therefore run the same operations in the same order; a lane vector only differs in
 //! that a branch (series or exact rotation, convergence) is taken when **all** lanes
-//! agree, and in the optional fused multiply-add of the `*Fma` number types.
+//! agree, and in the fused multiply-add of the FMA builds ([`Fused`], `avx2::Avx2x2`).
 //!
 //! Storage: the symmetric iterate `A` is kept as its packed upper triangle `[T; 21]`
 //! ([`super::lanes::packed_index`]); `vt[j]` is the `j`-th eigenvector (a row). The
@@ -13,10 +13,46 @@
 // Index loops mirror the subscripts of the equations and give LLVM fixed trip
 // counts to unroll and vectorize; iterator rewrites would obscure both.
 #![allow(clippy::needless_range_loop)]
+// `unroll6!` turns index loops into constants: conditions such as `C >= 1 && C <= I`
+// are then constant by design (folded away), not mistakes.
+#![allow(clippy::absurd_extreme_comparisons)]
 
 use super::lanes::packed_index as ix;
 use super::{MAX_SWEEPS, ROUNDS, SMALL_ANGLE, SORT6};
 use std::ops::{Add, Div, Mul, Neg, Sub};
+
+/// `for $i in 0..6 { $body }` written out six times with `$i` a constant, so the
+/// code is straight-line before LLVM's loop passes run. Without it, the AVX-512 build
+/// vectorized these short loops *across* the index (6 of 8 lanes masked, with
+/// gathers), twice as slow as the AVX2 build.
+macro_rules! unroll6 {
+    ($i:ident => $body:block) => {{
+        {
+            const $i: usize = 0;
+            $body
+        }
+        {
+            const $i: usize = 1;
+            $body
+        }
+        {
+            const $i: usize = 2;
+            $body
+        }
+        {
+            const $i: usize = 3;
+            $body
+        }
+        {
+            const $i: usize = 4;
+            $body
+        }
+        {
+            const $i: usize = 5;
+            $body
+        }
+    }};
+}
 
 /// Number type of the kernel: `f64` or a lane vector. All operations are lane-wise.
 pub(crate) trait Real:
@@ -27,26 +63,25 @@ pub(crate) trait Real:
     + Div<Output = Self>
     + Neg<Output = Self>
 {
-    /// Lane-wise boolean.
-    type Mask: Copy;
     fn splat(x: f64) -> Self;
     fn sqrt(self) -> Self;
     fn abs(self) -> Self;
-    /// `a·b + c` (fused in the `*Fma` types, two roundings otherwise).
+    /// `a·b + c` (fused in the FMA builds, two roundings otherwise).
     fn mul_add(a: Self, b: Self, c: Self) -> Self;
     /// `c − a·b`.
     fn neg_mul_add(a: Self, b: Self, c: Self) -> Self;
-    fn lt(a: Self, b: Self) -> Self::Mask;
-    fn le(a: Self, b: Self) -> Self::Mask;
-    fn gt(a: Self, b: Self) -> Self::Mask;
-    /// `m ? x : y`, lane-wise.
-    fn select(m: Self::Mask, x: Self, y: Self) -> Self;
-    /// Whether the mask holds in every lane.
-    fn all(m: Self::Mask) -> bool;
+    /// `a < b ? x : y`, lane-wise (no mask is materialized: that keeps LLVM's
+    /// vectorizer on one full-width compare and blend).
+    fn if_lt(a: Self, b: Self, x: Self, y: Self) -> Self;
+    /// `a > b ? x : y`, lane-wise.
+    fn if_gt(a: Self, b: Self, x: Self, y: Self) -> Self;
+    /// `a < b` in every lane.
+    fn all_lt(a: Self, b: Self) -> bool;
+    /// `a ≤ b` in every lane.
+    fn all_le(a: Self, b: Self) -> bool;
 }
 
 impl Real for f64 {
-    type Mask = bool;
     #[inline(always)]
     fn splat(x: f64) -> Self {
         x
@@ -68,28 +103,28 @@ impl Real for f64 {
         c - a * b
     }
     #[inline(always)]
-    fn lt(a: Self, b: Self) -> bool {
-        a < b
-    }
-    #[inline(always)]
-    fn le(a: Self, b: Self) -> bool {
-        a <= b
-    }
-    #[inline(always)]
-    fn gt(a: Self, b: Self) -> bool {
-        a > b
-    }
-    #[inline(always)]
-    fn select(m: bool, x: Self, y: Self) -> Self {
-        if m {
+    fn if_lt(a: Self, b: Self, x: Self, y: Self) -> Self {
+        if a < b {
             x
         } else {
             y
         }
     }
     #[inline(always)]
-    fn all(m: bool) -> bool {
-        m
+    fn if_gt(a: Self, b: Self, x: Self, y: Self) -> Self {
+        if a > b {
+            x
+        } else {
+            y
+        }
+    }
+    #[inline(always)]
+    fn all_lt(a: Self, b: Self) -> bool {
+        a < b
+    }
+    #[inline(always)]
+    fn all_le(a: Self, b: Self) -> bool {
+        a <= b
     }
 }
 
@@ -104,14 +139,13 @@ pub(crate) fn jacobi_angle<T: Real>(app: T, aqq: T, apq: T) -> (T, T, T) {
     let zero = T::splat(0.0);
     let one = T::splat(1.0);
     let d = aqq - app;
-    let sapq = T::select(T::lt(d, zero), -apq, apq);
+    let sapq = T::if_lt(d, zero, -apq, apq);
     let h = T::mul_add(d, d, T::splat(4.0) * apq * apq).sqrt();
     let g = d.abs() + h;
     let q = T::splat(2.0) * h * g;
     // q = 0 only if d = 0 and a_pq = 0: then s = t = 0 and c must be 1.
-    let pos = T::gt(q, zero);
-    let r = one / T::select(pos, q, one).sqrt();
-    let c = T::select(pos, g * r, one);
+    let r = one / T::if_gt(q, zero, q, one).sqrt();
+    let c = T::if_gt(q, zero, g * r, one);
     let s = T::splat(2.0) * sapq * r;
     let t = T::splat(4.0) * sapq * h * (r * r);
     (c, s, t)
@@ -120,7 +154,7 @@ pub(crate) fn jacobi_angle<T: Real>(app: T, aqq: T, apq: T) -> (T, T, T) {
 /// Whether `|x| < SMALL_ANGLE` for `x = a_pq/(a_qq − a_pp)` in every lane.
 #[inline(always)]
 pub(crate) fn is_small_angle<T: Real>(app: T, aqq: T, apq: T) -> bool {
-    T::all(T::lt(apq.abs(), T::splat(SMALL_ANGLE) * (aqq - app).abs()))
+    T::all_lt(apq.abs(), T::splat(SMALL_ANGLE) * (aqq - app).abs())
 }
 
 /// The rotation of [`jacobi_angle`] for `|x| < SMALL_ANGLE`, `x = a_pq/(a_qq − a_pp)`,
@@ -149,9 +183,9 @@ impl<T: Real> Jacobi<T> {
     pub fn new(a: [T; 21]) -> Self {
         let zero = T::splat(0.0);
         let mut vt = [[zero; 6]; 6];
-        for (i, row) in vt.iter_mut().enumerate() {
-            row[i] = T::splat(1.0);
-        }
+        unroll6!(I => {
+            vt[I][I] = T::splat(1.0);
+        });
         Self { a, vt }
     }
 
@@ -160,14 +194,16 @@ impl<T: Real> Jacobi<T> {
     fn converged(&self) -> bool {
         let mut off = T::splat(0.0);
         let mut diag = T::splat(0.0);
-        for p in 0..6 {
-            diag = T::mul_add(self.a[ix(p, p)], self.a[ix(p, p)], diag);
-            for q in (p + 1)..6 {
-                off = T::mul_add(self.a[ix(p, q)], self.a[ix(p, q)], off);
-            }
-        }
+        unroll6!(P => {
+            diag = T::mul_add(self.a[ix(P, P)], self.a[ix(P, P)], diag);
+            unroll6!(Q => {
+                if Q > P {
+                    off = T::mul_add(self.a[ix(P, Q)], self.a[ix(P, Q)], off);
+                }
+            });
+        });
         let tol2 = T::splat(f64::EPSILON * f64::EPSILON);
-        T::all(T::le(off, tol2 * diag))
+        T::all_le(off, tol2 * diag)
     }
 
     #[inline(always)]
@@ -192,22 +228,21 @@ impl<T: Real> Jacobi<T> {
         self.a[ix(P, P)] = T::neg_mul_add(t, apq, self.a[ix(P, P)]);
         self.a[ix(Q, Q)] = T::mul_add(t, apq, self.a[ix(Q, Q)]);
         self.a[ix(P, Q)] = T::splat(0.0);
-        for k in 0..6 {
-            if k == P || k == Q {
-                continue;
+        unroll6!(K => {
+            if K != P && K != Q {
+                let akp = self.a[ix(K, P)];
+                let akq = self.a[ix(K, Q)];
+                self.a[ix(K, P)] = T::neg_mul_add(s, akq, c * akp);
+                self.a[ix(K, Q)] = T::mul_add(s, akp, c * akq);
             }
-            let akp = self.a[ix(k, P)];
-            let akq = self.a[ix(k, Q)];
-            self.a[ix(k, P)] = T::neg_mul_add(s, akq, c * akp);
-            self.a[ix(k, Q)] = T::mul_add(s, akp, c * akq);
-        }
+        });
         if VECTORS {
             let vp = self.vt[P];
             let vq = self.vt[Q];
-            for i in 0..6 {
-                self.vt[P][i] = T::neg_mul_add(s, vq[i], c * vp[i]);
-                self.vt[Q][i] = T::mul_add(s, vp[i], c * vq[i]);
-            }
+            unroll6!(I => {
+                self.vt[P][I] = T::neg_mul_add(s, vq[I], c * vp[I]);
+                self.vt[Q][I] = T::mul_add(s, vp[I], c * vq[I]);
+            });
         }
     }
 
@@ -239,14 +274,14 @@ impl<T: Real> Jacobi<T> {
         macro_rules! round {
             ($r:literal) => {
                 self.round::<
-                                    { ROUNDS[$r][0].0 },
-                                    { ROUNDS[$r][0].1 },
-                                    { ROUNDS[$r][1].0 },
-                                    { ROUNDS[$r][1].1 },
-                                    { ROUNDS[$r][2].0 },
-                                    { ROUNDS[$r][2].1 },
-                                    VECTORS,
-                                >()
+                                                                    { ROUNDS[$r][0].0 },
+                                                                    { ROUNDS[$r][0].1 },
+                                                                    { ROUNDS[$r][1].0 },
+                                                                    { ROUNDS[$r][1].1 },
+                                                                    { ROUNDS[$r][2].0 },
+                                                                    { ROUNDS[$r][2].1 },
+                                                                    VECTORS,
+                                                                >()
             };
         }
         round!(0);
@@ -272,23 +307,39 @@ impl<T: Real> Jacobi<T> {
     #[inline(always)]
     pub fn sorted<const VECTORS: bool>(&self) -> ([T; 6], [[T; 6]; 6]) {
         let mut w = [T::splat(0.0); 6];
-        for (i, wi) in w.iter_mut().enumerate() {
-            *wi = self.a[ix(i, i)];
-        }
+        unroll6!(I => {
+            w[I] = self.a[ix(I, I)];
+        });
         let mut vt = self.vt;
-        for &(i, j) in &SORT6 {
-            let m = T::lt(w[j], w[i]);
-            let (wi, wj) = (w[i], w[j]);
-            w[i] = T::select(m, wj, wi);
-            w[j] = T::select(m, wi, wj);
-            if VECTORS {
-                for comp in 0..6 {
-                    let (x, y) = (vt[i][comp], vt[j][comp]);
-                    vt[i][comp] = T::select(m, y, x);
-                    vt[j][comp] = T::select(m, x, y);
+        macro_rules! compare_exchange {
+            ($n:literal) => {{
+                const I: usize = SORT6[$n].0;
+                const J: usize = SORT6[$n].1;
+                // Swap (I, J) where w[J] < w[I].
+                let (wi, wj) = (w[I], w[J]);
+                w[I] = T::if_lt(wj, wi, wj, wi);
+                w[J] = T::if_lt(wj, wi, wi, wj);
+                if VECTORS {
+                    unroll6!(C => {
+                        let (x, y) = (vt[I][C], vt[J][C]);
+                        vt[I][C] = T::if_lt(wj, wi, y, x);
+                        vt[J][C] = T::if_lt(wj, wi, x, y);
+                    });
                 }
-            }
+            }};
         }
+        compare_exchange!(0);
+        compare_exchange!(1);
+        compare_exchange!(2);
+        compare_exchange!(3);
+        compare_exchange!(4);
+        compare_exchange!(5);
+        compare_exchange!(6);
+        compare_exchange!(7);
+        compare_exchange!(8);
+        compare_exchange!(9);
+        compare_exchange!(10);
+        compare_exchange!(11);
         (w, vt)
     }
 }
@@ -299,26 +350,32 @@ impl<T: Real> Jacobi<T> {
 pub(crate) fn reduce<T: Real>(li: &[[T; 6]; 6], k: &[T; 21]) -> [T; 21] {
     // W = L⁻¹ K: W[i][j] = Σ_{c ≤ i} L⁻¹[i][c] K[c][j].
     let mut w = [[T::splat(0.0); 6]; 6];
-    for i in 0..6 {
-        for j in 0..6 {
-            let mut s = li[i][0] * k[ix(0, j)];
-            for c in 1..=i {
-                s = T::mul_add(li[i][c], k[ix(c, j)], s);
-            }
-            w[i][j] = s;
-        }
-    }
+    unroll6!(I => {
+        unroll6!(J => {
+            let mut s = li[I][0] * k[ix(0, J)];
+            unroll6!(C => {
+                if C >= 1 && C <= I {
+                    s = T::mul_add(li[I][C], k[ix(C, J)], s);
+                }
+            });
+            w[I][J] = s;
+        });
+    });
     // A = W L⁻ᵀ: A[i][j] = Σ_{c ≤ j} W[i][c] L⁻¹[j][c], i ≤ j.
     let mut a = [T::splat(0.0); 21];
-    for i in 0..6 {
-        for j in i..6 {
-            let mut s = w[i][0] * li[j][0];
-            for c in 1..=j {
-                s = T::mul_add(w[i][c], li[j][c], s);
+    unroll6!(I => {
+        unroll6!(J => {
+            if J >= I {
+                let mut s = w[I][0] * li[J][0];
+                unroll6!(C => {
+                    if C >= 1 && C <= J {
+                        s = T::mul_add(w[I][C], li[J][C], s);
+                    }
+                });
+                a[ix(I, J)] = s;
             }
-            a[ix(i, j)] = s;
-        }
-    }
+        });
+    });
     a
 }
 
@@ -326,15 +383,17 @@ pub(crate) fn reduce<T: Real>(li: &[[T; 6]; 6], k: &[T; 21]) -> [T; 21] {
 #[inline(always)]
 pub(crate) fn back_transform<T: Real>(li: &[[T; 6]; 6], y: &[[T; 6]; 6]) -> [[T; 6]; 6] {
     let mut phi = [[T::splat(0.0); 6]; 6];
-    for j in 0..6 {
-        for i in 0..6 {
-            let mut s = li[5][i] * y[j][5];
-            for c in (i..5).rev() {
-                s = T::mul_add(li[c][i], y[j][c], s);
-            }
-            phi[j][i] = s;
-        }
-    }
+    unroll6!(J => {
+        unroll6!(I => {
+            let mut s = li[5][I] * y[J][5];
+            unroll6!(C => {
+                if C >= I && C <= 4 {
+                    s = T::mul_add(li[C][I], y[J][C], s);
+                }
+            });
+            phi[J][I] = s;
+        });
+    });
     phi
 }
 
@@ -352,4 +411,169 @@ pub(crate) fn solve<T: Real, const VECTORS: bool>(
     } else {
         (w, y)
     }
+}
+
+/// `f64` whose `mul_add` is fused; instantiated only inside `fma`-enabled functions
+/// (elsewhere `f64::mul_add` would be a slow library call).
+#[derive(Clone, Copy)]
+pub(crate) struct Fused(f64);
+
+impl From<f64> for Fused {
+    #[inline(always)]
+    fn from(x: f64) -> Self {
+        Fused(x)
+    }
+}
+impl From<Fused> for f64 {
+    #[inline(always)]
+    fn from(x: Fused) -> Self {
+        x.0
+    }
+}
+macro_rules! fused_binop {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl $tr for Fused {
+            type Output = Fused;
+            #[inline(always)]
+            fn $f(self, o: Fused) -> Fused {
+                Fused(self.0 $op o.0)
+            }
+        }
+    };
+}
+fused_binop!(Add, add, +);
+fused_binop!(Sub, sub, -);
+fused_binop!(Mul, mul, *);
+fused_binop!(Div, div, /);
+impl Neg for Fused {
+    type Output = Fused;
+    #[inline(always)]
+    fn neg(self) -> Fused {
+        Fused(-self.0)
+    }
+}
+impl Real for Fused {
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        Fused(x)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        Fused(self.0.sqrt())
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        Fused(self.0.abs())
+    }
+    #[inline(always)]
+    fn mul_add(a: Self, b: Self, c: Self) -> Self {
+        Fused(a.0.mul_add(b.0, c.0))
+    }
+    #[inline(always)]
+    fn neg_mul_add(a: Self, b: Self, c: Self) -> Self {
+        Fused((-a.0).mul_add(b.0, c.0))
+    }
+    #[inline(always)]
+    fn if_lt(a: Self, b: Self, x: Self, y: Self) -> Self {
+        if a.0 < b.0 {
+            x
+        } else {
+            y
+        }
+    }
+    #[inline(always)]
+    fn if_gt(a: Self, b: Self, x: Self, y: Self) -> Self {
+        if a.0 > b.0 {
+            x
+        } else {
+            y
+        }
+    }
+    #[inline(always)]
+    fn all_lt(a: Self, b: Self) -> bool {
+        a.0 < b.0
+    }
+    #[inline(always)]
+    fn all_le(a: Self, b: Self) -> bool {
+        a.0 <= b.0
+    }
+}
+
+/// Scalar eigenvalues and vector rows, as plain `f64` arrays.
+pub(crate) type Scalar6 = ([f64; 6], [[f64; 6]; 6]);
+
+#[inline(always)]
+fn to_f64<T: Into<f64> + Copy>((w, v): ([T; 6], [[T; 6]; 6])) -> Scalar6 {
+    (w.map(Into::into), v.map(|r| r.map(Into::into)))
+}
+
+/// Symmetric eigen-decomposition of the packed `a` on number type `T`.
+#[inline(always)]
+pub(crate) fn sym_on<T: Real + From<f64> + Into<f64>, const VECTORS: bool>(
+    a: &[f64; 21],
+) -> Scalar6 {
+    let mut j = Jacobi::<T>::new(a.map(T::from));
+    j.run::<VECTORS>();
+    to_f64(j.sorted::<VECTORS>())
+}
+
+/// Generalized solve on number type `T` (see [`solve`]).
+#[inline(always)]
+pub(crate) fn gen_on<T: Real + From<f64> + Into<f64>, const VECTORS: bool>(
+    li: &[[f64; 6]; 6],
+    k: &[f64; 21],
+) -> Scalar6 {
+    let li: [[T; 6]; 6] = li.map(|r| r.map(T::from));
+    to_f64(solve::<T, VECTORS>(&li, &k.map(T::from)))
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn sym_fma<const VECTORS: bool>(a: &[f64; 21]) -> Scalar6 {
+    sym_on::<Fused, VECTORS>(a)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn gen_fma<const VECTORS: bool>(li: &[[f64; 6]; 6], k: &[f64; 21]) -> Scalar6 {
+    gen_on::<Fused, VECTORS>(li, k)
+}
+
+/// Whether the scalar kernels run their FMA build (checked once).
+pub(crate) fn scalar_uses_fma() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::sync::OnceLock;
+        static FMA: OnceLock<bool> = OnceLock::new();
+        *FMA.get_or_init(|| {
+            std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+        })
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// Scalar symmetric solve, FMA build when the CPU has it.
+#[inline]
+pub(crate) fn sym_scalar<const VECTORS: bool>(a: &[f64; 21]) -> Scalar6 {
+    #[cfg(target_arch = "x86_64")]
+    if scalar_uses_fma() {
+        // SAFETY: avx2 and fma are present (checked at run time).
+        return unsafe { sym_fma::<VECTORS>(a) };
+    }
+    sym_on::<f64, VECTORS>(a)
+}
+
+/// Scalar generalized solve, FMA build when the CPU has it.
+#[inline]
+pub(crate) fn gen_scalar<const VECTORS: bool>(li: &[[f64; 6]; 6], k: &[f64; 21]) -> Scalar6 {
+    #[cfg(target_arch = "x86_64")]
+    if scalar_uses_fma() {
+        // SAFETY: avx2 and fma are present (checked at run time).
+        return unsafe { gen_fma::<VECTORS>(li, k) };
+    }
+    gen_on::<f64, VECTORS>(li, k)
 }

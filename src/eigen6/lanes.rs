@@ -3,12 +3,14 @@
 //!
 //! The algorithm is the scalar one of [`super`] (Cholesky reduction
 //! `A = L⁻¹ K L⁻ᵀ`, cyclic Jacobi in the round-robin order [`super::ROUNDS`],
-//! back-transform `φ = L⁻ᵀ y`, sorting network [`super::SORT6`]) with every scalar
-//! replaced by a `[f64; LANES]` and every branch by a lane-wise select, so LLVM emits
-//! one vector instruction per scalar operation. Sweeps continue until **all** lanes
-//! meet the scalar convergence test `off(A) ≤ ε‖diag A‖` (or [`super::MAX_SWEEPS`]);
-//! a lane that converged early just receives rotations with `t ≈ 0`, so results agree
-//! with [`super::MassFactor6::solve`] to rounding.
+//! back-transform `φ = L⁻ᵀ y`, sorting network [`super::SORT6`]) — the same generic
+//! source (`kernel`), instantiated with a lane vector instead of `f64`, every branch
+//! of the scalar code turned into a lane-wise blend. Two data-dependent choices are
+//! taken for all lanes together: the small-angle series is used for a plane only if
+//! every lane allows it, and sweeps continue until **all** lanes meet the scalar
+//! convergence test `off(A) ≤ ε‖diag A‖` (or [`super::MAX_SWEEPS`]); a lane that
+//! converged early just receives rotations with `t ≈ 0`. Results therefore agree with
+//! [`super::MassFactor6::solve`] to rounding.
 //!
 //! # Layout
 //! * Stiffness input [`KLanes`]: the packed upper triangle, row by row,
@@ -22,9 +24,16 @@
 //!   `modes[j][i][lane]` = component `i` of mass-normalized mode `j`.
 //!
 //! # Instruction sets
-//! [`solve_lanes`] picks at run time (`is_x86_feature_detected!`) an AVX-512F, an
-//! AVX2+FMA or the portable build of the same source. No `mul_add` is written and
-//! Rust does not contract `a*b + c`, so all builds round identically.
+//! [`solve_lanes`] picks at run time (`is_x86_feature_detected!`, checked once):
+//! * [`Backend::Avx2`]: explicit AVX2 + FMA vectors (`avx2::Avx2x2`, two `__m256d` per
+//!   lane vector; every operation of the generic kernel is one or two instructions);
+//! * [`Backend::Portable`]: the lanes one after another through the scalar `f64`
+//!   kernel (no FMA). It was measured faster than the generic kernel on
+//!   `[f64; LANES]` arrays left to LLVM's auto-vectorizer (SSE2 baseline), whose code
+//!   quality also changed from build to build.
+//!
+//! AVX-512 is not used: see `avx2` (divider-bound kernel, and AVX-512 needs
+//! Rust ≥ 1.89 while the crate declares 1.85).
 //!
 //! Nothing here allocates.
 
@@ -32,11 +41,12 @@
 // counts to unroll and vectorize; iterator rewrites would obscure both.
 #![allow(clippy::needless_range_loop)]
 
+#[cfg(target_arch = "x86_64")]
 use super::kernel::Real;
 use super::{GenEigen6, MassFactor6};
 use nalgebra::{Matrix6, Vector6};
 
-/// Problems per batch (8 doubles = one AVX-512 register).
+/// Problems per batch (8 doubles: two AVX registers, one AVX-512 register).
 pub const LANES: usize = 8;
 
 /// One value per lane.
@@ -123,10 +133,8 @@ impl GenEigenLanes {
 pub enum Backend {
     /// Plain Rust, whatever the compile target allows (SSE2 on default x86-64).
     Portable,
-    /// Built with `avx2,fma` enabled.
+    /// Explicit AVX2 + FMA vectors (two `__m256d` per lane vector).
     Avx2,
-    /// Built with `avx512f,avx512dq,avx512vl` enabled.
-    Avx512,
 }
 
 impl Backend {
@@ -134,12 +142,6 @@ impl Backend {
     pub fn detect() -> Self {
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx512f")
-                && std::arch::is_x86_feature_detected!("avx512dq")
-                && std::arch::is_x86_feature_detected!("avx512vl")
-            {
-                return Backend::Avx512;
-            }
             if std::arch::is_x86_feature_detected!("avx2")
                 && std::arch::is_x86_feature_detected!("fma")
             {
@@ -164,161 +166,13 @@ impl Backend {
                     false
                 }
             }
-            Backend::Avx512 => {
-                #[cfg(target_arch = "x86_64")]
-                {
-                    std::arch::is_x86_feature_detected!("avx512f")
-                        && std::arch::is_x86_feature_detected!("avx512dq")
-                        && std::arch::is_x86_feature_detected!("avx512vl")
-                }
-                #[cfg(not(target_arch = "x86_64"))]
-                {
-                    false
-                }
-            }
         }
     }
 }
 
-/// Lane vectors: `[f64; LANES]` aligned to 64 bytes with lane-wise operations written
-/// as fixed-length loops, each of which LLVM turns into one SIMD instruction
-/// (one zmm with AVX-512, two ymm with AVX2, four xmm with SSE2).
-/// `LaneF` contracts `a·b + c` into a fused multiply-add (only used where the
-/// `fma` target feature is enabled), `LaneP` keeps two roundings.
-macro_rules! lane_type {
-    ($name:ident, $fused:expr) => {
-        #[derive(Clone, Copy)]
-        #[repr(C, align(64))]
-        struct $name(Lane);
-
-        impl $name {
-            #[inline(always)]
-            fn map(self, f: impl Fn(f64) -> f64) -> Self {
-                let mut r = self.0;
-                for l in 0..LANES {
-                    r[l] = f(self.0[l]);
-                }
-                Self(r)
-            }
-            #[inline(always)]
-            fn zip(self, o: Self, f: impl Fn(f64, f64) -> f64) -> Self {
-                let mut r = self.0;
-                for l in 0..LANES {
-                    r[l] = f(self.0[l], o.0[l]);
-                }
-                Self(r)
-            }
-        }
-        impl std::ops::Add for $name {
-            type Output = Self;
-            #[inline(always)]
-            fn add(self, o: Self) -> Self {
-                self.zip(o, |a, b| a + b)
-            }
-        }
-        impl std::ops::Sub for $name {
-            type Output = Self;
-            #[inline(always)]
-            fn sub(self, o: Self) -> Self {
-                self.zip(o, |a, b| a - b)
-            }
-        }
-        impl std::ops::Mul for $name {
-            type Output = Self;
-            #[inline(always)]
-            fn mul(self, o: Self) -> Self {
-                self.zip(o, |a, b| a * b)
-            }
-        }
-        impl std::ops::Div for $name {
-            type Output = Self;
-            #[inline(always)]
-            fn div(self, o: Self) -> Self {
-                self.zip(o, |a, b| a / b)
-            }
-        }
-        impl std::ops::Neg for $name {
-            type Output = Self;
-            #[inline(always)]
-            fn neg(self) -> Self {
-                self.map(|a| -a)
-            }
-        }
-        impl Real for $name {
-            type Mask = [bool; LANES];
-            #[inline(always)]
-            fn splat(x: f64) -> Self {
-                Self([x; LANES])
-            }
-            #[inline(always)]
-            fn sqrt(self) -> Self {
-                self.map(f64::sqrt)
-            }
-            #[inline(always)]
-            fn abs(self) -> Self {
-                self.map(f64::abs)
-            }
-            #[inline(always)]
-            fn mul_add(a: Self, b: Self, c: Self) -> Self {
-                let mut r = c.0;
-                for l in 0..LANES {
-                    r[l] = if $fused {
-                        a.0[l].mul_add(b.0[l], c.0[l])
-                    } else {
-                        a.0[l] * b.0[l] + c.0[l]
-                    };
-                }
-                Self(r)
-            }
-            #[inline(always)]
-            fn neg_mul_add(a: Self, b: Self, c: Self) -> Self {
-                let mut r = c.0;
-                for l in 0..LANES {
-                    r[l] = if $fused {
-                        (-a.0[l]).mul_add(b.0[l], c.0[l])
-                    } else {
-                        c.0[l] - a.0[l] * b.0[l]
-                    };
-                }
-                Self(r)
-            }
-            #[inline(always)]
-            fn lt(a: Self, b: Self) -> [bool; LANES] {
-                std::array::from_fn(|l| a.0[l] < b.0[l])
-            }
-            #[inline(always)]
-            fn le(a: Self, b: Self) -> [bool; LANES] {
-                std::array::from_fn(|l| a.0[l] <= b.0[l])
-            }
-            #[inline(always)]
-            fn gt(a: Self, b: Self) -> [bool; LANES] {
-                std::array::from_fn(|l| a.0[l] > b.0[l])
-            }
-            #[inline(always)]
-            fn select(m: [bool; LANES], x: Self, y: Self) -> Self {
-                let mut r = y.0;
-                for l in 0..LANES {
-                    r[l] = if m[l] { x.0[l] } else { y.0[l] };
-                }
-                Self(r)
-            }
-            #[inline(always)]
-            fn all(m: [bool; LANES]) -> bool {
-                let mut a = true;
-                for l in 0..LANES {
-                    a &= m[l];
-                }
-                a
-            }
-        }
-    };
-}
-
-lane_type!(LaneP, false);
-lane_type!(LaneF, true);
-
 /// The lane kernel on number type `T`: loads the SoA input, runs the generic solve
-/// of [`super::kernel`], stores the SoA output (`modes` untouched if `!VECTORS`).
+/// of `super::kernel`, stores the SoA output (`modes` untouched if `!VECTORS`).
+#[cfg(target_arch = "x86_64")]
 #[inline(always)]
 fn kernel<T: Real + From<Lane> + Into<Lane>, const VECTORS: bool>(
     mass: &MassLanes,
@@ -342,38 +196,29 @@ fn kernel<T: Real + From<Lane> + Into<Lane>, const VECTORS: bool>(
     }
 }
 
-impl From<Lane> for LaneP {
-    #[inline(always)]
-    fn from(l: Lane) -> Self {
-        Self(l)
-    }
-}
-impl From<LaneP> for Lane {
-    #[inline(always)]
-    fn from(l: LaneP) -> Self {
-        l.0
-    }
-}
-impl From<Lane> for LaneF {
-    #[inline(always)]
-    fn from(l: Lane) -> Self {
-        Self(l)
-    }
-}
-impl From<LaneF> for Lane {
-    #[inline(always)]
-    fn from(l: LaneF) -> Self {
-        l.0
-    }
-}
-
+/// Portable build: the lanes one after another through the scalar `f64` kernel
+/// (measured faster than SSE2 lane vectors of the generic kernel: per-lane
+/// convergence and no spilled 8-wide state).
 fn kernel_portable<const VECTORS: bool>(
     mass: &MassLanes,
     k: &KLanes,
     values: &mut [Lane; 6],
     modes: &mut [[Lane; 6]; 6],
 ) {
-    kernel::<LaneP, VECTORS>(mass, k, values, modes)
+    for lane in 0..LANES {
+        let li: [[f64; 6]; 6] =
+            std::array::from_fn(|i| std::array::from_fn(|j| mass.linv[i][j][lane]));
+        let kk: [f64; 21] = std::array::from_fn(|i| k[i][lane]);
+        let (w, phi) = super::kernel::gen_on::<f64, VECTORS>(&li, &kk);
+        for j in 0..6 {
+            values[j][lane] = w[j];
+            if VECTORS {
+                for i in 0..6 {
+                    modes[j][i][lane] = phi[j][i];
+                }
+            }
+        }
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -384,18 +229,7 @@ fn kernel_avx2<const VECTORS: bool>(
     values: &mut [Lane; 6],
     modes: &mut [[Lane; 6]; 6],
 ) {
-    kernel::<LaneF, VECTORS>(mass, k, values, modes)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2,fma")]
-fn kernel_avx512<const VECTORS: bool>(
-    mass: &MassLanes,
-    k: &KLanes,
-    values: &mut [Lane; 6],
-    modes: &mut [[Lane; 6]; 6],
-) {
-    kernel::<LaneF, VECTORS>(mass, k, values, modes)
+    kernel::<super::avx2::Avx2x2, VECTORS>(mass, k, values, modes)
 }
 
 #[inline]
@@ -415,11 +249,8 @@ fn dispatch<const VECTORS: bool>(
         #[cfg(target_arch = "x86_64")]
         // SAFETY: the CPU supports avx2 and fma (checked above).
         Backend::Avx2 => unsafe { kernel_avx2::<VECTORS>(mass, k, values, modes) },
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: the CPU supports avx512f/dq/vl (checked above).
-        Backend::Avx512 => unsafe { kernel_avx512::<VECTORS>(mass, k, values, modes) },
         #[cfg(not(target_arch = "x86_64"))]
-        _ => unreachable!(),
+        Backend::Avx2 => unreachable!(),
     }
 }
 

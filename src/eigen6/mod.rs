@@ -46,6 +46,8 @@
 // counts to unroll and vectorize; iterator rewrites would obscure both.
 #![allow(clippy::needless_range_loop)]
 
+#[cfg(target_arch = "x86_64")]
+mod avx2;
 mod kernel;
 pub mod lanes;
 
@@ -138,9 +140,7 @@ fn pack_lower(m: &Matrix6<f64>) -> [f64; 21] {
 /// Eigenvalues and orthonormal eigenvectors of a symmetric 6×6 matrix (lower
 /// triangle read), eigenvalues ascending. Cyclic Jacobi, see the module docs.
 pub fn sym_eigen6(a: &Matrix6<f64>) -> SymEigen6 {
-    let mut j = kernel::Jacobi::new(pack_lower(a));
-    j.run::<true>();
-    let (w, vt) = j.sorted::<true>();
+    let (w, vt) = kernel::sym_scalar::<true>(&pack_lower(a));
     SymEigen6 {
         values: Vector6::from_column_slice(&w),
         vectors: Matrix6::from_data(ArrayStorage(vt)),
@@ -150,15 +150,14 @@ pub fn sym_eigen6(a: &Matrix6<f64>) -> SymEigen6 {
 /// Eigenvalues only (ascending) of a symmetric 6×6 matrix (lower triangle read).
 /// Same rotations as [`sym_eigen6`] without accumulating vectors.
 pub fn sym_eigenvalues6(a: &Matrix6<f64>) -> Vector6<f64> {
-    let mut j = kernel::Jacobi::new(pack_lower(a));
-    j.run::<false>();
-    let (w, _) = j.sorted::<false>();
+    let (w, _) = kernel::sym_scalar::<false>(&pack_lower(a));
     Vector6::from_column_slice(&w)
 }
 
-/// Number of Jacobi sweeps [`sym_eigen6`] needs for `a` (diagnostics and benches).
+/// Number of Jacobi sweeps [`sym_eigen6`] needs for `a` (diagnostics and benches;
+/// counted with the non-fused build, the fused one may differ by rounding).
 pub fn jacobi_sweeps(a: &Matrix6<f64>) -> usize {
-    kernel::Jacobi::new(pack_lower(a)).run::<false>()
+    kernel::Jacobi::<f64>::new(pack_lower(a)).run::<false>()
 }
 
 /// Cholesky factor of a 6×6 SPD mass matrix, `M = L Lᵀ`, with `L⁻¹`, computed once
@@ -244,7 +243,7 @@ impl MassFactor6 {
     /// Solve `K φ = λ M φ` (lower triangle of `K` read): eigenvalues ascending
     /// (rad²/s²) and mass-normalized modes.
     pub fn solve(&self, k: &Matrix6<f64>) -> GenEigen6 {
-        let (w, phi) = kernel::solve::<f64, true>(&self.linv, &pack_lower(k));
+        let (w, phi) = kernel::gen_scalar::<true>(&self.linv, &pack_lower(k));
         GenEigen6 {
             eigenvalues: Vector6::from_column_slice(&w),
             modes: Matrix6::from_data(ArrayStorage(phi)),
@@ -253,7 +252,7 @@ impl MassFactor6 {
 
     /// Eigenvalues only (rad²/s², ascending) of `K φ = λ M φ`.
     pub fn solve_values(&self, k: &Matrix6<f64>) -> Vector6<f64> {
-        let (w, _) = kernel::solve::<f64, false>(&self.linv, &pack_lower(k));
+        let (w, _) = kernel::gen_scalar::<false>(&self.linv, &pack_lower(k));
         Vector6::from_column_slice(&w)
     }
 }

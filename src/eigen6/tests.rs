@@ -240,24 +240,36 @@ fn check_gen(m: &Matrix6<f64>, k: &Matrix6<f64>, g: &GenEigen6) {
 }
 
 fn backends() -> Vec<Backend> {
-    [Backend::Portable, Backend::Avx2, Backend::Avx512]
+    [Backend::Portable, Backend::Avx2]
         .into_iter()
         .filter(|b| b.is_available())
         .collect()
 }
 
-/// Compare a batched lane with the scalar solution: eigenvalues to 1e-12 of the
-/// largest, modes to 1e-12 relative after aligning the sign (a mode is defined up to
-/// sign; the eigenvalues of these random problems are simple).
+/// Compare a batched lane with the scalar solution. Eigenvalues: to 1e-12 of the
+/// largest. Modes (defined up to sign, so aligned first): the two paths round
+/// differently (fused or not, sweeps until all lanes converged), and a perturbation
+/// `δ` of `A` turns an eigenvector by up to `δ/gap` (Davis–Kahan), so the bound is
+/// 1e-12 relative plus `1e-14 · max|λ| / gap_j`: exactly 1e-12-level for modes with a
+/// relative gap ≥ 1 %, gap-scaled (as any two correct solvers must be) below that.
 fn assert_lane_equals_scalar(b: &GenEigen6, s: &GenEigen6) {
     let scale = max_abs(&s.eigenvalues);
     for j in 0..6 {
         let err = (b.eigenvalues[j] - s.eigenvalues[j]).abs() / scale;
         assert!(err <= 1e-12, "λ_{j}: batched vs scalar {err:e}");
+        let gap = (0..6)
+            .filter(|&i| i != j)
+            .map(|i| (s.eigenvalues[i] - s.eigenvalues[j]).abs())
+            .fold(f64::INFINITY, f64::min);
         let (pb, ps) = (b.modes.column(j), s.modes.column(j));
         let sign = if pb.dot(&ps) < 0.0 { -1.0 } else { 1.0 };
         let d = (pb * sign - ps).norm() / ps.norm();
-        assert!(d <= 1e-12, "mode {j}: batched vs scalar {d:e}");
+        let tol = 1e-12 + 1e-14 * scale / gap;
+        assert!(
+            d <= tol,
+            "mode {j}: batched vs scalar {d:e} > {tol:e} (gap/max {:e})",
+            gap / scale
+        );
     }
 }
 
