@@ -8,8 +8,8 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use mountopt::eigen6::lanes::{
-    pack_lane, solve_lanes_values_with, solve_lanes_with, solve_many, Backend, GenEigenLanes,
-    KLanes, MassLanes, LANES,
+    pack_lane, solve_lanes, solve_lanes_values_with, solve_lanes_with, solve_many, Backend,
+    GenEigenLanes, KLanes, MassLanes, LANES,
 };
 use mountopt::eigen6::{sym_eigen6, sym_eigenvalues6, GenEigen6, MassFactor6};
 use nalgebra::{Matrix3, Matrix6, SymmetricEigen, Vector3, Vector6};
@@ -106,6 +106,47 @@ fn nalgebra_generalized(m: &Matrix6<f64>, k: &Matrix6<f64>) -> (Vector6<f64>, Ma
     (Vector6::from_fn(|i, _| e.eigenvalues[idx[i]]), phi)
 }
 
+/// Worst-case accuracy over the bench designs (printed once, not timed): eigenvalues
+/// against the nalgebra pipeline, residuals, M-orthonormality, batched vs scalar.
+fn accuracy_report(m: &Matrix6<f64>, f: &MassFactor6, ks: &[Matrix6<f64>]) {
+    let (mut ev, mut res, mut orth, mut bvs, mut bvs_modes) =
+        (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    let ml = MassLanes::splat(f);
+    for chunk in ks.chunks(LANES) {
+        let mut kl: KLanes = [[0.0; LANES]; 21];
+        for (lane, k) in chunk.iter().enumerate() {
+            pack_lane(k, lane, &mut kl);
+        }
+        let mut out = GenEigenLanes::default();
+        solve_lanes(&ml, &kl, &mut out);
+        for (lane, k) in chunk.iter().enumerate() {
+            let g = f.solve(k);
+            let (lr, _) = nalgebra_generalized(m, k);
+            let scale = g.eigenvalues.amax();
+            ev = ev.max((g.eigenvalues - lr).amax() / scale);
+            orth = orth.max((g.modes.transpose() * m * g.modes - Matrix6::identity()).amax());
+            for j in 0..6 {
+                let p = g.modes.column(j);
+                let r = (k * p - m * p * g.eigenvalues[j]).norm() / (k.norm() * p.norm());
+                res = res.max(r);
+            }
+            let b = out.lane(lane);
+            bvs = bvs.max((b.eigenvalues - g.eigenvalues).amax() / scale);
+            for j in 0..6 {
+                let (pb, ps) = (b.modes.column(j), g.modes.column(j));
+                let sign = if pb.dot(&ps) < 0.0 { -1.0 } else { 1.0 };
+                bvs_modes = bvs_modes.max((pb * sign - ps).norm() / ps.norm());
+            }
+        }
+    }
+    eprintln!(
+        "accuracy over {} designs: max |λ − λ_nalgebra|/max|λ| = {ev:.1e}, \
+         max ‖Kφ − λMφ‖/(‖K‖‖φ‖) = {res:.1e}, max |ΦᵀMΦ − I| = {orth:.1e}, \
+         batched vs scalar: λ {bvs:.1e}, modes {bvs_modes:.1e}",
+        ks.len()
+    );
+}
+
 fn bench(c: &mut Criterion) {
     let (m, ks) = problems();
     let f = MassFactor6::new(&m).unwrap();
@@ -128,6 +169,7 @@ fn bench(c: &mut Criterion) {
         sweeps.iter().sum::<usize>() as f64 / DESIGNS as f64
     );
     eprintln!("batched backend detected: {:?}", Backend::detect());
+    accuracy_report(&m, &f, &ks);
 
     let mut g = c.benchmark_group("eigen6");
     g.throughput(Throughput::Elements(DESIGNS as u64));
@@ -157,6 +199,13 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             for k in &ks {
                 black_box(f.solve(black_box(k)));
+            }
+        })
+    });
+    g.bench_function("MassFactor6::reduce", |b| {
+        b.iter(|| {
+            for k in &ks {
+                black_box(f.reduce(black_box(k)));
             }
         })
     });

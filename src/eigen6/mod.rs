@@ -10,29 +10,38 @@
 //! 1. Cholesky `M = L Lᵀ` once per mass matrix ([`MassFactor6`]), keeping `L⁻¹`
 //!    (lower triangular) so the reduction is two triangular products and no solve.
 //! 2. Standard form `A = L⁻¹ K L⁻ᵀ` (symmetric, same eigenvalues as the pencil).
-//! 3. Cyclic Jacobi on `A` ([`sym_eigen6`]): each rotation in the plane `(p, q)` with
-//!    `θ = (a_qq − a_pp) / (2 a_pq)`, `t = sgn θ / (|θ| + √(θ² + 1))`,
-//!    `c = 1/√(1 + t²)`, `s = t c` annihilates `a_pq` (Golub & Van Loan, *Matrix
-//!    Computations*, 4th ed., §8.5.2; Rutishauser's formulation as in Numerical Recipes
-//!    §11.1). It is evaluated as `t = sgn(d)·2a_pq / (|d| + √(d² + 4a_pq²))`,
-//!    `d = a_qq − a_pp`, which needs no branch on `a_pq = 0` (then `t = 0`) and gives
-//!    the 45° rotation for exactly repeated diagonals (`d = 0`), so repeated
-//!    eigenvalues and zero eigenvalues need no special case.
+//! 3. Cyclic Jacobi on `A` ([`sym_eigen6`]): each rotation in the plane `(p, q)`,
+//!    `t = tan φ` with `tan 2φ = 2a_pq / (a_qq − a_pp)`, `|φ| ≤ π/4`, `c = 1/√(1 + t²)`,
+//!    `s = t c`, annihilates `a_pq`; then `a_pp −= t a_pq`, `a_qq += t a_pq` (Golub &
+//!    Van Loan, *Matrix Computations*, 4th ed., §8.5.2; Rutishauser's formulation as in
+//!    Numerical Recipes §11.1). It is evaluated without a branch on `a_pq = 0` and with
+//!    two square roots and one division (`kernel::jacobi_angle`:
+//!    `h = √(d² + 4a_pq²)`, `g = |d| + h`, `r = 1/√(2hg)`, `c = g r`,
+//!    `s = 2 sgn(d) a_pq r`, `d = a_qq − a_pp`); `d = 0` gives the 45° rotation, so
+//!    exactly repeated and zero eigenvalues need no special case. When
+//!    `|a_pq| < 10⁻³ |d|` (nearly every rotation of the late sweeps) the series
+//!    `t = x − x³ + 2x⁵`, `c = 1 − t²/2 + 3t⁴/8`, `x = a_pq/d`, exact to < 1e-18
+//!    relative, replaces the square roots (`kernel::jacobi_angle_series`).
 //!    The 15 planes of a sweep are visited in 5 rounds of 3 disjoint pairs (a
 //!    round-robin ordering, [`ROUNDS`]): the three angles of a round depend on disjoint
-//!    entries, so they are computed independently (instruction-level parallelism in the
-//!    scalar kernel) and the result equals the sequential cyclic-by-rounds Jacobi.
+//!    entries, so they are computed independently (instruction-level parallelism) and
+//!    the result equals the sequential cyclic-by-rounds Jacobi.
 //!    Sweeps stop when `off(A) = (Σ_{p<q} a_pq²)^{1/2} ≤ ε·(Σ_i a_ii²)^{1/2}` with
-//!    `ε` = [`f64::EPSILON`] (quadratic convergence: typically 4–6 sweeps), or after
-//!    [`MAX_SWEEPS`].
+//!    `ε` = [`f64::EPSILON`] (quadratic convergence: 4–5 sweeps on the thesis-like
+//!    designs of the bench), or after [`MAX_SWEEPS`].
 //! 4. Modes `φ = L⁻ᵀ y`; since `Y` is orthogonal, `Φᵀ M Φ = Yᵀ L⁻¹ L Lᵀ L⁻ᵀ Y = I`.
 //! 5. Eigenpairs are sorted ascending by a fixed 12-comparator sorting network
 //!    ([`SORT6`]) shared with the batched path, so ties are ordered identically.
 //!
 //! Jacobi is chosen over Householder + QL because it is branch-free per rotation,
 //! yields orthonormal vectors to working accuracy even for clustered eigenvalues, and
-//! maps one-to-one onto the structure-of-arrays batched kernel in [`lanes`], whose
-//! results then agree with the scalar ones to rounding.
+//! maps one-to-one onto the structure-of-arrays batched kernel in [`lanes`]: both run
+//! the same generic source (`kernel`), so their results agree to rounding.
+//!
+//! # Instruction sets
+//! The scalar entry points run an `avx2,fma` build (fused multiply-adds, shorter
+//! dependency chains) when `is_x86_feature_detected!` finds both (checked once), else
+//! the plain build. The two differ by rounding only.
 //!
 //! # Input conventions
 //! [`sym_eigen6`] and [`MassFactor6::solve`] read only the **lower triangle** of their

@@ -612,6 +612,42 @@ fn batched_remainder_and_per_sample_mass() {
     solve_many(&fs[0], &[], &mut []);
 }
 
+#[test]
+fn plain_and_fused_scalar_builds_agree() {
+    // The scalar entry points run the FMA build on this CPU if it has FMA; the plain
+    // build (portable batches, CPUs without FMA) must meet the same requirements.
+    let mut rng = ChaCha8Rng::seed_from_u64(23);
+    for _ in 0..200 {
+        let m = random_mass(&mut rng, true);
+        let k = random_mount_k(&mut rng, 4);
+        let f = MassFactor6::new(&m).unwrap();
+        let kk = pack_lower(&k);
+        let (w, phi) = kernel::gen_on::<f64, true>(f.linv_rows(), &kk);
+        let plain = GenEigen6 {
+            eigenvalues: Vector6::from_column_slice(&w),
+            modes: Matrix6::from_data(nalgebra::ArrayStorage(phi)),
+        };
+        check_gen(&m, &k, &plain);
+        assert_lane_equals_scalar(&plain, &f.solve(&k));
+        let a = random_symmetric(&mut rng);
+        let (w, v) = kernel::sym_on::<f64, true>(&pack_lower(&a));
+        let e = SymEigen6 {
+            values: Vector6::from_column_slice(&w),
+            vectors: Matrix6::from_data(nalgebra::ArrayStorage(v)),
+        };
+        check_sym(&a, &e);
+    }
+}
+
+#[test]
+fn non_finite_input_gives_nan_without_hanging() {
+    let mut k = thesis().1;
+    k[(2, 1)] = f64::NAN;
+    let f = MassFactor6::new(&thesis().0).unwrap();
+    let g = f.solve(&k);
+    assert!(g.eigenvalues.iter().any(|x| x.is_nan()));
+}
+
 // ---------------------------------------------------------------- properties
 
 proptest! {
@@ -647,6 +683,7 @@ proptest! {
         let mut ml = MassLanes::splat(&MassFactor6::identity());
         let mut kl: KLanes = [[0.0; LANES]; 21];
         let mut scalar = Vec::with_capacity(LANES);
+        let (mut ms, mut ks) = (Vec::new(), Vec::new());
         for lane in 0..LANES {
             let m = random_mass(&mut rng, lane % 3 == 0);
             let k = if lane % 2 == 0 {
@@ -658,6 +695,8 @@ proptest! {
             ml.set_lane(lane, &f);
             pack_lane(&k, lane, &mut kl);
             scalar.push(f.solve(&k));
+            ms.push(m);
+            ks.push(k);
         }
         for b in backends() {
             let mut out = GenEigenLanes::default();
@@ -666,6 +705,7 @@ proptest! {
             solve_lanes_values_with(b, &ml, &kl, &mut vals);
             prop_assert_eq!(vals, out.eigenvalues);
             for (lane, s) in scalar.iter().enumerate() {
+                check_gen(&ms[lane], &ks[lane], &out.lane(lane));
                 assert_lane_equals_scalar(&out.lane(lane), s);
             }
         }
