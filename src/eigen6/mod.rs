@@ -115,6 +115,15 @@ pub struct GenEigen6 {
     pub modes: Matrix6<f64>,
 }
 
+impl GenEigen6 {
+    /// Natural frequencies `f_j = √λ_j / 2π` in Hz, ascending; `λ_j < 0` (round-off
+    /// of a singular `K`, of order 1e-12·max λ) gives 0.
+    pub fn frequencies_hz(&self) -> Vector6<f64> {
+        self.eigenvalues
+            .map(|l| l.max(0.0).sqrt() / std::f64::consts::TAU)
+    }
+}
+
 /// Below this `|x| = |a_pq / (a_qq − a_pp)|` the rotation is taken from its series
 /// (`kernel::jacobi_angle_series`): truncation errors `5x⁷` in `t` and `5t⁶/16` in
 /// `c` are then below 1e-18 relative, far under one ulp.

@@ -502,11 +502,10 @@ fn thesis_frequencies() {
     let f = MassFactor6::new(&m).unwrap();
     let g = f.solve(&k);
     check_gen(&m, &k, &g);
-    let hz: Vec<f64> = g
-        .eigenvalues
-        .iter()
-        .map(|l| l.sqrt() / std::f64::consts::TAU)
-        .collect();
+    let hz: Vec<f64> = g.frequencies_hz().iter().copied().collect();
+    for (h, l) in hz.iter().zip(g.eigenvalues.iter()) {
+        assert!(((h * std::f64::consts::TAU).powi(2) / l - 1.0).abs() < 1e-14);
+    }
     let expected = [3.41, 5.90, 8.31, 9.90, 12.69, 15.83];
     for (h, e) in hz.iter().zip(expected) {
         assert!((h - e).abs() < 0.005, "{hz:?}");
