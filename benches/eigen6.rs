@@ -8,8 +8,8 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use mountopt::eigen6::lanes::{
-    pack_lane, solve_lanes, solve_lanes_values_with, solve_lanes_with, solve_many, Backend,
-    GenEigenLanes, KLanes, MassLanes, LANES,
+    pack_lane, solve_lanes, solve_lanes_values_with, solve_lanes_with, solve_many,
+    solve_many_per_sample, Backend, GenEigenLanes, KLanes, MassLanes, LANES,
 };
 use mountopt::eigen6::{sym_eigen6, sym_eigenvalues6, GenEigen6, MassFactor6};
 use nalgebra::{Matrix3, Matrix6, SymmetricEigen, Vector3, Vector6};
@@ -269,6 +269,16 @@ fn bench(c: &mut Criterion) {
     g.bench_function("solve_many (Matrix6 in/out, packing included)", |b| {
         b.iter(|| {
             solve_many(&f, black_box(&ks), &mut out);
+            black_box(&out);
+        })
+    });
+    // Robustness sweeps: one mass matrix per sample (here m and J scaled per design).
+    let masses: Vec<MassFactor6> = (0..DESIGNS)
+        .map(|d| MassFactor6::new(&(m * (1.0 + 0.002 * d as f64))).unwrap())
+        .collect();
+    g.bench_function("solve_many_per_sample (per-design M)", |b| {
+        b.iter(|| {
+            solve_many_per_sample(black_box(&masses), black_box(&ks), &mut out);
             black_box(&out);
         })
     });

@@ -528,14 +528,18 @@ pub(crate) fn gen_on<T: Real + From<f64> + Into<f64>, const VECTORS: bool>(
 }
 
 #[cfg(target_arch = "x86_64")]
+// `unsafe fn` (not a safe `#[target_feature]` fn, Rust ≥ 1.86): the crate's MSRV is 1.85.
+// Safety: call only when the CPU has avx2 and fma.
 #[target_feature(enable = "avx2,fma")]
-fn sym_fma<const VECTORS: bool>(a: &[f64; 21]) -> Scalar6 {
+unsafe fn sym_fma<const VECTORS: bool>(a: &[f64; 21]) -> Scalar6 {
     sym_on::<Fused, VECTORS>(a)
 }
 
 #[cfg(target_arch = "x86_64")]
+// `unsafe fn` (not a safe `#[target_feature]` fn, Rust ≥ 1.86): the crate's MSRV is 1.85.
+// Safety: call only when the CPU has avx2 and fma.
 #[target_feature(enable = "avx2,fma")]
-fn gen_fma<const VECTORS: bool>(li: &[[f64; 6]; 6], k: &[f64; 21]) -> Scalar6 {
+unsafe fn gen_fma<const VECTORS: bool>(li: &[[f64; 6]; 6], k: &[f64; 21]) -> Scalar6 {
     gen_on::<Fused, VECTORS>(li, k)
 }
 

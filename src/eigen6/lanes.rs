@@ -222,8 +222,10 @@ fn kernel_portable<const VECTORS: bool>(
 }
 
 #[cfg(target_arch = "x86_64")]
+// `unsafe fn` (not a safe `#[target_feature]` fn, Rust ≥ 1.86): the crate's MSRV is 1.85.
+// Safety: call only when the CPU has avx2 and fma.
 #[target_feature(enable = "avx2,fma")]
-fn kernel_avx2<const VECTORS: bool>(
+unsafe fn kernel_avx2<const VECTORS: bool>(
     mass: &MassLanes,
     k: &KLanes,
     values: &mut [Lane; 6],
