@@ -379,19 +379,22 @@ pub(crate) fn reduce<T: Real>(li: &[[T; 6]; 6], k: &[T; 21]) -> [T; 21] {
     a
 }
 
-/// Back-transform `φ_j = L⁻ᵀ y_j`: `φ[i] = Σ_{c ≥ i} L⁻¹[c][i] y[c]`; rows in, rows out.
+/// Back-transform `φ_j = L⁻ᵀ y_j`, rows in, rows out, in "axpy" order:
+/// `φ_j += y_jc · (row c of L⁻¹)ᵀ` for `c = 0…5`, i.e. `φ_j[i] = Σ_{c ≥ i} L⁻¹[c][i] y_jc`.
+/// (Measured: the dot-product order cost about 200 ns more in the scalar kernel.)
 #[inline(always)]
 pub(crate) fn back_transform<T: Real>(li: &[[T; 6]; 6], y: &[[T; 6]; 6]) -> [[T; 6]; 6] {
     let mut phi = [[T::splat(0.0); 6]; 6];
     unroll6!(J => {
-        unroll6!(I => {
-            let mut s = li[5][I] * y[J][5];
-            unroll6!(C => {
-                if C >= I && C <= 4 {
-                    s = T::mul_add(li[C][I], y[J][C], s);
+        unroll6!(C => {
+            let yc = y[J][C];
+            unroll6!(I => {
+                if I == C {
+                    phi[J][I] = li[C][I] * yc;
+                } else if I < C {
+                    phi[J][I] = T::mul_add(li[C][I], yc, phi[J][I]);
                 }
             });
-            phi[J][I] = s;
         });
     });
     phi
@@ -531,6 +534,7 @@ pub(crate) fn gen_on<T: Real + From<f64> + Into<f64>, const VECTORS: bool>(
 // `unsafe fn` (not a safe `#[target_feature]` fn, Rust ≥ 1.86): the crate's MSRV is 1.85.
 // Safety: call only when the CPU has avx2 and fma.
 #[target_feature(enable = "avx2,fma")]
+#[inline(never)]
 unsafe fn sym_fma<const VECTORS: bool>(a: &[f64; 21]) -> Scalar6 {
     sym_on::<Fused, VECTORS>(a)
 }
@@ -540,7 +544,18 @@ unsafe fn sym_fma<const VECTORS: bool>(a: &[f64; 21]) -> Scalar6 {
 // Safety: call only when the CPU has avx2 and fma.
 #[target_feature(enable = "avx2,fma")]
 unsafe fn gen_fma<const VECTORS: bool>(li: &[[f64; 6]; 6], k: &[f64; 21]) -> Scalar6 {
-    gen_on::<Fused, VECTORS>(li, k)
+    // Same steps as `solve`, with the Jacobi iteration in its own (not inlined)
+    // function: inlined into one body with the reduction and back-transform, the
+    // scalar solve measured ~200 ns slower (register allocation across the sweeps).
+    let lif: [[Fused; 6]; 6] = li.map(|r| r.map(Fused));
+    let a: [f64; 21] = reduce(&lif, &k.map(Fused)).map(f64::from);
+    let (w, y) = sym_fma::<VECTORS>(&a);
+    if VECTORS {
+        let phi = back_transform(&lif, &y.map(|r| r.map(Fused)));
+        (w, phi.map(|r| r.map(f64::from)))
+    } else {
+        (w, y)
+    }
 }
 
 /// Whether the scalar kernels run their FMA build (checked once).
