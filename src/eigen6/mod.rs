@@ -10,29 +10,38 @@
 //! 1. Cholesky `M = L Lᵀ` once per mass matrix ([`MassFactor6`]), keeping `L⁻¹`
 //!    (lower triangular) so the reduction is two triangular products and no solve.
 //! 2. Standard form `A = L⁻¹ K L⁻ᵀ` (symmetric, same eigenvalues as the pencil).
-//! 3. Cyclic Jacobi on `A` ([`sym_eigen6`]): each rotation in the plane `(p, q)` with
-//!    `θ = (a_qq − a_pp) / (2 a_pq)`, `t = sgn θ / (|θ| + √(θ² + 1))`,
-//!    `c = 1/√(1 + t²)`, `s = t c` annihilates `a_pq` (Golub & Van Loan, *Matrix
-//!    Computations*, 4th ed., §8.5.2; Rutishauser's formulation as in Numerical Recipes
-//!    §11.1). It is evaluated as `t = sgn(d)·2a_pq / (|d| + √(d² + 4a_pq²))`,
-//!    `d = a_qq − a_pp`, which needs no branch on `a_pq = 0` (then `t = 0`) and gives
-//!    the 45° rotation for exactly repeated diagonals (`d = 0`), so repeated
-//!    eigenvalues and zero eigenvalues need no special case.
+//! 3. Cyclic Jacobi on `A` ([`sym_eigen6`]): each rotation in the plane `(p, q)`,
+//!    `t = tan φ` with `tan 2φ = 2a_pq / (a_qq − a_pp)`, `|φ| ≤ π/4`, `c = 1/√(1 + t²)`,
+//!    `s = t c`, annihilates `a_pq`; then `a_pp −= t a_pq`, `a_qq += t a_pq` (Golub &
+//!    Van Loan, *Matrix Computations*, 4th ed., §8.5.2; Rutishauser's formulation as in
+//!    Numerical Recipes §11.1). It is evaluated without a branch on `a_pq = 0` and with
+//!    two square roots and one division (`kernel::jacobi_angle`:
+//!    `h = √(d² + 4a_pq²)`, `g = |d| + h`, `r = 1/√(2hg)`, `c = g r`,
+//!    `s = 2 sgn(d) a_pq r`, `d = a_qq − a_pp`); `d = 0` gives the 45° rotation, so
+//!    exactly repeated and zero eigenvalues need no special case. When
+//!    `|a_pq| < 10⁻³ |d|` (nearly every rotation of the late sweeps) the series
+//!    `t = x − x³ + 2x⁵`, `c = 1 − t²/2 + 3t⁴/8`, `x = a_pq/d`, exact to < 1e-18
+//!    relative, replaces the square roots (`kernel::jacobi_angle_series`).
 //!    The 15 planes of a sweep are visited in 5 rounds of 3 disjoint pairs (a
 //!    round-robin ordering, [`ROUNDS`]): the three angles of a round depend on disjoint
-//!    entries, so they are computed independently (instruction-level parallelism in the
-//!    scalar kernel) and the result equals the sequential cyclic-by-rounds Jacobi.
+//!    entries, so they are computed independently (instruction-level parallelism) and
+//!    the result equals the sequential cyclic-by-rounds Jacobi.
 //!    Sweeps stop when `off(A) = (Σ_{p<q} a_pq²)^{1/2} ≤ ε·(Σ_i a_ii²)^{1/2}` with
-//!    `ε` = [`f64::EPSILON`] (quadratic convergence: typically 4–6 sweeps), or after
-//!    [`MAX_SWEEPS`].
+//!    `ε` = [`f64::EPSILON`] (quadratic convergence: 4–5 sweeps on the thesis-like
+//!    designs of the bench), or after [`MAX_SWEEPS`].
 //! 4. Modes `φ = L⁻ᵀ y`; since `Y` is orthogonal, `Φᵀ M Φ = Yᵀ L⁻¹ L Lᵀ L⁻ᵀ Y = I`.
 //! 5. Eigenpairs are sorted ascending by a fixed 12-comparator sorting network
 //!    ([`SORT6`]) shared with the batched path, so ties are ordered identically.
 //!
 //! Jacobi is chosen over Householder + QL because it is branch-free per rotation,
 //! yields orthonormal vectors to working accuracy even for clustered eigenvalues, and
-//! maps one-to-one onto the structure-of-arrays batched kernel in [`lanes`], whose
-//! results then agree with the scalar ones to rounding.
+//! maps one-to-one onto the structure-of-arrays batched kernel in [`lanes`]: both run
+//! the same generic source (`kernel`), so their results agree to rounding.
+//!
+//! # Instruction sets
+//! The scalar entry points run an `avx2,fma` build (fused multiply-adds, shorter
+//! dependency chains) when `is_x86_feature_detected!` finds both (checked once), else
+//! the plain build. The two differ by rounding only.
 //!
 //! # Input conventions
 //! [`sym_eigen6`] and [`MassFactor6::solve`] read only the **lower triangle** of their
@@ -46,6 +55,8 @@
 // counts to unroll and vectorize; iterator rewrites would obscure both.
 #![allow(clippy::needless_range_loop)]
 
+#[cfg(target_arch = "x86_64")]
+mod avx2;
 mod kernel;
 pub mod lanes;
 
@@ -104,6 +115,15 @@ pub struct GenEigen6 {
     pub modes: Matrix6<f64>,
 }
 
+impl GenEigen6 {
+    /// Natural frequencies `f_j = √λ_j / 2π` in Hz, ascending; `λ_j < 0` (round-off
+    /// of a singular `K`, of order 1e-12·max λ) gives 0.
+    pub fn frequencies_hz(&self) -> Vector6<f64> {
+        self.eigenvalues
+            .map(|l| l.max(0.0).sqrt() / std::f64::consts::TAU)
+    }
+}
+
 /// Below this `|x| = |a_pq / (a_qq − a_pp)|` the rotation is taken from its series
 /// (`kernel::jacobi_angle_series`): truncation errors `5x⁷` in `t` and `5t⁶/16` in
 /// `c` are then below 1e-18 relative, far under one ulp.
@@ -138,9 +158,7 @@ fn pack_lower(m: &Matrix6<f64>) -> [f64; 21] {
 /// Eigenvalues and orthonormal eigenvectors of a symmetric 6×6 matrix (lower
 /// triangle read), eigenvalues ascending. Cyclic Jacobi, see the module docs.
 pub fn sym_eigen6(a: &Matrix6<f64>) -> SymEigen6 {
-    let mut j = kernel::Jacobi::new(pack_lower(a));
-    j.run::<true>();
-    let (w, vt) = j.sorted::<true>();
+    let (w, vt) = kernel::sym_scalar::<true>(&pack_lower(a));
     SymEigen6 {
         values: Vector6::from_column_slice(&w),
         vectors: Matrix6::from_data(ArrayStorage(vt)),
@@ -150,15 +168,14 @@ pub fn sym_eigen6(a: &Matrix6<f64>) -> SymEigen6 {
 /// Eigenvalues only (ascending) of a symmetric 6×6 matrix (lower triangle read).
 /// Same rotations as [`sym_eigen6`] without accumulating vectors.
 pub fn sym_eigenvalues6(a: &Matrix6<f64>) -> Vector6<f64> {
-    let mut j = kernel::Jacobi::new(pack_lower(a));
-    j.run::<false>();
-    let (w, _) = j.sorted::<false>();
+    let (w, _) = kernel::sym_scalar::<false>(&pack_lower(a));
     Vector6::from_column_slice(&w)
 }
 
-/// Number of Jacobi sweeps [`sym_eigen6`] needs for `a` (diagnostics and benches).
+/// Number of Jacobi sweeps [`sym_eigen6`] needs for `a` (diagnostics and benches;
+/// counted with the non-fused build, the fused one may differ by rounding).
 pub fn jacobi_sweeps(a: &Matrix6<f64>) -> usize {
-    kernel::Jacobi::new(pack_lower(a)).run::<false>()
+    kernel::Jacobi::<f64>::new(pack_lower(a)).run::<false>()
 }
 
 /// Cholesky factor of a 6×6 SPD mass matrix, `M = L Lᵀ`, with `L⁻¹`, computed once
@@ -244,7 +261,7 @@ impl MassFactor6 {
     /// Solve `K φ = λ M φ` (lower triangle of `K` read): eigenvalues ascending
     /// (rad²/s²) and mass-normalized modes.
     pub fn solve(&self, k: &Matrix6<f64>) -> GenEigen6 {
-        let (w, phi) = kernel::solve::<f64, true>(&self.linv, &pack_lower(k));
+        let (w, phi) = kernel::gen_scalar::<true>(&self.linv, &pack_lower(k));
         GenEigen6 {
             eigenvalues: Vector6::from_column_slice(&w),
             modes: Matrix6::from_data(ArrayStorage(phi)),
@@ -253,7 +270,7 @@ impl MassFactor6 {
 
     /// Eigenvalues only (rad²/s², ascending) of `K φ = λ M φ`.
     pub fn solve_values(&self, k: &Matrix6<f64>) -> Vector6<f64> {
-        let (w, _) = kernel::solve::<f64, false>(&self.linv, &pack_lower(k));
+        let (w, _) = kernel::gen_scalar::<false>(&self.linv, &pack_lower(k));
         Vector6::from_column_slice(&w)
     }
 }

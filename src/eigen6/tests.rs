@@ -240,24 +240,36 @@ fn check_gen(m: &Matrix6<f64>, k: &Matrix6<f64>, g: &GenEigen6) {
 }
 
 fn backends() -> Vec<Backend> {
-    [Backend::Portable, Backend::Avx2, Backend::Avx512]
+    [Backend::Portable, Backend::Avx2]
         .into_iter()
         .filter(|b| b.is_available())
         .collect()
 }
 
-/// Compare a batched lane with the scalar solution: eigenvalues to 1e-12 of the
-/// largest, modes to 1e-12 relative after aligning the sign (a mode is defined up to
-/// sign; the eigenvalues of these random problems are simple).
+/// Compare a batched lane with the scalar solution. Eigenvalues: to 1e-12 of the
+/// largest. Modes (defined up to sign, so aligned first): the two paths round
+/// differently (fused or not, sweeps until all lanes converged), and a perturbation
+/// `δ` of `A` turns an eigenvector by up to `δ/gap` (Davis–Kahan), so the bound is
+/// 1e-12 relative plus `1e-14 · max|λ| / gap_j`: exactly 1e-12-level for modes with a
+/// relative gap ≥ 1 %, gap-scaled (as any two correct solvers must be) below that.
 fn assert_lane_equals_scalar(b: &GenEigen6, s: &GenEigen6) {
     let scale = max_abs(&s.eigenvalues);
     for j in 0..6 {
         let err = (b.eigenvalues[j] - s.eigenvalues[j]).abs() / scale;
         assert!(err <= 1e-12, "λ_{j}: batched vs scalar {err:e}");
+        let gap = (0..6)
+            .filter(|&i| i != j)
+            .map(|i| (s.eigenvalues[i] - s.eigenvalues[j]).abs())
+            .fold(f64::INFINITY, f64::min);
         let (pb, ps) = (b.modes.column(j), s.modes.column(j));
         let sign = if pb.dot(&ps) < 0.0 { -1.0 } else { 1.0 };
         let d = (pb * sign - ps).norm() / ps.norm();
-        assert!(d <= 1e-12, "mode {j}: batched vs scalar {d:e}");
+        let tol = 1e-12 + 1e-14 * scale / gap;
+        assert!(
+            d <= tol,
+            "mode {j}: batched vs scalar {d:e} > {tol:e} (gap/max {:e})",
+            gap / scale
+        );
     }
 }
 
@@ -490,11 +502,10 @@ fn thesis_frequencies() {
     let f = MassFactor6::new(&m).unwrap();
     let g = f.solve(&k);
     check_gen(&m, &k, &g);
-    let hz: Vec<f64> = g
-        .eigenvalues
-        .iter()
-        .map(|l| l.sqrt() / std::f64::consts::TAU)
-        .collect();
+    let hz: Vec<f64> = g.frequencies_hz().iter().copied().collect();
+    for (h, l) in hz.iter().zip(g.eigenvalues.iter()) {
+        assert!(((h * std::f64::consts::TAU).powi(2) / l - 1.0).abs() < 1e-14);
+    }
     let expected = [3.41, 5.90, 8.31, 9.90, 12.69, 15.83];
     for (h, e) in hz.iter().zip(expected) {
         assert!((h - e).abs() < 0.005, "{hz:?}");
@@ -600,6 +611,42 @@ fn batched_remainder_and_per_sample_mass() {
     solve_many(&fs[0], &[], &mut []);
 }
 
+#[test]
+fn plain_and_fused_scalar_builds_agree() {
+    // The scalar entry points run the FMA build on this CPU if it has FMA; the plain
+    // build (portable batches, CPUs without FMA) must meet the same requirements.
+    let mut rng = ChaCha8Rng::seed_from_u64(23);
+    for _ in 0..200 {
+        let m = random_mass(&mut rng, true);
+        let k = random_mount_k(&mut rng, 4);
+        let f = MassFactor6::new(&m).unwrap();
+        let kk = pack_lower(&k);
+        let (w, phi) = kernel::gen_on::<f64, true>(f.linv_rows(), &kk);
+        let plain = GenEigen6 {
+            eigenvalues: Vector6::from_column_slice(&w),
+            modes: Matrix6::from_data(nalgebra::ArrayStorage(phi)),
+        };
+        check_gen(&m, &k, &plain);
+        assert_lane_equals_scalar(&plain, &f.solve(&k));
+        let a = random_symmetric(&mut rng);
+        let (w, v) = kernel::sym_on::<f64, true>(&pack_lower(&a));
+        let e = SymEigen6 {
+            values: Vector6::from_column_slice(&w),
+            vectors: Matrix6::from_data(nalgebra::ArrayStorage(v)),
+        };
+        check_sym(&a, &e);
+    }
+}
+
+#[test]
+fn non_finite_input_gives_nan_without_hanging() {
+    let mut k = thesis().1;
+    k[(2, 1)] = f64::NAN;
+    let f = MassFactor6::new(&thesis().0).unwrap();
+    let g = f.solve(&k);
+    assert!(g.eigenvalues.iter().any(|x| x.is_nan()));
+}
+
 // ---------------------------------------------------------------- properties
 
 proptest! {
@@ -635,6 +682,7 @@ proptest! {
         let mut ml = MassLanes::splat(&MassFactor6::identity());
         let mut kl: KLanes = [[0.0; LANES]; 21];
         let mut scalar = Vec::with_capacity(LANES);
+        let (mut ms, mut ks) = (Vec::new(), Vec::new());
         for lane in 0..LANES {
             let m = random_mass(&mut rng, lane % 3 == 0);
             let k = if lane % 2 == 0 {
@@ -646,6 +694,8 @@ proptest! {
             ml.set_lane(lane, &f);
             pack_lane(&k, lane, &mut kl);
             scalar.push(f.solve(&k));
+            ms.push(m);
+            ks.push(k);
         }
         for b in backends() {
             let mut out = GenEigenLanes::default();
@@ -654,6 +704,7 @@ proptest! {
             solve_lanes_values_with(b, &ml, &kl, &mut vals);
             prop_assert_eq!(vals, out.eigenvalues);
             for (lane, s) in scalar.iter().enumerate() {
+                check_gen(&ms[lane], &ks[lane], &out.lane(lane));
                 assert_lane_equals_scalar(&out.lane(lane), s);
             }
         }
