@@ -1,15 +1,16 @@
 //! The modal solve: `K φ = λ M φ` for the 6-DOF rigid body.
 //!
 //! Method: Cholesky `M = L Lᵀ` (once per mass matrix), reduce to the standard symmetric
-//! problem `A y = λ y` with `A = L⁻¹ K L⁻ᵀ`, solve it, and recover `φ = L⁻ᵀ y`, so that
+//! problem `A y = λ y` with `A = L⁻¹ K L⁻ᵀ`, solve it by cyclic Jacobi
+//! ([`crate::eigen6`], allocation-free, ~0.8 µs), and recover `φ = L⁻ᵀ y`, so that
 //! `Φᵀ M Φ = I` (M-normalised shapes) and `Φᵀ K Φ = diag(λ)`.
 //! Frequencies `f = √λ / 2π` Hz; modes are sorted ascending. Each shape's sign is fixed so
 //! that its component with the largest kinetic-energy share is positive (reproducible
 //! output whatever the solver's sign choice).
 
+use crate::eigen6::MassFactor6;
 use crate::error::SolveError;
-use nalgebra::{Matrix6, SymmetricEigen, Vector6};
-use std::f64::consts::PI;
+use nalgebra::{Matrix6, Vector6};
 
 /// Six modes of the mounted powertrain, SI.
 #[derive(Debug, Clone, PartialEq)]
@@ -27,18 +28,14 @@ pub struct ModalResult {
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModalSolver {
     mass: Matrix6<f64>,
-    l_inv: Matrix6<f64>,
+    factor: MassFactor6,
 }
 
 impl ModalSolver {
     /// Prepare for mass matrix `m` (kg, kg·m²); fails if `m` is not positive definite.
     pub fn new(m: &Matrix6<f64>) -> Result<Self, SolveError> {
-        let chol = m.cholesky().ok_or(SolveError::MassNotPositiveDefinite)?;
-        let l_inv = chol
-            .l()
-            .try_inverse()
-            .ok_or(SolveError::MassNotPositiveDefinite)?;
-        Ok(Self { mass: *m, l_inv })
+        let factor = MassFactor6::new(m).ok_or(SolveError::MassNotPositiveDefinite)?;
+        Ok(Self { mass: *m, factor })
     }
 
     /// The mass matrix.
@@ -48,25 +45,12 @@ impl ModalSolver {
 
     /// Solve `K φ = λ M φ` for a symmetric stiffness `k` (N/m, N·m/rad). Allocation-free.
     pub fn solve(&self, k: &Matrix6<f64>) -> ModalResult {
-        let a = self.l_inv * k * self.l_inv.transpose();
-        // Symmetrise against round-off so the symmetric solver sees an exactly symmetric A.
-        let a = (a + a.transpose()) * 0.5;
-        let eig = SymmetricEigen::new(a);
-        let mut order = [0usize, 1, 2, 3, 4, 5];
-        order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
-        let lt_inv = self.l_inv.transpose();
-        let mut eigenvalues = Vector6::zeros();
-        let mut modes = Matrix6::zeros();
-        for (c, &i) in order.iter().enumerate() {
-            eigenvalues[c] = eig.eigenvalues[i];
-            let phi = lt_inv * eig.eigenvectors.column(i);
-            modes.set_column(c, &phi);
-        }
+        let g = self.factor.solve(k);
+        let mut modes = g.modes;
         fix_signs(&self.mass, &mut modes);
-        let frequencies_hz = eigenvalues.map(|l| l.max(0.0).sqrt() / (2.0 * PI));
         ModalResult {
-            eigenvalues,
-            frequencies_hz,
+            eigenvalues: g.eigenvalues,
+            frequencies_hz: g.frequencies_hz(),
             modes,
         }
     }
