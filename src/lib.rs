@@ -24,6 +24,7 @@ pub mod report;
 pub mod robust;
 pub mod search;
 pub mod statics;
+pub mod tolerance;
 pub mod tra;
 pub mod units;
 pub mod vehicle;

@@ -49,9 +49,44 @@ enum Command {
         /// No progress bar or log lines; only the final table.
         #[arg(long)]
         quiet: bool,
-        /// Evaluation budget (default: optimize.solver.budget, else 20000).
+        /// Evaluation budget (default: optimize.solver.budget, else 200000).
         #[arg(long, value_name = "EVALS")]
         budget: Option<u64>,
+    },
+    /// Tolerance sweep (Monte Carlo or Latin hypercube) of a problem's [tolerance] section.
+    Robust {
+        /// Problem file with a [tolerance] section (e.g. an optimize best.toml plus tolerances).
+        file: PathBuf,
+        /// Number of samples (default: tolerance.samples, else 100000).
+        #[arg(long)]
+        samples: Option<u64>,
+        /// Sampling method: mc or lhs (default: tolerance.method, else mc).
+        #[arg(long)]
+        method: Option<String>,
+        /// Seed (default: tolerance.seed, else 0).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Run only shard I of N (0-based, I/N) and write a partial result for `merge`.
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+        /// Output directory (default results/<name>-robust/).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Also write every sample to samples.csv.
+        #[arg(long)]
+        keep_samples: bool,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Merge the partial results of shards of one sweep.
+    Merge {
+        /// Shard output directories.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Where to write the merged robust.json.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
     },
 }
 
@@ -83,6 +118,26 @@ fn main() -> ExitCode {
             *quiet,
             *budget,
         ),
+        Command::Robust {
+            file,
+            samples,
+            method,
+            seed,
+            shard,
+            out,
+            keep_samples,
+            quiet,
+        } => cmd::robust::robust(&cmd::robust::RobustArgs {
+            file,
+            samples: *samples,
+            method: method.as_deref(),
+            seed: *seed,
+            shard: shard.as_deref(),
+            out: out.as_deref(),
+            keep_samples: *keep_samples,
+            quiet: *quiet,
+        }),
+        Command::Merge { dirs, out } => cmd::robust::merge(dirs, out).map(|()| false),
     };
     match result {
         Ok(false) => ExitCode::SUCCESS,

@@ -3,6 +3,7 @@
 
 pub mod analyze;
 pub mod optimize;
+pub mod robust;
 
 use mountopt::error::ProblemError;
 use std::path::Path;

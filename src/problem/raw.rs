@@ -30,6 +30,9 @@ pub struct ProblemFile {
     /// The mounts, as an array of tables `[[mount]]`.
     #[serde(rename = "mount")]
     pub mounts: Vec<MountSpec>,
+    /// Manufacturing tolerances for `mountopt robust`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<super::raw_tolerance::ToleranceSpec>,
     /// Design space, objective and solver settings for `mountopt optimize`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub optimize: Option<super::raw_optimize::OptimizeSpec>,

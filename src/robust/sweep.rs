@@ -418,6 +418,181 @@ where
     (total, done_end)
 }
 
+/// Like [`sweep_with_state`], for an evaluator that takes blocks of up to `block` samples
+/// at once (e.g. one SIMD batch of modal solves): `eval_block(state, params, outputs, n)`
+/// gets `n` samples' parameters row-major (`n·dim`) and writes `n·outputs` values
+/// (pre-filled with NaN).
+///
+/// Blocks are aligned to absolute sample indices, `[b·B, (b+1)·B) ∩ [0, N)`, and are
+/// always evaluated whole: samples of a block outside the shard (or the pilot) are
+/// computed but not accumulated. A sample's outputs therefore never depend on the shard
+/// split or the thread count, even when the evaluator's lanes interact (a shared
+/// convergence test of a batched eigensolver changes results in the last bits). The
+/// chunk size is rounded up to a multiple of `block`.
+pub fn sweep_blocks<S, I, F>(
+    spec: &SweepSpec,
+    shard: Shard,
+    init: I,
+    eval_block: F,
+    block: usize,
+    options: &SweepOptions,
+) -> Result<Partial>
+where
+    I: Fn() -> S + Sync,
+    F: Fn(&mut S, &[f64], &mut [f64], usize) + Sync,
+{
+    let sampler = Sampler::new(&spec.sampling)?;
+    validate_outputs(spec)?;
+    let b = block.max(1) as u64;
+    let chunk = options.chunk_size.max(1).div_ceil(b) * b;
+    let n_total = spec.sampling.samples;
+    let dim = sampler.dimension();
+    let n_out = spec.outputs.len();
+    // Evaluate the aligned blocks covering `r` and hand each sample in `r` to `sink`.
+    let run = |r: Range<u64>, state: &mut S, sink: &mut dyn FnMut(&[f64])| {
+        if r.is_empty() {
+            return;
+        }
+        let mut scratch = sampler.scratch();
+        let mut params = vec![0.0; dim * b as usize];
+        let mut out = vec![f64::NAN; n_out * b as usize];
+        let mut bs = r.start / b * b;
+        while bs < r.end {
+            let be = (bs + b).min(n_total);
+            let n = (be - bs) as usize;
+            for (i, k) in (bs..be).enumerate() {
+                sampler.sample(k, &mut scratch, &mut params[i * dim..(i + 1) * dim]);
+            }
+            out.fill(f64::NAN);
+            eval_block(state, &params[..n * dim], &mut out[..n * n_out], n);
+            for (i, k) in (bs..be).enumerate() {
+                if r.contains(&k) {
+                    sink(&out[i * n_out..(i + 1) * n_out]);
+                }
+            }
+            bs = be;
+        }
+    };
+    // Histogram edges: a pilot over [0, min(P, N)) (or fixed ranges).
+    let needs_pilot = spec
+        .outputs
+        .iter()
+        .any(|o| matches!(o.range, RangeRule::Pilot { .. }));
+    let mut lo = vec![f64::INFINITY; n_out];
+    let mut hi = vec![f64::NEG_INFINITY; n_out];
+    if needs_pilot {
+        let pilot = 0..spec.pilot_samples.min(n_total);
+        let chunks = pilot.end.div_ceil(chunk);
+        let extremes: Vec<(Vec<f64>, Vec<f64>)> = (0..chunks)
+            .into_par_iter()
+            .map(|c| {
+                let mut state = init();
+                let mut mn = vec![f64::INFINITY; n_out];
+                let mut mx = vec![f64::NEG_INFINITY; n_out];
+                run(
+                    chunk_bounds(c, chunk, &pilot),
+                    &mut state,
+                    &mut |o: &[f64]| {
+                        for (i, &y) in o.iter().enumerate() {
+                            if y.is_finite() {
+                                mn[i] = mn[i].min(y);
+                                mx[i] = mx[i].max(y);
+                            }
+                        }
+                    },
+                );
+                (mn, mx)
+            })
+            .collect();
+        for (mn, mx) in extremes {
+            for i in 0..n_out {
+                lo[i] = lo[i].min(mn[i]);
+                hi[i] = hi[i].max(mx[i]);
+            }
+        }
+    }
+    let mut template = Vec::with_capacity(n_out);
+    for (i, o) in spec.outputs.iter().enumerate() {
+        let (l, h) = match o.range {
+            RangeRule::Fixed { lo, hi } => (lo, hi),
+            RangeRule::Pilot { margin } => {
+                if !(lo[i].is_finite() && hi[i].is_finite()) {
+                    return Err(RobustError::InvalidOutput {
+                        output: o.name.clone(),
+                        reason: "the pilot produced no finite value; give a fixed range".into(),
+                    });
+                }
+                let mut span = hi[i] - lo[i];
+                if span <= 0.0 {
+                    span = 1e-6 * lo[i].abs().max(1.0);
+                }
+                (lo[i] - margin * span, hi[i] + margin * span)
+            }
+        };
+        let h = Histogram::new(l, h, spec.bins).map_err(|e| match e {
+            RobustError::InvalidOutput { reason, .. } => RobustError::InvalidOutput {
+                output: o.name.clone(),
+                reason,
+            },
+            e => e,
+        })?;
+        template.push(OutputAccumulator::new(&o.name, h, o.limits)?);
+    }
+    // Chunks in waves across threads, folded strictly in chunk order.
+    let range = shard.range(n_total);
+    let mut total: Vec<OutputAccumulator> = template.iter().map(|o| o.empty_like()).collect();
+    let mut done_end = range.start;
+    if !range.is_empty() {
+        let first = range.start / chunk;
+        let last = range.end.div_ceil(chunk);
+        let wave = (rayon::current_num_threads() * 4).max(1) as u64;
+        let mut c0 = first;
+        while c0 < last {
+            if options.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+                break;
+            }
+            let c1 = (c0 + wave).min(last);
+            let results: Vec<Vec<OutputAccumulator>> = (c0..c1)
+                .into_par_iter()
+                .map(|c| {
+                    let mut acc: Vec<OutputAccumulator> =
+                        template.iter().map(|o| o.empty_like()).collect();
+                    let mut state = init();
+                    run(
+                        chunk_bounds(c, chunk, &range),
+                        &mut state,
+                        &mut |o: &[f64]| {
+                            for (a, &y) in acc.iter_mut().zip(o) {
+                                a.push(y);
+                            }
+                        },
+                    );
+                    acc
+                })
+                .collect();
+            for acc in &results {
+                for (t, a) in total.iter_mut().zip(acc) {
+                    t.merge(a)
+                        .expect("chunks share the template's edges and limits");
+                }
+            }
+            done_end = chunk_bounds(c1 - 1, chunk, &range).end;
+            if let Some(p) = options.progress {
+                p(done_end - range.start, range.end - range.start);
+            }
+            c0 = c1;
+        }
+    }
+    Ok(Partial {
+        format: PARTIAL_FORMAT,
+        identity: spec.identity(),
+        shard,
+        range: range.start..done_end,
+        complete: done_end == range.end,
+        outputs: total,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,0 +1,414 @@
+//! Manufacturing tolerances: the validated `[tolerance]` section and its application to
+//! a layout.
+//!
+//! Each toleranced scalar becomes a [`crate::robust::Parameter`] (SI value, distribution
+//! of the deviation from nominal: normal by σ or by a ±3σ band, uniform ±, or a normal
+//! truncated at ±kσ; relative (fraction of nominal) or absolute). A mount's three rates can
+//! be correlated (one coefficient ρ for the three pairs, a Gaussian copula), or share one
+//! factor (`stiffness_factor`: a softer rubber batch is softer in every direction). Angle
+//! tolerances act on the Euler angles of the mount's own sequence (Z-X-Z when it was given
+//! by axes); inertia tolerances on the moments Ixx, Iyy, Izz (products kept).
+//! A sample is a vector of parameter values in [`Tolerances::parameters`] order;
+//! [`Tolerances::apply`] writes it into a powertrain and layout (allocation-free).
+
+pub mod sweep;
+
+use crate::error::FieldError;
+use crate::geometry::EulerSequence;
+use crate::model::{MountLayout, OrientationSource, Powertrain, Problem};
+use crate::problem::raw_optimize::OneOrThree;
+use crate::problem::raw_tolerance::{DistributionSpec, ToleranceSpec};
+use crate::robust::{CorrelationGroup, Distribution, Parameter, Scale};
+
+/// What a parameter perturbs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Target {
+    /// Rate along local axis `1` of mount `0`, N/m.
+    Rate(usize, usize),
+    /// A factor on all three rates of mount `0` (nominal 1).
+    RateFactor(usize),
+    /// Position component of a mount, m.
+    Position(usize, usize),
+    /// Euler angle `1` of mount `0`, rad.
+    Angle(usize, usize),
+    /// Powertrain mass, kg.
+    Mass,
+    /// CG component, m.
+    Cg(usize),
+    /// Moment of inertia `Iaa`, kg·m².
+    Inertia(usize),
+}
+
+/// Validated tolerances of a problem.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tolerances {
+    /// Parameters in sample-vector order.
+    pub parameters: Vec<Parameter>,
+    /// What each parameter perturbs.
+    pub targets: Vec<Target>,
+    /// Correlation groups.
+    pub correlations: Vec<CorrelationGroup>,
+    /// Each mount's Euler sequence and nominal angles, rad.
+    pub angles: Vec<(EulerSequence, [f64; 3])>,
+    /// Whether mass properties vary (then M changes per sample).
+    pub mass_varies: bool,
+    /// Lower limit on each mode's largest KE share, %.
+    pub ked_min_percent: Option<f64>,
+    /// Upper limit on the largest static mount deflection, m.
+    pub max_deflection_m: Option<f64>,
+}
+
+fn dist(
+    field: &str,
+    d: &DistributionSpec,
+    to_si: f64,
+    allow_absolute: bool,
+    allow_relative: bool,
+) -> Result<[(Scale, Distribution); 3], FieldError> {
+    let forms: [(&str, Option<OneOrThree>, bool); 6] = [
+        ("sigma", d.sigma, false),
+        ("sigma_percent", d.sigma_percent, true),
+        ("three_sigma", d.three_sigma, false),
+        ("three_sigma_percent", d.three_sigma_percent, true),
+        ("uniform", d.uniform, false),
+        ("uniform_percent", d.uniform_percent, true),
+    ];
+    let given: Vec<_> = forms.iter().filter(|f| f.1.is_some()).collect();
+    if given.len() != 1 {
+        return Err(FieldError::new(
+            field,
+            "expected exactly one of sigma, sigma_percent, three_sigma, three_sigma_percent, uniform, uniform_percent",
+        ));
+    }
+    let (key, value, relative) = (
+        given[0].0,
+        given[0].1.unwrap_or(OneOrThree::One(0.0)),
+        given[0].2,
+    );
+    if relative && !allow_relative {
+        return Err(FieldError::new(
+            format!("{field}.{key}"),
+            "a relative (percent) tolerance is not meaningful here; give an absolute one",
+        ));
+    }
+    if !relative && !allow_absolute {
+        return Err(FieldError::new(
+            format!("{field}.{key}"),
+            "only relative (percent) tolerances apply here",
+        ));
+    }
+    let v = value.get();
+    if let Some(i) = v.iter().position(|x| !x.is_finite() || *x < 0.0) {
+        return Err(FieldError::new(
+            format!("{field}.{key}"),
+            format!("expected a finite value >= 0, found {}", v[i]),
+        ));
+    }
+    let (scale, factor) = if relative {
+        (Scale::Relative, 0.01)
+    } else {
+        (Scale::Absolute, to_si)
+    };
+    let trunc = d.truncate_sigma;
+    if let Some(k) = trunc {
+        if !(k.is_finite() && k > 0.0) {
+            return Err(FieldError::new(
+                format!("{field}.truncate_sigma"),
+                format!("expected a number > 0, found {k}"),
+            ));
+        }
+        if key.starts_with("uniform") {
+            return Err(FieldError::new(
+                format!("{field}.truncate_sigma"),
+                "truncation applies to normal distributions only",
+            ));
+        }
+    }
+    Ok(v.map(|x| {
+        let x = x * factor;
+        let sigma = if key.starts_with("three_sigma") {
+            x / 3.0
+        } else {
+            x
+        };
+        let d = if key.starts_with("uniform") {
+            Distribution::Uniform { half_width: x }
+        } else if let Some(k) = trunc {
+            Distribution::TruncatedNormal {
+                sigma,
+                lower: -k * sigma,
+                upper: k * sigma,
+            }
+        } else if key.starts_with("three_sigma") {
+            Distribution::NormalBand { three_sigma: x }
+        } else {
+            Distribution::Normal { sigma: x }
+        };
+        (scale, d)
+    }))
+}
+
+impl Tolerances {
+    /// Validate the `[tolerance]` section of `problem`.
+    pub fn new(problem: &Problem, spec: &ToleranceSpec) -> Result<Tolerances, FieldError> {
+        let u = &problem.source.units;
+        let mut parameters = Vec::new();
+        let mut targets = Vec::new();
+        let mut correlations = Vec::new();
+        let mounts = &problem.layout.mounts;
+        let angles: Vec<(EulerSequence, [f64; 3])> = mounts
+            .iter()
+            .map(|m| match m.orientation_source {
+                OrientationSource::Euler(seq, a) => (seq, a),
+                _ => (
+                    EulerSequence::EulerZxz,
+                    EulerSequence::EulerZxz.angles(&m.axes),
+                ),
+            })
+            .collect();
+        let mut seen = vec![false; mounts.len()];
+        let mut push = |name: String, nominal: f64, sd: (Scale, Distribution), t: Target| {
+            parameters.push(Parameter {
+                name,
+                nominal,
+                scale: sd.0,
+                distribution: sd.1,
+            });
+            targets.push(t);
+        };
+        for (i, ms) in spec.mounts.iter().enumerate() {
+            let f = format!("tolerance.mount[{i}]");
+            let which: Vec<usize> = if ms.name == "*" {
+                (0..mounts.len()).collect()
+            } else {
+                vec![mounts
+                    .iter()
+                    .position(|m| m.name == ms.name)
+                    .ok_or_else(|| {
+                        FieldError::new(
+                            format!("{f}.name"),
+                            format!(
+                                "no mount named {:?}; the mounts are {:?} (or \"*\" for all)",
+                                ms.name,
+                                mounts.iter().map(|m| &m.name).collect::<Vec<_>>()
+                            ),
+                        )
+                    })?]
+            };
+            if ms.stiffness.is_some() && ms.stiffness_factor.is_some() {
+                return Err(FieldError::new(
+                    format!("{f}.stiffness_factor"),
+                    "give either per-direction `stiffness` or one `stiffness_factor`, not both",
+                ));
+            }
+            if ms.stiffness_correlation.is_some() && ms.stiffness.is_none() {
+                return Err(FieldError::new(
+                    format!("{f}.stiffness_correlation"),
+                    "needs per-direction `stiffness` tolerances to correlate",
+                ));
+            }
+            for mi in which {
+                if seen[mi] {
+                    return Err(FieldError::new(
+                        format!("{f}.name"),
+                        format!("mount {:?} is toleranced twice", mounts[mi].name),
+                    ));
+                }
+                seen[mi] = true;
+                let m = &mounts[mi];
+                let name = &m.name;
+                if let Some(d) = &ms.stiffness {
+                    let ds = dist(
+                        &format!("{f}.stiffness"),
+                        d,
+                        u.stiffness_to_si(),
+                        true,
+                        true,
+                    )?;
+                    let names = ["ku", "kv", "kw"].map(|k| format!("{name}.{k}"));
+                    for a in 0..3 {
+                        push(names[a].clone(), m.rates[a], ds[a], Target::Rate(mi, a));
+                    }
+                    if let Some(r) = ms.stiffness_correlation {
+                        if !(-1.0..=1.0).contains(&r) || !r.is_finite() {
+                            return Err(FieldError::new(
+                                format!("{f}.stiffness_correlation"),
+                                format!("expected a correlation in [-1, 1], found {r}"),
+                            ));
+                        }
+                        // Three equal pairwise correlations: PD for −0.5 < ρ < 1.
+                        if r >= 1.0 || r <= -0.5 {
+                            return Err(FieldError::new(
+                                format!("{f}.stiffness_correlation"),
+                                format!(
+                                    "a 3×3 correlation matrix with all pairs at {r} is not positive definite \
+                                     (needs −0.5 < ρ < 1); for a common factor use `stiffness_factor`"
+                                ),
+                            ));
+                        }
+                        correlations.push(CorrelationGroup {
+                            members: names.to_vec(),
+                            matrix: vec![vec![1.0, r, r], vec![r, 1.0, r], vec![r, r, 1.0]],
+                        });
+                    }
+                }
+                if let Some(d) = &ms.stiffness_factor {
+                    let ds = dist(&format!("{f}.stiffness_factor"), d, 1.0, false, true)?;
+                    push(
+                        format!("{name}.k_factor"),
+                        1.0,
+                        ds[0],
+                        Target::RateFactor(mi),
+                    );
+                }
+                if let Some(d) = &ms.position {
+                    let ds = dist(&format!("{f}.position"), d, u.length_to_si(), true, false)?;
+                    for a in 0..3 {
+                        let axis = ["x", "y", "z"][a];
+                        push(
+                            format!("{name}.{axis}"),
+                            m.position[a],
+                            ds[a],
+                            Target::Position(mi, a),
+                        );
+                    }
+                }
+                if let Some(d) = &ms.angles {
+                    let ds = dist(&format!("{f}.angles"), d, u.angle_to_si(), true, false)?;
+                    for (k, d) in ds.iter().enumerate() {
+                        push(
+                            format!("{name}.{}[{k}]", angles[mi].0.key()),
+                            angles[mi].1[k],
+                            *d,
+                            Target::Angle(mi, k),
+                        );
+                    }
+                }
+            }
+        }
+        let mut mass_varies = false;
+        if let Some(p) = &spec.powertrain {
+            let pt = &problem.powertrain;
+            if let Some(d) = &p.mass {
+                let ds = dist("tolerance.powertrain.mass", d, u.mass_to_si(), true, true)?;
+                push("powertrain.mass".into(), pt.mass, ds[0], Target::Mass);
+                mass_varies = true;
+            }
+            if let Some(d) = &p.cg {
+                let ds = dist("tolerance.powertrain.cg", d, u.length_to_si(), true, false)?;
+                for a in 0..3 {
+                    push(
+                        format!("powertrain.cg.{}", ["x", "y", "z"][a]),
+                        pt.cg[a],
+                        ds[a],
+                        Target::Cg(a),
+                    );
+                }
+            }
+            if let Some(d) = &p.inertia {
+                let ds = dist(
+                    "tolerance.powertrain.inertia",
+                    d,
+                    u.inertia_to_si(),
+                    true,
+                    true,
+                )?;
+                for a in 0..3 {
+                    let key = ["xx", "yy", "zz"][a];
+                    push(
+                        format!("powertrain.inertia.{key}"),
+                        pt.inertia[(a, a)],
+                        ds[a],
+                        Target::Inertia(a),
+                    );
+                }
+                mass_varies = true;
+            }
+        }
+        if parameters.is_empty() {
+            return Err(FieldError::new(
+                "tolerance",
+                "no toleranced parameter: add [[tolerance.mount]] or [tolerance.powertrain] entries",
+            ));
+        }
+        let ked_min_percent = match spec.ked_min_percent {
+            Some(k) if !(0.0..=100.0).contains(&k) => {
+                return Err(FieldError::new(
+                    "tolerance.ked_min_percent",
+                    format!("expected a share in [0, 100] %, found {k}"),
+                ))
+            }
+            k => k,
+        };
+        let max_deflection_m = match spec.max_deflection {
+            Some(d) if !(d.is_finite() && d > 0.0) => {
+                return Err(FieldError::new(
+                    "tolerance.max_deflection",
+                    format!("expected a deflection > 0, found {d}"),
+                ))
+            }
+            d => d.map(|d| d * u.length_to_si()),
+        };
+        Ok(Tolerances {
+            parameters,
+            targets,
+            correlations,
+            angles,
+            mass_varies,
+            ked_min_percent,
+            max_deflection_m,
+        })
+    }
+
+    /// Write sample `values` (in parameter order) into `pt` and `layout`, which must hold
+    /// the nominal design (they are reset first from `nominal_pt`/`nominal`).
+    pub fn apply(
+        &self,
+        values: &[f64],
+        nominal_pt: &Powertrain,
+        nominal: &MountLayout,
+        pt: &mut Powertrain,
+        layout: &mut MountLayout,
+    ) {
+        pt.mass = nominal_pt.mass;
+        pt.cg = nominal_pt.cg;
+        pt.inertia = nominal_pt.inertia;
+        for (o, m) in layout.mounts.iter_mut().zip(&nominal.mounts) {
+            o.rates = m.rates;
+            o.position = m.position;
+            o.axes = m.axes;
+        }
+        let mut any_angle = false;
+        for (t, &v) in self.targets.iter().zip(values) {
+            match *t {
+                Target::Rate(i, a) => layout.mounts[i].rates[a] = v,
+                Target::RateFactor(i) => layout.mounts[i].rates *= v,
+                Target::Position(i, a) => layout.mounts[i].position[a] = v,
+                Target::Angle(..) => any_angle = true,
+                Target::Mass => pt.mass = v,
+                Target::Cg(a) => pt.cg[a] = v,
+                Target::Inertia(a) => pt.inertia[(a, a)] = v,
+            }
+        }
+        if any_angle {
+            // Mount-by-mount: start from the nominal angles, overwrite the toleranced ones.
+            for (i, o) in layout.mounts.iter_mut().enumerate() {
+                let (seq, mut a) = self.angles[i];
+                let mut hit = false;
+                for (t, &v) in self.targets.iter().zip(values) {
+                    if let Target::Angle(mi, k) = *t {
+                        if mi == i {
+                            a[k] = v;
+                            hit = true;
+                        }
+                    }
+                }
+                if hit {
+                    o.axes = seq.matrix(a);
+                }
+            }
+        }
+        // A factor applied after per-direction rates would double count; validation
+        // forbids both on one mount, so order does not matter.
+    }
+}

@@ -1,0 +1,557 @@
+//! The tolerance sweep of a mount layout: outputs, per-sample evaluation, and the
+//! `robust.json` report.
+//!
+//! Outputs per sample (SI; frequencies Hz, shares %): the six frequencies `f1..f6`
+//! (limits: the objective's band `f_lo`, `f_hi`), each mode's largest KE share in the
+//! objective's frame `ke1..ke6` (lower limit `ked_min_percent` if given), the five adjacent
+//! gaps `gap12..gap56` (lower limit the required separation), the objective `J` and its
+//! decoupling, band and separation terms, the largest static mount deflection under
+//! gravity (upper limit `max_deflection` if given), and 0/1 indicators: mode `j`'s
+//! dominant DOF differs from nominal (`switch1..switch6`) and the nominal modes appear in
+//! a different order (`order_switch`). The mean of an indicator is its probability.
+//! Modes are taken in frequency order in every sample.
+
+use super::Tolerances;
+use crate::eigen6::lanes::{pack_lane, solve_lanes, GenEigenLanes, KLanes, MassLanes, LANES};
+use crate::eigen6::MassFactor6;
+use crate::error::FieldError;
+use crate::frames::COORDINATE_NAMES;
+use crate::model::{MountLayout, Powertrain, Problem};
+use crate::objective::{Objective, Separation, Terms, Violations};
+use crate::robust::{
+    fnv1a64_hex, Limits, Method, OutputSpec, OutputSummary, Partial, RangeRule, SamplingSpec,
+    SweepSpec, DEFAULT_BINS, DEFAULT_PILOT_SAMPLES,
+};
+use nalgebra::{Matrix6, Vector6};
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// Number of outputs per sample.
+pub const OUTPUTS: usize = 6 + 6 + 5 + 4 + 1 + 6 + 1;
+
+/// Samples per evaluation block (one SIMD batch of modal solves).
+pub const BLOCK: usize = LANES;
+
+/// Default sample count.
+pub const DEFAULT_SAMPLES: u64 = 100_000;
+
+/// Everything needed to evaluate samples of one problem.
+#[derive(Debug, Clone)]
+pub struct ToleranceSweep {
+    /// The problem (nominal design).
+    pub problem: Problem,
+    /// Its tolerances.
+    pub tolerances: Tolerances,
+    /// Objective used for the limits and terms (the problem's `[optimize.objective]`,
+    /// else the defaults).
+    pub objective: Objective,
+    /// Nominal dominant DOF of each mode (index into x..rz).
+    pub nominal_dominant: [usize; 6],
+    /// Nominal frequencies, Hz.
+    pub nominal_frequencies_hz: [f64; 6],
+    factor: MassFactor6,
+    mass_lanes: MassLanes,
+    gravity: Vector6<f64>,
+}
+
+/// Per-chunk scratch: a powertrain and layout to perturb, and a block's SIMD buffers.
+#[derive(Debug, Clone)]
+pub struct SampleState {
+    pt: Powertrain,
+    layout: MountLayout,
+    mass_lanes: MassLanes,
+    k: KLanes,
+    res: GenEigenLanes,
+    masses: [Matrix6<f64>; LANES],
+    terms: [(Terms, Violations); LANES],
+    failed: [bool; LANES],
+}
+
+/// `meta.json` of a run or shard: what the report needs besides the statistics.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepMeta {
+    /// Problem name.
+    pub problem: String,
+    /// Nominal frequencies, Hz.
+    pub nominal_frequencies_hz: [f64; 6],
+    /// Nominal dominant DOFs.
+    pub nominal_dominant: Vec<String>,
+    /// Toleranced parameters (names).
+    pub parameters: Vec<String>,
+}
+
+fn dominant(ke: &Matrix6<f64>, j: usize) -> usize {
+    let c = ke.column(j);
+    (0..6).max_by(|&a, &b| c[a].total_cmp(&c[b])).unwrap_or(0)
+}
+
+impl ToleranceSweep {
+    /// Build from a problem with a `[tolerance]` section.
+    pub fn new(problem: &Problem) -> Result<Self, FieldError> {
+        let spec = problem.source.tolerance.as_ref().ok_or_else(|| {
+            FieldError::new(
+                "tolerance",
+                "the problem has no [tolerance] section: nothing to sample",
+            )
+        })?;
+        let tolerances = Tolerances::new(problem, spec)?;
+        let ospec = problem
+            .source
+            .optimize
+            .as_ref()
+            .map(|o| o.objective.clone())
+            .unwrap_or_default();
+        let objective = Objective::new(problem, &ospec, Vec::new())?;
+        let m = problem.mass_matrix();
+        let factor = MassFactor6::new(&m).ok_or_else(|| {
+            FieldError::new("powertrain.inertia", "mass matrix not positive definite")
+        })?;
+        let g = -problem.axes.vertical.into_inner()
+            * problem.powertrain.mass
+            * problem.criteria.gravity;
+        let k = problem.stiffness_matrix();
+        let nominal = factor.solve(&k);
+        let ke = objective.ke_fractions(&nominal.modes, objective.frame);
+        let nominal_dominant = [0, 1, 2, 3, 4, 5].map(|j| dominant(&ke, j));
+        Ok(Self {
+            problem: problem.clone(),
+            tolerances,
+            objective,
+            nominal_dominant,
+            nominal_frequencies_hz: nominal.frequencies_hz().into(),
+            mass_lanes: MassLanes::splat(&factor),
+            factor,
+            gravity: Vector6::new(g.x, g.y, g.z, 0.0, 0.0, 0.0),
+        })
+    }
+
+    /// The sweep specification: sampling plus outputs with their limits.
+    pub fn spec(&self, samples: u64, seed: u64, method: Method) -> SweepSpec {
+        let o = &self.objective;
+        let mut outputs = Vec::with_capacity(OUTPUTS);
+        let lim = |lower: Option<f64>, upper: Option<f64>| Limits { lower, upper };
+        for j in 1..=6 {
+            outputs.push(OutputSpec {
+                name: format!("f{j}_hz"),
+                limits: lim(Some(o.f_lo), Some(o.f_hi)),
+                range: RangeRule::default(),
+            });
+        }
+        for j in 1..=6 {
+            outputs.push(OutputSpec {
+                name: format!("ke{j}_percent"),
+                limits: lim(self.tolerances.ked_min_percent, None),
+                range: RangeRule::default(),
+            });
+        }
+        for j in 1..=5 {
+            let need = match o.separation {
+                Separation::Hz(d) => Some(d),
+                Separation::Ratio(_) => None,
+            };
+            outputs.push(OutputSpec {
+                name: format!("gap{j}{}_hz", j + 1),
+                limits: lim(need, None),
+                range: RangeRule::default(),
+            });
+        }
+        for name in ["objective", "decoupling", "band", "separation"] {
+            outputs.push(OutputSpec {
+                name: name.into(),
+                limits: lim(None, None),
+                range: RangeRule::default(),
+            });
+        }
+        outputs.push(OutputSpec {
+            name: "max_static_deflection_m".into(),
+            limits: lim(None, self.tolerances.max_deflection_m),
+            range: RangeRule::default(),
+        });
+        for j in 1..=6 {
+            outputs.push(OutputSpec {
+                name: format!("switch{j}"),
+                limits: lim(None, None),
+                range: RangeRule::Fixed { lo: 0.0, hi: 1.0 },
+            });
+        }
+        outputs.push(OutputSpec {
+            name: "order_switch".into(),
+            limits: lim(None, None),
+            range: RangeRule::Fixed { lo: 0.0, hi: 1.0 },
+        });
+        SweepSpec {
+            problem_name: self.problem.name.clone(),
+            problem_hash: fnv1a64_hex(
+                serde_json::to_string(&self.problem.source)
+                    .unwrap_or_default()
+                    .as_bytes(),
+            ),
+            sampling: SamplingSpec {
+                seed,
+                samples,
+                method,
+                parameters: self.tolerances.parameters.clone(),
+                correlations: self.tolerances.correlations.clone(),
+            },
+            outputs,
+            bins: DEFAULT_BINS,
+            pilot_samples: DEFAULT_PILOT_SAMPLES,
+        }
+    }
+
+    /// Fresh per-chunk scratch.
+    pub fn state(&self) -> SampleState {
+        SampleState {
+            pt: self.problem.powertrain.clone(),
+            layout: self.problem.layout.clone(),
+            mass_lanes: self.mass_lanes,
+            k: [[0.0; LANES]; 21],
+            res: GenEigenLanes::default(),
+            masses: [self.problem.mass_matrix(); LANES],
+            terms: [(Terms::default(), Violations::default()); LANES],
+            failed: [false; LANES],
+        }
+    }
+
+    /// Evaluate one sample (`values` in parameter order) into `out` (length [`OUTPUTS`]).
+    /// Allocation-free. A design that cannot be solved leaves NaN (counted as failed).
+    pub fn evaluate(&self, s: &mut SampleState, values: &[f64], out: &mut [f64]) {
+        self.tolerances.apply(
+            values,
+            &self.problem.powertrain,
+            &self.problem.layout,
+            &mut s.pt,
+            &mut s.layout,
+        );
+        let cg = s.pt.cg;
+        let k = s.layout.stiffness_matrix(&cg);
+        let g = if self.tolerances.mass_varies {
+            match MassFactor6::new(&s.pt.mass_matrix()) {
+                Some(f) => f.solve(&k),
+                None => return,
+            }
+        } else {
+            self.factor.solve(&k)
+        };
+        let f: [f64; 6] = g.eigenvalues.map(|l| l.max(0.0).sqrt() / (2.0 * PI)).into();
+        let (mut t, mut v) = (Terms::default(), Violations::default());
+        self.objective
+            .layout_terms(&s.layout, &cg, &k, &mut t, &mut v);
+        // KE shares; with varying mass properties the frames' M must follow the sample.
+        let ke = if self.tolerances.mass_varies {
+            crate::ked::ked_percent(&s.pt.mass_matrix(), &g.modes) * 0.01
+        } else {
+            self.objective.ke_fractions(&g.modes, self.objective.frame)
+        };
+        self.objective.decoupling_terms(&ke, &mut t);
+        self.objective.frequency_terms(&f, &mut t, &mut v);
+        self.objective.finish(&mut t, &mut v);
+        self.outputs(&f, &ke, &t, out);
+        out[21] = match k.cholesky() {
+            Some(c) => {
+                let u = c.solve(&self.gravity);
+                s.layout
+                    .mounts
+                    .iter()
+                    .map(|m| (MountLayout::point_matrix(&(m.position - cg)) * u).norm())
+                    .fold(0.0, f64::max)
+            }
+            None => f64::NAN,
+        };
+    }
+
+    /// Evaluate `n ≤ BLOCK` samples at once (`values` row-major, `out` row-major with
+    /// [`OUTPUTS`] per sample), solving their modal problems in one SIMD batch.
+    /// Allocation-free. Equal to [`Self::evaluate`] up to rounding.
+    pub fn evaluate_block(&self, s: &mut SampleState, values: &[f64], out: &mut [f64], n: usize) {
+        let dim = self.tolerances.parameters.len();
+        let vary = self.tolerances.mass_varies;
+        let mut first_k = Matrix6::zeros();
+        for lane in 0..n {
+            let o = &mut out[lane * OUTPUTS..(lane + 1) * OUTPUTS];
+            self.tolerances.apply(
+                &values[lane * dim..(lane + 1) * dim],
+                &self.problem.powertrain,
+                &self.problem.layout,
+                &mut s.pt,
+                &mut s.layout,
+            );
+            let cg = s.pt.cg;
+            let k = s.layout.stiffness_matrix(&cg);
+            pack_lane(&k, lane, &mut s.k);
+            if lane == 0 {
+                first_k = k;
+            }
+            s.failed[lane] = false;
+            if vary {
+                let m = s.pt.mass_matrix();
+                match MassFactor6::new(&m) {
+                    Some(f) => s.mass_lanes.set_lane(lane, &f),
+                    None => {
+                        s.failed[lane] = true;
+                        s.mass_lanes.set_lane(lane, &self.factor);
+                    }
+                }
+                s.masses[lane] = m;
+            }
+            let (t, v) = &mut s.terms[lane];
+            *t = Terms::default();
+            *v = Violations::default();
+            self.objective.layout_terms(&s.layout, &cg, &k, t, v);
+            o[21] = match k.cholesky() {
+                Some(c) => {
+                    let u = c.solve(&self.gravity);
+                    s.layout
+                        .mounts
+                        .iter()
+                        .map(|m| (MountLayout::point_matrix(&(m.position - cg)) * u).norm())
+                        .fold(0.0, f64::max)
+                }
+                None => f64::NAN,
+            };
+        }
+        for lane in n..LANES {
+            pack_lane(&first_k, lane, &mut s.k);
+        }
+        solve_lanes(&s.mass_lanes, &s.k, &mut s.res);
+        for lane in 0..n {
+            let o = &mut out[lane * OUTPUTS..(lane + 1) * OUTPUTS];
+            if s.failed[lane] {
+                o.fill(f64::NAN);
+                continue;
+            }
+            let mut f = [0.0; 6];
+            let mut modes = Matrix6::zeros();
+            for j in 0..6 {
+                f[j] = s.res.eigenvalues[j][lane].max(0.0).sqrt() / (2.0 * PI);
+                for i in 0..6 {
+                    modes[(i, j)] = s.res.modes[j][i][lane];
+                }
+            }
+            let ke = if vary {
+                crate::ked::ked_percent(&s.masses[lane], &modes) * 0.01
+            } else {
+                self.objective.ke_fractions(&modes, self.objective.frame)
+            };
+            let (t, v) = &mut s.terms[lane];
+            self.objective.decoupling_terms(&ke, t);
+            self.objective.frequency_terms(&f, t, v);
+            self.objective.finish(t, v);
+            self.outputs(&f, &ke, t, o);
+        }
+    }
+
+    /// Fill every output but the static deflection (index 21).
+    fn outputs(&self, f: &[f64; 6], ke: &Matrix6<f64>, t: &Terms, out: &mut [f64]) {
+        out[..6].copy_from_slice(f);
+        let mut dom = [0usize; 6];
+        for j in 0..6 {
+            dom[j] = dominant(ke, j);
+            out[6 + j] = 100.0 * ke[(dom[j], j)];
+        }
+        for j in 0..5 {
+            out[12 + j] = f[j + 1] - f[j];
+        }
+        out[17] = t.total;
+        out[18] = t.decoupling;
+        out[19] = t.band;
+        out[20] = t.separation;
+        let mut order = false;
+        for j in 0..6 {
+            let switched = dom[j] != self.nominal_dominant[j];
+            out[22 + j] = f64::from(u8::from(switched));
+            order |= switched;
+        }
+        // The same set of dominant DOFs in another order: modes swapped places.
+        let mut a = dom;
+        let mut b = self.nominal_dominant;
+        a.sort_unstable();
+        b.sort_unstable();
+        out[28] = f64::from(u8::from(order && a == b));
+    }
+
+    /// Metadata for `meta.json`.
+    pub fn meta(&self) -> SweepMeta {
+        SweepMeta {
+            problem: self.problem.name.clone(),
+            nominal_frequencies_hz: self.nominal_frequencies_hz,
+            nominal_dominant: self
+                .nominal_dominant
+                .iter()
+                .map(|&d| COORDINATE_NAMES[d].to_string())
+                .collect(),
+            parameters: self
+                .tolerances
+                .parameters
+                .iter()
+                .map(|p| p.name.clone())
+                .collect(),
+        }
+    }
+}
+
+/// One mode in `robust.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct ModeStats {
+    /// 1-based mode number (frequency order).
+    pub mode: usize,
+    /// Nominal frequency, Hz.
+    pub nominal_frequency_hz: f64,
+    /// Nominal dominant DOF.
+    pub nominal_dominant: String,
+    /// Frequency statistics, Hz (with band-limit capability).
+    pub frequency_hz: OutputSummary,
+    /// Largest KE share statistics, %.
+    pub ke_max_percent: OutputSummary,
+    /// Probability that the dominant DOF differs from nominal.
+    pub dominant_switch_probability: f64,
+}
+
+/// `robust.json`.
+#[derive(Debug, Clone, Serialize)]
+pub struct RobustReport {
+    /// Problem name.
+    pub problem: String,
+    /// mountopt version.
+    pub version: String,
+    /// Samples evaluated.
+    pub samples: u64,
+    /// Samples whose evaluation failed.
+    pub failed_samples: u64,
+    /// Seed.
+    pub seed: u64,
+    /// `"mc"` or `"lhs"`.
+    pub method: Method,
+    /// Units of the numbers below.
+    pub units: &'static str,
+    /// Toleranced parameters.
+    pub parameters: Vec<String>,
+    /// The six modes.
+    pub modes: Vec<ModeStats>,
+    /// Adjacent gaps, Hz (with separation capability).
+    pub separations: Vec<OutputSummary>,
+    /// Objective and its terms.
+    pub objective: Vec<OutputSummary>,
+    /// Largest static mount deflection under gravity, m.
+    pub max_static_deflection_m: OutputSummary,
+    /// Probability that modes change order.
+    pub mode_order_switch_probability: f64,
+}
+
+/// Assemble `robust.json` from a whole-run partial (single process or merged).
+pub fn report(partial: &Partial, meta: &SweepMeta) -> RobustReport {
+    let s = partial.summaries();
+    let at = |name: &str| -> OutputSummary {
+        s.iter()
+            .find(|o| o.name == name)
+            .cloned()
+            .unwrap_or_else(|| s[0].clone())
+    };
+    let modes = (0..6)
+        .map(|j| ModeStats {
+            mode: j + 1,
+            nominal_frequency_hz: meta.nominal_frequencies_hz[j],
+            nominal_dominant: meta.nominal_dominant.get(j).cloned().unwrap_or_default(),
+            frequency_hz: at(&format!("f{}_hz", j + 1)),
+            ke_max_percent: at(&format!("ke{}_percent", j + 1)),
+            dominant_switch_probability: at(&format!("switch{}", j + 1)).mean,
+        })
+        .collect();
+    let failed = s.iter().map(|o| o.non_finite).max().unwrap_or(0);
+    RobustReport {
+        problem: meta.problem.clone(),
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        samples: partial.samples(),
+        failed_samples: failed,
+        seed: partial.identity.seed,
+        method: partial.identity.method,
+        units: "frequencies Hz, KE shares %, deflections m, objective terms dimensionless",
+        parameters: meta.parameters.clone(),
+        modes,
+        separations: (1..=5)
+            .map(|j| at(&format!("gap{j}{}_hz", j + 1)))
+            .collect(),
+        objective: ["objective", "decoupling", "band", "separation"]
+            .iter()
+            .map(|n| at(n))
+            .collect(),
+        max_static_deflection_m: at("max_static_deflection_m"),
+        mode_order_switch_probability: at("order_switch").mean,
+    }
+}
+
+fn cap(o: &OutputSummary) -> String {
+    let c = &o.capability;
+    if o.limits.lower.is_none() && o.limits.upper.is_none() {
+        return String::new();
+    }
+    format!(
+        "  P(viol) {:.4}  sigma {}  Cpk {}",
+        c.p_violation,
+        c.sigma_level.map_or("-".into(), |x| format!("{x:.2}")),
+        c.cpk.map_or("-".into(), |x| format!("{x:.2}"))
+    )
+}
+
+/// The readable summary table.
+pub fn summary_table(r: &RobustReport) -> String {
+    use std::fmt::Write;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{}: {} samples ({:?}, seed {}), {} failed",
+        r.problem, r.samples, r.method, r.seed, r.failed_samples
+    );
+    let _ = writeln!(
+        out,
+        "{:<5}{:>9}{:>10}{:>9}{:>9}{:>9}{:>9}{:>9}{:>9}  band limits",
+        "mode", "nominal", "mean", "std", "p01", "p50", "p99", "KE% p05", "switch"
+    );
+    for m in &r.modes {
+        let f = &m.frequency_hz;
+        let _ = writeln!(
+            out,
+            "{:<5}{:>9.3}{:>10.3}{:>9.3}{:>9.3}{:>9.3}{:>9.3}{:>9.1}{:>9.4}{}",
+            m.mode,
+            m.nominal_frequency_hz,
+            f.mean,
+            f.std,
+            f.p01,
+            f.p50,
+            f.p99,
+            m.ke_max_percent.p05,
+            m.dominant_switch_probability,
+            cap(f)
+        );
+    }
+    for g in &r.separations {
+        let _ = writeln!(
+            out,
+            "{:<12} mean {:>8.3} Hz  p01 {:>8.3}{}",
+            g.name,
+            g.mean,
+            g.p01,
+            cap(g)
+        );
+    }
+    let j = &r.objective[0];
+    let _ = writeln!(
+        out,
+        "objective J  mean {:.6}  std {:.6}  p95 {:.6}",
+        j.mean, j.std, j.p95
+    );
+    let d = &r.max_static_deflection_m;
+    let _ = writeln!(
+        out,
+        "max static deflection  mean {:.3} mm  p99 {:.3} mm{}",
+        d.mean * 1e3,
+        d.p99 * 1e3,
+        cap(d)
+    );
+    let _ = writeln!(
+        out,
+        "mode order switch probability {:.4}",
+        r.mode_order_switch_probability
+    );
+    out
+}
