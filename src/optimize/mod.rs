@@ -3,6 +3,7 @@
 
 pub mod evaluator;
 pub mod output;
+pub mod robust;
 pub mod run;
 
 pub use evaluator::{Assessment, DesignEvaluator};

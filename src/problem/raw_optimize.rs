@@ -237,6 +237,28 @@ pub struct SolverSpec {
     pub checkpoint_seconds: Option<f64>,
 }
 
+/// `[optimize.robust]`: optimize a statistic of the objective over the `[tolerance]`
+/// distribution, evaluated on a fixed set of samples (common random numbers).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobustSpec {
+    /// Samples per design (default 32).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub samples: Option<usize>,
+    /// Seed of the fixed sample set (default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    /// The cost is `mean(J) + k·std(J)` (default k = 3).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub k: Option<f64>,
+    /// Optional constraint `P(infeasible) ≤ p`, penalised by `rho · max(0, P − p)²`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_violation_probability: Option<f64>,
+    /// Weight of that penalty (default 100).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rho: Option<f64>,
+}
+
 /// The whole `[optimize]` section.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
@@ -253,4 +275,7 @@ pub struct OptimizeSpec {
     /// Mirror pairs.
     #[serde(default, rename = "mirror", skip_serializing_if = "Vec::is_empty")]
     pub mirrors: Vec<MirrorSpec>,
+    /// Robust optimization over the `[tolerance]` distribution.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robust: Option<RobustSpec>,
 }
