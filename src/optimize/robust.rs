@@ -243,15 +243,15 @@ impl RobustObjective {
         while s0 < s_total {
             let n = (s_total - s0).min(LANES);
             let mut first = Matrix6::zeros();
-            for lane in 0..n {
+            for (lane, (t, v)) in tv.iter_mut().enumerate().take(n) {
                 self.perturb(s0 + lane, design, work);
                 let k = work.stiffness_matrix(&cg);
                 pack_lane(&k, lane, &mut kl);
                 if lane == 0 {
                     first = k;
                 }
-                tv[lane] = (Terms::default(), Violations::default());
-                let (t, v) = &mut tv[lane];
+                *t = Terms::default();
+                *v = Violations::default();
                 obj.layout_terms(work, &cg, &k, t, v);
             }
             for lane in n..LANES {
