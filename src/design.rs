@@ -9,9 +9,14 @@
 //! - Position: a box (`min`/`max`) or `delta` (±) per axis around nominal; linear.
 //! - Catalogue: one discrete variable picks part `⌊u·n⌋` (clamped) of a supplier CSV.
 //! - Mirror pairs: the mirrored mount copies its source's rates, and its position and
-//!   axes are reflected about the plane `n·x = d`: `x' = x − 2(n·x − d) n`,
-//!   `R' = S R S` with `S = I − 2 n nᵀ` (a proper rotation; the u axis is reversed, which
-//!   leaves the spring set unchanged). It has no variables of its own.
+//!   axes are reflected about the plane `n·x = d`: `x' = x − 2(n·x − d) n`, and its
+//!   spring set is the mirror image, global stiffness `G' = S G S` with `S = I − 2 n nᵀ`.
+//!   The reflected axes `S R` are a left-handed frame; reversing the local u axis makes
+//!   them a proper rotation without changing the springs: `R' = S R F`,
+//!   `F = diag(−1, 1, 1)`, so `R' diag(k) R'ᵀ = S R diag(k) Rᵀ S`. For a plane normal to
+//!   x, `F = S` and `R' = S R S`. (`S R S` for any other normal would be wrong: it gives
+//!   `S R (S D S) Rᵀ S`, and `S D S ≠ D` unless `n` is a coordinate axis.)
+//!   It has no variables of its own.
 //! - A component whose lower and upper bounds coincide is fixed (no variable).
 //!
 //! All values are SI once validated. Decoding is allocation-free.
@@ -140,10 +145,15 @@ impl Mirror {
     pub fn point(&self, x: &Vector3<f64>) -> Vector3<f64> {
         x - self.normal * (2.0 * (self.normal.dot(x) - self.offset))
     }
-    /// Mirror a mount's axes: `S R S`.
+    /// Mirror a mount's axes: `S R F` with `F = diag(−1, 1, 1)` (the reflected frame with
+    /// its u axis reversed, a proper rotation; equal to `S R S` for a plane normal to x).
     #[inline]
     pub fn axes(&self, r: &Matrix3<f64>) -> Matrix3<f64> {
-        self.reflection * r * self.reflection
+        let mut out = self.reflection * r;
+        for i in 0..3 {
+            out[(i, 0)] = -out[(i, 0)];
+        }
+        out
     }
 }
 
