@@ -663,9 +663,11 @@ impl DesignSpace {
             .collect()
     }
 
-    /// Which catalogue part each catalogue mount uses at `u`: (mount index, part).
+    /// Which catalogue part each catalogue mount uses at `u`: (mount index, part). A mount
+    /// that mirrors a catalogue mount uses the same part (its rates are the source's).
     pub fn parts_at(&self, u: &[f64]) -> Vec<(usize, &Part)> {
-        self.variables
+        let mut parts: Vec<(usize, &Part)> = self
+            .variables
             .iter()
             .zip(u)
             .filter_map(|(v, &x)| {
@@ -673,7 +675,13 @@ impl DesignSpace {
                 (v.param == Param::Part)
                     .then(|| (v.mount, &cat.parts[part_index(x, cat.parts.len())]))
             })
-            .collect()
+            .collect();
+        for m in &self.mirrors {
+            if let Some(&(_, part)) = parts.iter().find(|(i, _)| *i == m.source) {
+                parts.push((m.mount, part));
+            }
+        }
+        parts
     }
 
     /// The current Euler angles of mount `i` at `u` (its sequence), rad.
