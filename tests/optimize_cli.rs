@@ -220,49 +220,46 @@ fn same_seed_is_bit_identical_for_one_and_two_threads() {
     assert_ne!(bits(&summary(&out)["best_point"]), bits(&a["best_point"]));
 }
 
-/// Wait until `path` exists and its content has changed at least once since first seen.
-fn wait_for_rewrite(path: &Path, child: &mut std::process::Child) {
+/// Wait until `path` has been rewritten at least once since first seen and its search
+/// state has done at least `min_evals` evaluations.
+fn wait_for_checkpoint(path: &Path, child: &mut std::process::Child, min_evals: u64) {
     let start = Instant::now();
     let mut first: Option<Vec<u8>> = None;
     loop {
         assert!(
             child.try_wait().unwrap().is_none(),
-            "the run ended before its checkpoint was rewritten"
+            "the run ended before its checkpoint reached {min_evals} evaluations"
         );
         assert!(start.elapsed() < Duration::from_secs(60), "no checkpoint");
         if let Ok(bytes) = std::fs::read(path) {
             match &first {
                 None => first = Some(bytes),
-                Some(f) if *f != bytes && !bytes.is_empty() => return,
+                Some(f) if *f != bytes => {
+                    // Written atomically (rename): a read sees a whole file.
+                    let v: Value = serde_json::from_slice(&bytes).expect("checkpoint parses");
+                    if v["state"]["evaluations"].as_u64().unwrap() >= min_evals {
+                        return;
+                    }
+                }
                 _ => {}
             }
         }
-        std::thread::sleep(Duration::from_millis(10));
+        std::thread::sleep(Duration::from_millis(5));
     }
 }
 
-#[test]
-fn resume_after_sigterm_equals_uninterrupted_run() {
-    let d = tmp();
-    // 20000 evaluations last about 2–3 s in a debug build; checkpoints every 0.05 s.
-    let text =
-        format!("{STIFFNESS}\n[optimize.solver]\nbudget = 20000\ncheckpoint_seconds = 0.05\n");
-    let file = write(d.path(), "stiffness-ck.toml", &text);
-    let seed = ["--seed", "5"];
-
-    // Interrupted run.
-    let dir = d.path().join("run");
+/// Start `mountopt args...` in `cwd`, wait for a rewritten checkpoint in `dir` with at
+/// least `min_evals` evaluations, send SIGTERM, and expect exit 130 with the outputs
+/// written. Returns summary.json.
+fn interrupt(args: &[std::ffi::OsString], cwd: &Path, dir: &Path, min_evals: u64) -> Value {
     let mut child = Command::new(env!("CARGO_BIN_EXE_mountopt"))
-        .args(["optimize".as_ref(), file.as_os_str()])
-        .args(["--out".as_ref(), dir.as_os_str()])
-        .args(seed)
-        .arg("--quiet")
-        .current_dir(d.path())
+        .args(args)
+        .current_dir(cwd)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .expect("spawn mountopt");
-    wait_for_rewrite(&dir.join("checkpoint.json"), &mut child);
+    wait_for_checkpoint(&dir.join("checkpoint.json"), &mut child, min_evals);
     let status = Command::new("kill")
         .args(["-TERM", &child.id().to_string()])
         .status()
@@ -275,13 +272,8 @@ fn resume_after_sigterm_equals_uninterrupted_run() {
         stderr.contains("--resume"),
         "tells how to continue:\n{stderr}"
     );
-    let s = summary(&dir);
+    let s = summary(dir);
     assert_eq!(s["interrupted"], Value::Bool(true));
-    let evals_at_stop = s["evaluations"].as_u64().unwrap();
-    assert!(
-        evals_at_stop > 0 && evals_at_stop < 20000,
-        "{evals_at_stop}"
-    );
     for f in ["best.toml", "mounts.csv", "history.csv", "checkpoint.json"] {
         assert!(dir.join(f).is_file(), "{f} not written on interrupt");
     }
@@ -291,21 +283,51 @@ fn resume_after_sigterm_equals_uninterrupted_run() {
         (0..6).all(|j| rel(fs[j], fa[j]) < 1e-9),
         "best so far round-trips"
     );
+    s
+}
 
-    // Refused resumes: another seed, another problem file. Exit 2, nothing changed.
-    let ck_before = std::fs::read(dir.join("checkpoint.json")).unwrap();
-    let resume_args = |f: &Path, seed: &str| -> Vec<std::ffi::OsString> {
+#[test]
+fn resume_after_sigterm_equals_uninterrupted_run() {
+    let d = tmp();
+    // 20000 evaluations last about 2–3 s in a debug build; checkpoints every 0.05 s.
+    let text =
+        format!("{STIFFNESS}\n[optimize.solver]\nbudget = 20000\ncheckpoint_seconds = 0.05\n");
+    let file = write(d.path(), "stiffness-ck.toml", &text);
+    let dir = d.path().join("run");
+    let args = |f: &Path, how: &str, seed: &str| -> Vec<std::ffi::OsString> {
         vec![
             "optimize".into(),
             f.into(),
-            "--resume".into(),
+            how.into(),
             dir.clone().into(),
             "--seed".into(),
             seed.into(),
             "--quiet".into(),
         ]
     };
-    let r = run_env(&resume_args(&file, "6"), &[], d.path());
+
+    // Interrupted early (first swarms), then resumed and interrupted again in the
+    // Nelder–Mead polish (the swarms of the first round end at 0.2 × budget = 4000).
+    let first = interrupt(&args(&file, "--out", "5"), d.path(), &dir, 0);
+    let evals_1 = first["evaluations"].as_u64().unwrap();
+    assert!(evals_1 > 0 && evals_1 < 20000, "{evals_1}");
+    let second = interrupt(&args(&file, "--resume", "5"), d.path(), &dir, 6000);
+    let evals_2 = second["evaluations"].as_u64().unwrap();
+    assert_eq!(second["resumed"], Value::Bool(true));
+    assert!(
+        evals_2 > evals_1 && evals_2 < 20000,
+        "{evals_1} then {evals_2}"
+    );
+    let phase = |s: &Value| s["phases"].as_array().unwrap().last().unwrap()["kind"].clone();
+    eprintln!(
+        "stopped at {evals_1} ({}) and {evals_2} ({}) evaluations",
+        phase(&first),
+        phase(&second)
+    );
+
+    // Refused resumes: another seed, another problem file. Exit 2, nothing changed.
+    let ck_before = std::fs::read(dir.join("checkpoint.json")).unwrap();
+    let r = run_env(&args(&file, "--resume", "6"), &[], d.path());
     assert_eq!(r.code, Some(2), "stderr:\n{}", r.stderr);
     assert!(
         r.stderr.contains("seed 5") && r.stderr.contains("seed 6"),
@@ -317,13 +339,13 @@ fn resume_after_sigterm_equals_uninterrupted_run() {
         "other.toml",
         &replace_once(&text, "budget = 20000", "budget = 20000\nparticles = 30"),
     );
-    let r = run_env(&resume_args(&other, "5"), &[], d.path());
+    let r = run_env(&args(&other, "--resume", "5"), &[], d.path());
     assert_eq!(r.code, Some(2), "stderr:\n{}", r.stderr);
     assert!(r.stderr.contains("different problem"), "{}", r.stderr);
     assert!(std::fs::read(dir.join("checkpoint.json")).unwrap() == ck_before);
 
     // Resume to the end.
-    let r = run_env(&resume_args(&file, "5"), &[], d.path());
+    let r = run_env(&args(&file, "--resume", "5"), &[], d.path());
     assert_eq!(r.code, Some(0), "stderr:\n{}", r.stderr);
     let resumed = summary(&dir);
     assert_eq!(resumed["resumed"], Value::Bool(true));
@@ -331,7 +353,7 @@ fn resume_after_sigterm_equals_uninterrupted_run() {
 
     // Uninterrupted reference run.
     let reference = d.path().join("ref");
-    optimize_ok(&file, &reference, &seed, &[]);
+    optimize_ok(&file, &reference, &["--seed", "5"], &[]);
     let full = summary(&reference);
     let bits = |v: &Value| -> Vec<u64> { f64s(v).iter().map(|x| x.to_bits()).collect() };
     assert_eq!(bits(&resumed["best_point"]), bits(&full["best_point"]));
@@ -340,10 +362,7 @@ fn resume_after_sigterm_equals_uninterrupted_run() {
         full["objective"].as_f64().unwrap().to_bits()
     );
     assert_eq!(resumed["evaluations"], full["evaluations"]);
-    assert!(
-        resumed["evaluations"].as_u64().unwrap() > evals_at_stop,
-        "the resume did work"
-    );
+    assert!(resumed["evaluations"].as_u64().unwrap() > evals_2);
     for f in ["history.csv", "mounts.csv", "best.toml"] {
         assert!(
             std::fs::read(dir.join(f)).unwrap() == std::fs::read(reference.join(f)).unwrap(),
