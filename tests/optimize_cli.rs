@@ -495,8 +495,6 @@ fn expect_bad(name: &str, text: &str, key: &str, also: &[&str], extra: &[(&str, 
             file.as_os_str(),
             "--out".as_ref(),
             out.as_os_str(),
-            "--budget".as_ref(),
-            "100".as_ref(),
         ],
         &[],
         d.path(),
@@ -718,6 +716,80 @@ fn unknown_keys_and_missing_section_are_refused() {
         &STIFFNESS[..cut],
         "optimize",
         &["no [optimize] section"],
+        &[],
+    );
+}
+
+#[test]
+fn bad_solver_settings_are_refused() {
+    let solver = |body: &str| format!("{STIFFNESS}\n[optimize.solver]\n{body}\n");
+    for (name, body, key) in [
+        (
+            "ck-negative.toml",
+            "checkpoint_seconds = -1",
+            "optimize.solver.checkpoint_seconds",
+        ),
+        (
+            "ck-zero.toml",
+            "checkpoint_seconds = 0",
+            "optimize.solver.checkpoint_seconds",
+        ),
+        ("budget-zero.toml", "budget = 0", "optimize.solver.budget"),
+        (
+            "fraction.toml",
+            "swarm_fraction = 1.5",
+            "optimize.solver.swarm_fraction",
+        ),
+        (
+            "particles.toml",
+            "particles = 0",
+            "optimize.solver.particles",
+        ),
+    ] {
+        expect_bad(name, &solver(body), key, &[], &[]);
+    }
+    // The command line's budget is named as such.
+    let d = tmp();
+    let out = d.path().join("out");
+    let r = run_env(
+        &[
+            "optimize".as_ref(),
+            problem_path("thesis-stiffness.toml").as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+            "--budget".as_ref(),
+            "0".as_ref(),
+        ],
+        &[],
+        d.path(),
+    );
+    assert_eq!(r.code, Some(2), "{}", r.stderr);
+    assert!(r.stderr.contains("--budget"), "{}", r.stderr);
+    assert!(!out.exists());
+}
+
+#[test]
+fn more_bad_mirrors_are_refused() {
+    let extra = |m: &str| format!("{MIRROR}\n{m}");
+    expect_bad(
+        "mirror-chain.toml",
+        &extra("[[optimize.mirror]]\nmount = \"mid\"\nsource = \"right_rear\"\nnormal = \"x\"\n"),
+        "optimize.mirror[1].source",
+        &["mirrored"],
+        &[],
+    );
+    expect_bad(
+        "mirror-twice.toml",
+        &extra("[[optimize.mirror]]\nmount = \"right_rear\"\nsource = \"front\"\nnormal = \"x\"\n"),
+        "optimize.mirror[1].mount",
+        &["already mirrored"],
+        &[],
+    );
+    expect_bad(
+        "mirror-zero-normal.toml",
+        &replace_once(MIRROR, "normal = \"x\"", "normal = [0.0, 0.0, 0.0]"),
+        "optimize.mirror[0].normal",
+        &[],
         &[],
     );
 }

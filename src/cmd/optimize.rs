@@ -75,6 +75,12 @@ pub fn optimize(
     budget: Option<u64>,
 ) -> anyhow::Result<bool> {
     check_out_dir(out.or(resume))?;
+    if budget == Some(0) {
+        return Err(InputError::Argument(
+            "--budget: expected at least 1 evaluation, found 0".into(),
+        )
+        .into());
+    }
     let problem = mountopt::problem::load(file).map_err(InputError::Problem)?;
     let base = file.parent().unwrap_or(Path::new("."));
     let ev = DesignEvaluator::new(&problem, base).map_err(|error| {

@@ -45,11 +45,11 @@ pub enum OptimizeError {
     /// Bad settings or a resume that does not match (exit code 2).
     #[error("{0}")]
     Input(String),
-    /// The search engine failed.
-    #[error("search failed: {0}")]
+    /// The search engine failed (its message follows in the error chain).
+    #[error("search failed")]
     Search(#[from] SearchError),
     /// Writing an output failed.
-    #[error("writing `{path}`: {source}")]
+    #[error("writing `{path}`")]
     Io {
         /// The file.
         path: PathBuf,
@@ -118,6 +118,16 @@ pub fn search_config(
         c = c
             .with_max_restarts(r as u64)
             .map_err(|e| bad("restarts", e))?;
+    }
+    // Checked here, with the other settings, so that a bad interval is an input error
+    // reported before the output directory is touched.
+    if let Some(t) = s.checkpoint_seconds {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(FieldError::new(
+                "optimize.solver.checkpoint_seconds",
+                format!("expected a finite number of seconds > 0, found {t}"),
+            ));
+        }
     }
     Ok(c)
 }
