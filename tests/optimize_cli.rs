@@ -476,6 +476,33 @@ fn catalogue_mount_mirrored_uses_the_same_part() {
     let parts = catalogue_parts(REAR_MOUNTS_CSV);
     let chosen = check_parts(&out, &["left_rear", "right_rear"], &parts);
     assert_eq!(chosen[0], chosen[1]);
+
+    // A run depends on its catalogue: resuming after the catalogue changed is refused.
+    let resume = |d: &Path| {
+        run_env(
+            &[
+                "optimize".as_ref(),
+                file.as_os_str(),
+                "--resume".as_ref(),
+                out.as_os_str(),
+                "--budget".as_ref(),
+                QUICK.as_ref(),
+                "--quiet".as_ref(),
+            ],
+            &[],
+            d,
+        )
+    };
+    let r = resume(d.path());
+    assert_eq!(r.code, Some(0), "resume of a finished run:\n{}", r.stderr);
+    write(
+        &d.path().join("catalogue"),
+        "rear-mounts.csv",
+        &REAR_MOUNTS_CSV.replace("RB-2040-A,40,200,40", "RB-2040-A,41,200,40"),
+    );
+    let r = resume(d.path());
+    assert_eq!(r.code, Some(2), "{}", r.stderr);
+    assert!(r.stderr.contains("different problem"), "{}", r.stderr);
 }
 
 /// Run optimize on `text` (written as `name` into a fresh directory, with `extra` files)

@@ -63,7 +63,8 @@ pub enum OptimizeError {
 pub struct RunRecord {
     /// Problem name.
     pub problem: String,
-    /// FNV-1a hash of the problem file's canonical JSON form.
+    /// FNV-1a hash of the problem file's canonical JSON form and its catalogues' parts
+    /// ([`run_hash`]).
     pub problem_hash: String,
     /// Root seed.
     pub seed: u64,
@@ -76,6 +77,17 @@ pub struct RunRecord {
 /// Stable fingerprint of a problem file (canonical JSON of the parsed file).
 pub fn problem_hash(file: &ProblemFile) -> String {
     fnv1a64_hex(serde_json::to_string(file).unwrap_or_default().as_bytes())
+}
+
+/// Fingerprint of everything a run depends on: the problem file and the contents of the
+/// supplier catalogues it reads (a changed catalogue changes the design space).
+pub fn run_hash(ev: &DesignEvaluator) -> String {
+    let mut text = serde_json::to_string(&ev.problem.source).unwrap_or_default();
+    for c in ev.space.catalogues.iter().flatten() {
+        text.push('\n');
+        text.push_str(&serde_json::to_string(&c.parts).unwrap_or_default());
+    }
+    fnv1a64_hex(text.as_bytes())
 }
 
 /// The search settings: `[optimize.solver]` of the problem, then the command line's
@@ -177,7 +189,7 @@ pub fn optimize(
 ) -> Result<Outcome, OptimizeError> {
     let record = RunRecord {
         problem: ev.problem.name.clone(),
-        problem_hash: problem_hash(&ev.problem.source),
+        problem_hash: run_hash(ev),
         seed: config.seed(),
         budget: config.budget(),
         version: env!("CARGO_PKG_VERSION").to_string(),
