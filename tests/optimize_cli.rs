@@ -47,6 +47,26 @@ fn round_trip(file: &Path, dir: &Path) -> PathBuf {
             f_opt[j]
         );
     }
+    // Its objective terms, recomputed by hand from the analysis, are summary.json's.
+    let (dec, band, sep) = hand_terms(&analysis);
+    let t = &s["terms"];
+    let num = |k: &str| t[k].as_f64().unwrap();
+    assert!(
+        rel(num("decoupling"), dec) < 1e-9,
+        "{} vs {dec}",
+        num("decoupling")
+    );
+    assert!(
+        (num("band") - band).abs() < 1e-9,
+        "{} vs {band}",
+        num("band")
+    );
+    assert!(
+        (num("separation") - sep).abs() < 1e-9,
+        "{} vs {sep}",
+        num("separation")
+    );
+    assert!(rel(s["objective"].as_f64().unwrap(), dec + band + sep) < 1e-9);
     // The optimum moved away from the nominal design (else the round trip proves little).
     let f_nom = f64s(&s["nominal_frequencies_hz"]);
     assert!(

@@ -210,29 +210,6 @@ fn symmetric_layouts_decouple_symmetric_from_antisymmetric_modes() {
     }
 }
 
-/// Terms of the default objective from an analysis JSON (vehicle axes).
-fn hand_terms(analysis: &serde_json::Value) -> (f64, f64, f64) {
-    let f = analysis_frequencies(analysis);
-    let f_hi = 0.707 * analysis["firing_frequency_hz"].as_f64().unwrap();
-    let modes = analysis["modes"].as_array().unwrap();
-    let decoupling: f64 = modes
-        .iter()
-        .map(|m| {
-            let ked = f64s(&m["ked_percent"]);
-            1.0 - ked.iter().copied().fold(f64::MIN, f64::max) / 100.0
-        })
-        .sum();
-    let band: f64 = f
-        .iter()
-        .map(|&fj| 10.0 * ((5.0 - fj).max(0.0).powi(2) + (fj - f_hi).max(0.0).powi(2)))
-        .sum();
-    let separation: f64 = f
-        .windows(2)
-        .map(|w| 10.0 * (1.0 - (w[1] - w[0])).max(0.0).powi(2))
-        .sum();
-    (decoupling, band, separation)
-}
-
 #[test]
 fn nominal_thesis_objective_matches_hand_computation() {
     let analysis = analyze_json(&problem_path("thesis.toml"));

@@ -312,3 +312,28 @@ offset = {off}
         off = offset_mm,
     )
 }
+
+/// Terms of the default objective from an analysis JSON (vehicle axes):
+/// decoupling `Σ_j (1 − max_k KE_kj)`, band `10 Σ_j [max(0, 5 − f_j)² + max(0, f_j − 0.707 f_idle)²]`,
+/// separation `10 Σ_j max(0, 1 − (f_{j+1} − f_j))²`.
+pub fn hand_terms(analysis: &Value) -> (f64, f64, f64) {
+    let f = analysis_frequencies(analysis);
+    let f_hi = 0.707 * analysis["firing_frequency_hz"].as_f64().unwrap();
+    let modes = analysis["modes"].as_array().unwrap();
+    let decoupling: f64 = modes
+        .iter()
+        .map(|m| {
+            let ked = f64s(&m["ked_percent"]);
+            1.0 - ked.iter().copied().fold(f64::MIN, f64::max) / 100.0
+        })
+        .sum();
+    let band: f64 = f
+        .iter()
+        .map(|&fj| 10.0 * ((5.0 - fj).max(0.0).powi(2) + (fj - f_hi).max(0.0).powi(2)))
+        .sum();
+    let separation: f64 = f
+        .windows(2)
+        .map(|w| 10.0 * (1.0 - (w[1] - w[0])).max(0.0).powi(2))
+        .sum();
+    (decoupling, band, separation)
+}
