@@ -319,3 +319,67 @@ fn cost_is_finite_for_zero_rates_and_bad_coordinates() {
     u[0..3].iter_mut().for_each(|x| *x = 0.7);
     assert!(ev.assess(&u).terms.total.is_finite());
 }
+
+#[test]
+fn objective_terms_match_hand_computation_at_random_designs() {
+    let dir = tempfile::tempdir().unwrap();
+    let f_hi = 0.707 * 1000.0 / 60.0 * 4.0 * 2.0 / 4.0;
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let mut upper_active = 0;
+    let mut separation_active = 0;
+    for text in [STIFFNESS, LAYOUT] {
+        let ev = evaluator(text, dir.path());
+        let m = ev.problem.mass_matrix();
+        let n = ev.space.dim();
+        let mut points: Vec<Vec<f64>> = (0..60).map(|_| random_u(&mut rng, n)).collect();
+        points.push(vec![1.0; n]); // every rate at 3x: modes above f_hi
+        for u in points {
+            let a = ev.assess(&u);
+            let f: Vec<f64> = a.modal.frequencies_hz.iter().copied().collect();
+            let phi = &a.modal.modes;
+            let mphi = m * phi;
+            let decoupling: f64 = (0..6)
+                .map(|j| {
+                    let total = phi.column(j).dot(&mphi.column(j));
+                    let max = (0..6)
+                        .map(|k| phi[(k, j)] * mphi[(k, j)] / total)
+                        .fold(f64::MIN, f64::max);
+                    1.0 - max
+                })
+                .sum();
+            let band: f64 = f
+                .iter()
+                .map(|&x| 10.0 * ((5.0 - x).max(0.0).powi(2) + (x - f_hi).max(0.0).powi(2)))
+                .sum();
+            let sep: f64 = f
+                .windows(2)
+                .map(|w| 10.0 * (1.0 - (w[1] - w[0])).max(0.0).powi(2))
+                .sum();
+            upper_active += usize::from(f[5] > f_hi);
+            separation_active += usize::from(sep > 0.0);
+            let t = a.terms;
+            assert!(
+                (t.decoupling - decoupling).abs() < 1e-10,
+                "{} vs {decoupling}",
+                t.decoupling
+            );
+            assert!(
+                (t.band - band).abs() < 1e-9 * band.max(1.0),
+                "{} vs {band}",
+                t.band
+            );
+            assert!((t.separation - sep).abs() < 1e-9 * sep.max(1.0));
+            assert!((t.total - (decoupling + band + sep)).abs() < 1e-9 * t.total.abs().max(1.0));
+            let feasible = band == 0.0 && sep == 0.0;
+            assert_eq!(a.violations.feasible, feasible);
+            // The batched path gives the same cost.
+            let mut out = [0.0; 1];
+            ev.eval_batch(&u, &mut out);
+            assert!(rel(out[0], t.total) < 1e-7, "{} vs {}", out[0], t.total);
+        }
+    }
+    assert!(
+        upper_active > 0 && separation_active > 0,
+        "terms not exercised"
+    );
+}
