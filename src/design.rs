@@ -274,10 +274,17 @@ pub fn read_catalogue(path: &Path, stiffness_to_si: f64) -> Result<Catalogue, St
         ));
     };
     let tol = [col("tol_ku"), col("tol_kv"), col("tol_kw")];
-    let mut parts = Vec::new();
+    if tol.iter().any(Option::is_some) && !tol.iter().all(Option::is_some) {
+        return Err(format!(
+            "catalogue `{shown}`: give all three tolerance columns tol_ku, tol_kv, tol_kw, or none"
+        ));
+    }
+    let mut parts: Vec<Part> = Vec::new();
+    let mut lines: Vec<usize> = Vec::new();
     for (i, rec) in rdr.records().enumerate() {
-        let line = i + 2;
-        let rec = rec.map_err(|e| format!("catalogue `{shown}`, line {line}: {e}"))?;
+        // The file's own line number (comment lines count); the csv error carries its own.
+        let rec = rec.map_err(|e| format!("catalogue `{shown}`: {e}"))?;
+        let line = rec.position().map_or(i as u64 + 2, |p| p.line()) as usize;
         let num = |c: usize, name: &str| -> Result<f64, String> {
             let t = rec.get(c).unwrap_or("");
             let v: f64 = t.parse().map_err(|_| {
@@ -296,6 +303,14 @@ pub fn read_catalogue(path: &Path, stiffness_to_si: f64) -> Result<Catalogue, St
                 "catalogue `{shown}`, line {line}: empty part number"
             ));
         }
+        // The supplier sheet names parts by number: it must be unambiguous.
+        if let Some(k) = parts.iter().position(|p| p.part == part) {
+            return Err(format!(
+                "catalogue `{shown}`, line {line}: part number {part:?} already given on line {}",
+                lines[k]
+            ));
+        }
+        lines.push(line);
         let rates = [
             num(cu, "ku")? * stiffness_to_si,
             num(cv, "kv")? * stiffness_to_si,

@@ -698,7 +698,7 @@ fn bad_catalogues_are_refused() {
         "catalogue-nan.toml",
         CATALOGUE,
         "optimize.mount[2].catalogue",
-        &["rear-mounts.csv", "line", "kv", "3OO"],
+        &["rear-mounts.csv", "line 7,", "kv", "3OO"],
         &[("catalogue/rear-mounts.csv", &bad_number)],
     );
     let negative = REAR_MOUNTS_CSV.replace("RB-4095-A,95,420,95", "RB-4095-A,-95,420,95");
@@ -706,8 +706,36 @@ fn bad_catalogues_are_refused() {
         "catalogue-negative.toml",
         CATALOGUE,
         "optimize.mount[2].catalogue",
-        &["rear-mounts.csv", "line", "ku", "-95"],
+        &["rear-mounts.csv", "line 9,", "ku", "-95"],
         &[("catalogue/rear-mounts.csv", &negative)],
+    );
+    let duplicate = REAR_MOUNTS_CSV.replace("RB-4095-A,95", "RB-2055-B,95");
+    expect_bad(
+        "catalogue-duplicate.toml",
+        CATALOGUE,
+        "optimize.mount[2].catalogue",
+        &["\"RB-2055-B\"", "line 9", "line 6"],
+        &[("catalogue/rear-mounts.csv", &duplicate)],
+    );
+    expect_bad(
+        "catalogue-short-row.toml",
+        CATALOGUE,
+        "optimize.mount[2].catalogue",
+        &["line: 3", "fields"],
+        &[(
+            "catalogue/rear-mounts.csv",
+            "part,ku,kv,kw\nA,1,2,3\nB,1,2\n",
+        )],
+    );
+    expect_bad(
+        "catalogue-partial-tolerances.toml",
+        CATALOGUE,
+        "optimize.mount[2].catalogue",
+        &["tol_ku, tol_kv, tol_kw"],
+        &[(
+            "catalogue/rear-mounts.csv",
+            "part,ku,kv,kw,tol_ku\nA,1,2,3,0.1\n",
+        )],
     );
     let header_only = "part,ku,kv,kw\n";
     expect_bad(
