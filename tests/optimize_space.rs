@@ -383,3 +383,156 @@ fn objective_terms_match_hand_computation_at_random_designs() {
         "terms not exercised"
     );
 }
+
+/// `thesis-layout.toml` rewritten in m, N/m, kg·m², rad, its `[optimize]` bounds included.
+fn layout_in_si() -> String {
+    let mut v: toml::Value = toml::from_str(LAYOUT).unwrap();
+    let t = v.as_table_mut().unwrap();
+    let units = t["units"].as_table_mut().unwrap();
+    for (k, from, to) in [
+        ("length", "mm", "m"),
+        ("stiffness", "N/mm", "N/m"),
+        ("inertia", "kg*mm^2", "kg*m^2"),
+        ("angle", "deg", "rad"),
+    ] {
+        assert_eq!(units[k].as_str(), Some(from), "units.{k}");
+        units.insert(k.into(), toml::Value::String(to.into()));
+    }
+    let scale = |x: &mut toml::Value, f: f64| {
+        let scale_one = |y: &mut toml::Value| {
+            let n = y
+                .as_float()
+                .or_else(|| y.as_integer().map(|i| i as f64))
+                .unwrap();
+            *y = toml::Value::Float(n * f);
+        };
+        match x.as_array_mut() {
+            Some(a) => a.iter_mut().for_each(scale_one),
+            None => scale_one(x),
+        }
+    };
+    let deg = std::f64::consts::PI / 180.0;
+    let pt = t["powertrain"].as_table_mut().unwrap();
+    scale(pt.get_mut("cg").unwrap(), 1e-3);
+    for (_, x) in pt["inertia"].as_table_mut().unwrap().iter_mut() {
+        scale(x, 1e-6);
+    }
+    for m in t["mount"].as_array_mut().unwrap() {
+        let m = m.as_table_mut().unwrap();
+        scale(m.get_mut("position").unwrap(), 1e-3);
+        scale(m.get_mut("stiffness").unwrap(), 1e3);
+        scale(m["orientation"].get_mut("euler_zxz").unwrap(), deg);
+    }
+    let opt = t["optimize"].as_table_mut().unwrap();
+    for m in opt["mount"].as_array_mut().unwrap() {
+        let m = m.as_table_mut().unwrap();
+        scale(m["angles"].get_mut("delta").unwrap(), deg);
+        scale(m["position"].get_mut("delta").unwrap(), 1e-3);
+    }
+    toml::to_string(&v).unwrap()
+}
+
+#[test]
+fn design_space_is_unit_invariant() {
+    let dir = tempfile::tempdir().unwrap();
+    let si = layout_in_si();
+    assert!(si.contains("\"rad\"") && si.contains("0.05"), "{si}");
+    let (a, b) = (evaluator(LAYOUT, dir.path()), evaluator(&si, dir.path()));
+    assert_eq!(a.space.dim(), b.space.dim());
+    for (x, y) in a.space.variables.iter().zip(&b.space.variables) {
+        assert_eq!(x.label, y.label);
+        assert!(
+            rel(x.lo, y.lo) < 1e-12 && rel(x.hi, y.hi) < 1e-12,
+            "{x:?} vs {y:?}"
+        );
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let mut scratch = (a.space.nominal.clone(), b.space.nominal.clone());
+    for _ in 0..50 {
+        let u = random_u(&mut rng, a.space.dim());
+        let (la, lb) = (a.space.decode(&u), b.space.decode(&u));
+        for (p, q) in la.mounts.iter().zip(&lb.mounts) {
+            assert!((p.position - q.position).norm() < 1e-12);
+            assert!((p.rates - q.rates).norm() < 1e-9 * p.rates.norm());
+            assert!((p.axes - q.axes).abs().max() < 1e-12);
+        }
+        let (ca, cb) = (
+            a.cost_scalar(&u, &mut scratch.0),
+            b.cost_scalar(&u, &mut scratch.1),
+        );
+        assert!(rel(ca, cb) < 1e-8, "{ca} vs {cb}");
+    }
+}
+
+#[test]
+fn axes_given_mounts_round_trip_through_best_problem_file() {
+    // The front mount's Z-X-Z (0, -20, 0) written as axes u, v; its angles free (±45°)
+    // in one problem, fixed in the other; the right rear given by axes and mirrored.
+    let (s20, c20) = (20f64.to_radians().sin(), 20f64.to_radians().cos());
+    let axes = format!(
+        "orientation = {{ u = [1, 0, 0], v = [0, {c20}, {}] }}",
+        -s20
+    );
+    let text = replace_once(LAYOUT, "orientation = { euler_zxz = [0, -20, 0] }", &axes);
+    let (s75, c75) = (75f64.to_radians().sin(), 75f64.to_radians().cos());
+    let rr = format!(
+        "position = [-155, 450, -2000]\nstiffness = [50, 300, 50]\norientation = {{ u = [1, 0, 0], v = [0, {c75}, {s75}] }}"
+    );
+    let text = replace_once(
+        &text,
+        "position = [-155, 450, -2000]\nstiffness = [50, 300, 50]\norientation = { euler_zxz = [0, 75, 0] }",
+        &rr,
+    );
+    let cut = text
+        .find("[[optimize.mount]]\nname = \"right_rear\"")
+        .unwrap();
+    let mirrored = format!(
+        "{}[[optimize.mirror]]\nmount = \"right_rear\"\nsource = \"left_rear\"\nnormal = \"x\"\n",
+        &text[..cut]
+    );
+    let fixed_front = replace_once(
+        &text,
+        "name = \"front\"\nstiffness = { factor = [0.3, 3.0] }\nangles = { delta = 45 }",
+        "name = \"front\"\nstiffness = { factor = [0.3, 3.0] }",
+    );
+    let dir = tempfile::tempdir().unwrap();
+    for (case, t) in [
+        ("free", &text),
+        ("mirrored", &mirrored),
+        ("fixed", &fixed_front),
+    ] {
+        let ev = evaluator(t, dir.path());
+        // The nominal design is the thesis's.
+        let a0 = ev.assess(&ev.space.nominal_coordinates());
+        assert!(
+            (a0.terms.total - 26.2015).abs() < 1e-4,
+            "{case}: {}",
+            a0.terms.total
+        );
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        for _ in 0..20 {
+            let u = random_u(&mut rng, ev.space.dim());
+            let a = ev.assess(&u);
+            let file = mountopt::optimize::output::best_problem_file(&ev, &a, "test");
+            assert!(file.optimize.is_none());
+            let text = toml::to_string(&file).unwrap();
+            let back = from_str(&text, Format::Toml, &dir.path().join("best.toml"))
+                .unwrap_or_else(|e| panic!("{case}: best file does not load: {e}\n{text}"));
+            for (p, q) in a.layout.mounts.iter().zip(&back.layout.mounts) {
+                assert!(
+                    (p.position - q.position).norm() < 1e-12,
+                    "{case} {}",
+                    p.name
+                );
+                assert!((p.rates - q.rates).norm() < 1e-9 * p.rates.norm());
+                assert!(
+                    (p.axes - q.axes).abs().max() < 1e-12,
+                    "{case} {}: axes\n{}\nvs\n{}",
+                    p.name,
+                    p.axes,
+                    q.axes
+                );
+            }
+        }
+    }
+}
