@@ -868,3 +868,45 @@ fn more_bad_mirrors_are_refused() {
         &[],
     );
 }
+
+#[test]
+fn stop_before_the_first_iteration_reports_the_nominal_design() {
+    use mountopt::optimize::run;
+    use std::sync::atomic::AtomicBool;
+    let d = tmp();
+    let file = problem_path("thesis-stiffness.toml");
+    let problem = mountopt::problem::load(&file).unwrap();
+    let ev = mountopt::optimize::DesignEvaluator::new(&problem, file.parent().unwrap()).unwrap();
+    let config = run::search_config(&ev, Some(1), Some(1000)).unwrap();
+    let stop = AtomicBool::new(true);
+    let dir = d.path().join("out");
+    let o = run::optimize(&ev, config, &dir, false, Some(&stop), None).unwrap();
+    assert!(o.result.interrupted);
+    assert_eq!(o.result.evaluations, 0);
+    run::write_outputs(&ev, &o, &dir).unwrap();
+    let s = summary(&dir);
+    assert_eq!(s["interrupted"], Value::Bool(true));
+    // Nothing was searched: the best so far is the nominal design, stated as numbers.
+    let u = f64s(&s["best_point"]);
+    let nominal = ev.space.nominal_coordinates();
+    assert_eq!(u, nominal);
+    assert!((s["objective"].as_f64().unwrap() - 26.2015).abs() < 1e-4);
+    let fs = f64s(&s["frequencies_hz"]);
+    let fa = analysis_frequencies(&analyze_json(&dir.join("best.toml")));
+    assert!((0..6).all(|j| rel(fs[j], fa[j]) < 1e-9));
+    // Its checkpoint resumes to the uninterrupted result.
+    let config = || run::search_config(&ev, Some(1), Some(1000)).unwrap();
+    let resumed = run::optimize(&ev, config(), &dir, true, None, None).unwrap();
+    let full = run::optimize(&ev, config(), &d.path().join("full"), false, None, None).unwrap();
+    assert!(resumed.resumed && !resumed.result.interrupted);
+    assert_eq!(resumed.result.evaluations, full.result.evaluations);
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(
+        bits(&resumed.result.best_point),
+        bits(&full.result.best_point)
+    );
+    assert_eq!(
+        resumed.after.terms.total.to_bits(),
+        full.after.terms.total.to_bits()
+    );
+}

@@ -253,8 +253,15 @@ pub fn optimize(
         None => search(ev, config.clone(), &mut control)?,
     };
     let wall_seconds = start.elapsed().as_secs_f64();
-    let before = ev.assess(&ev.space.nominal_coordinates());
-    let after = ev.assess(&result.best_point);
+    let nominal = ev.space.nominal_coordinates();
+    let before = ev.assess(&nominal);
+    // A run stopped before its first evaluation has no best point (NaN): the best design
+    // known is then the nominal one, and the outputs say so in numbers, not nulls.
+    let after = if result.best_point.iter().all(|x| x.is_finite()) {
+        ev.assess(&result.best_point)
+    } else {
+        before.clone()
+    };
     Ok(Outcome {
         result,
         before,
