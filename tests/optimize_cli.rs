@@ -28,11 +28,30 @@ fn tmp() -> tempfile::TempDir {
 /// its frequencies must equal summary.json's to 1e-9 relative.
 fn round_trip(file: &Path, dir: &Path) -> PathBuf {
     let out = dir.join("out");
-    optimize_ok(file, &out, &["--budget", QUICK, "--seed", "3"], &[]);
+    let r = optimize_ok(file, &out, &["--budget", QUICK, "--seed", "3"], &[]);
     for f in ["best.toml", "summary.json", "history.csv", "mounts.csv"] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
     let s = summary(&out);
+    // The before/after table ends the run: its J line shows both objectives.
+    let j_line = r
+        .stdout
+        .lines()
+        .find(|l| l.starts_with("objective J"))
+        .unwrap_or_else(|| panic!("no objective line in:\n{}", r.stdout));
+    let shown: Vec<f64> = j_line
+        .split_whitespace()
+        .filter_map(|w| w.parse().ok())
+        .collect();
+    let (j0, j1) = (
+        s["nominal"]["total"].as_f64().unwrap(),
+        s["objective"].as_f64().unwrap(),
+    );
+    assert_eq!(shown.len(), 2, "{j_line}");
+    assert!(
+        (shown[0] - j0).abs() < 1e-6 && (shown[1] - j1).abs() < 1e-6,
+        "{j_line}"
+    );
     let f_opt = f64s(&s["frequencies_hz"]);
     let analysis = analyze_json(&out.join("best.toml"));
     let f_an = analysis_frequencies(&analysis);
@@ -908,5 +927,53 @@ fn stop_before_the_first_iteration_reports_the_nominal_design() {
     assert_eq!(
         resumed.after.terms.total.to_bits(),
         full.after.terms.total.to_bits()
+    );
+}
+
+#[test]
+fn resume_and_out_arguments_are_checked() {
+    let d = tmp();
+    let file = problem_path("thesis-stiffness.toml");
+    let run = |args: &[&std::ffi::OsStr]| run_env(args, &[], d.path());
+    let f = file.as_os_str();
+    // --out naming an existing file.
+    let not_dir = write(d.path(), "a-file", "x");
+    let r = run(&[
+        "optimize".as_ref(),
+        f,
+        "--out".as_ref(),
+        not_dir.as_os_str(),
+    ]);
+    assert_eq!(r.code, Some(2), "{}", r.stderr);
+    assert!(r.stderr.contains("--out"), "{}", r.stderr);
+    assert_eq!(std::fs::read_to_string(&not_dir).unwrap(), "x");
+    // --resume of a directory that holds no run.
+    let empty = d.path().join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    let r = run(&[
+        "optimize".as_ref(),
+        f,
+        "--resume".as_ref(),
+        empty.as_os_str(),
+    ]);
+    assert_eq!(r.code, Some(2), "{}", r.stderr);
+    assert!(r.stderr.contains("run.json"), "{}", r.stderr);
+    assert!(entries(&empty).is_empty(), "nothing written into {empty:?}");
+    // --resume with another budget.
+    let out = d.path().join("out");
+    optimize_ok(&file, &out, &["--budget", "200"], &[]);
+    let r = run(&[
+        "optimize".as_ref(),
+        f,
+        "--resume".as_ref(),
+        out.as_os_str(),
+        "--budget".as_ref(),
+        "300".as_ref(),
+    ]);
+    assert_eq!(r.code, Some(2), "{}", r.stderr);
+    assert!(
+        r.stderr.contains("budget 200") && r.stderr.contains("budget 300"),
+        "{}",
+        r.stderr
     );
 }
