@@ -3,8 +3,9 @@
 //! stop flag and progress, and the writing of every output file (atomically).
 //!
 //! Files in the output directory: `checkpoint.json` (search state, rewritten every
-//! `checkpoint_seconds`), `run.json` (problem hash, seed, budget: a resume must match
-//! it), and at the end `best.toml`, `summary.json`, `history.csv`, `mounts.csv`.
+//! `checkpoint_seconds`), `run.json` (hash of the problem file and its catalogues, seed,
+//! budget: a resume must match it), and at the end `best.toml`, `summary.json`,
+//! `history.csv`, `mounts.csv`.
 
 use super::evaluator::{Assessment, DesignEvaluator};
 use super::output;
