@@ -9,9 +9,14 @@
 //! - Position: a box (`min`/`max`) or `delta` (±) per axis around nominal; linear.
 //! - Catalogue: one discrete variable picks part `⌊u·n⌋` (clamped) of a supplier CSV.
 //! - Mirror pairs: the mirrored mount copies its source's rates, and its position and
-//!   axes are reflected about the plane `n·x = d`: `x' = x − 2(n·x − d) n`,
-//!   `R' = S R S` with `S = I − 2 n nᵀ` (a proper rotation; the u axis is reversed, which
-//!   leaves the spring set unchanged). It has no variables of its own.
+//!   axes are reflected about the plane `n·x = d`: `x' = x − 2(n·x − d) n`, and its
+//!   spring set is the mirror image, global stiffness `G' = S G S` with `S = I − 2 n nᵀ`.
+//!   The reflected axes `S R` are a left-handed frame; reversing the local u axis makes
+//!   them a proper rotation without changing the springs: `R' = S R F`,
+//!   `F = diag(−1, 1, 1)`, so `R' diag(k) R'ᵀ = S R diag(k) Rᵀ S`. For a plane normal to
+//!   x, `F = S` and `R' = S R S`. (`S R S` for any other normal would be wrong: it gives
+//!   `S R (S D S) Rᵀ S`, and `S D S ≠ D` unless `n` is a coordinate axis.)
+//!   It has no variables of its own.
 //! - A component whose lower and upper bounds coincide is fixed (no variable).
 //!
 //! All values are SI once validated. Decoding is allocation-free.
@@ -140,10 +145,15 @@ impl Mirror {
     pub fn point(&self, x: &Vector3<f64>) -> Vector3<f64> {
         x - self.normal * (2.0 * (self.normal.dot(x) - self.offset))
     }
-    /// Mirror a mount's axes: `S R S`.
+    /// Mirror a mount's axes: `S R F` with `F = diag(−1, 1, 1)` (the reflected frame with
+    /// its u axis reversed, a proper rotation; equal to `S R S` for a plane normal to x).
     #[inline]
     pub fn axes(&self, r: &Matrix3<f64>) -> Matrix3<f64> {
-        self.reflection * r * self.reflection
+        let mut out = self.reflection * r;
+        for i in 0..3 {
+            out[(i, 0)] = -out[(i, 0)];
+        }
+        out
     }
 }
 
@@ -264,10 +274,17 @@ pub fn read_catalogue(path: &Path, stiffness_to_si: f64) -> Result<Catalogue, St
         ));
     };
     let tol = [col("tol_ku"), col("tol_kv"), col("tol_kw")];
-    let mut parts = Vec::new();
+    if tol.iter().any(Option::is_some) && !tol.iter().all(Option::is_some) {
+        return Err(format!(
+            "catalogue `{shown}`: give all three tolerance columns tol_ku, tol_kv, tol_kw, or none"
+        ));
+    }
+    let mut parts: Vec<Part> = Vec::new();
+    let mut lines: Vec<usize> = Vec::new();
     for (i, rec) in rdr.records().enumerate() {
-        let line = i + 2;
-        let rec = rec.map_err(|e| format!("catalogue `{shown}`, line {line}: {e}"))?;
+        // The file's own line number (comment lines count); the csv error carries its own.
+        let rec = rec.map_err(|e| format!("catalogue `{shown}`: {e}"))?;
+        let line = rec.position().map_or(i as u64 + 2, |p| p.line()) as usize;
         let num = |c: usize, name: &str| -> Result<f64, String> {
             let t = rec.get(c).unwrap_or("");
             let v: f64 = t.parse().map_err(|_| {
@@ -286,6 +303,14 @@ pub fn read_catalogue(path: &Path, stiffness_to_si: f64) -> Result<Catalogue, St
                 "catalogue `{shown}`, line {line}: empty part number"
             ));
         }
+        // The supplier sheet names parts by number: it must be unambiguous.
+        if let Some(k) = parts.iter().position(|p| p.part == part) {
+            return Err(format!(
+                "catalogue `{shown}`, line {line}: part number {part:?} already given on line {}",
+                lines[k]
+            ));
+        }
+        lines.push(line);
         let rates = [
             num(cu, "ku")? * stiffness_to_si,
             num(cv, "kv")? * stiffness_to_si,
@@ -653,9 +678,11 @@ impl DesignSpace {
             .collect()
     }
 
-    /// Which catalogue part each catalogue mount uses at `u`: (mount index, part).
+    /// Which catalogue part each catalogue mount uses at `u`: (mount index, part). A mount
+    /// that mirrors a catalogue mount uses the same part (its rates are the source's).
     pub fn parts_at(&self, u: &[f64]) -> Vec<(usize, &Part)> {
-        self.variables
+        let mut parts: Vec<(usize, &Part)> = self
+            .variables
             .iter()
             .zip(u)
             .filter_map(|(v, &x)| {
@@ -663,7 +690,13 @@ impl DesignSpace {
                 (v.param == Param::Part)
                     .then(|| (v.mount, &cat.parts[part_index(x, cat.parts.len())]))
             })
-            .collect()
+            .collect();
+        for m in &self.mirrors {
+            if let Some(&(_, part)) = parts.iter().find(|(i, _)| *i == m.source) {
+                parts.push((m.mount, part));
+            }
+        }
+        parts
     }
 
     /// The current Euler angles of mount `i` at `u` (its sequence), rad.

@@ -3,8 +3,9 @@
 //! stop flag and progress, and the writing of every output file (atomically).
 //!
 //! Files in the output directory: `checkpoint.json` (search state, rewritten every
-//! `checkpoint_seconds`), `run.json` (problem hash, seed, budget: a resume must match
-//! it), and at the end `best.toml`, `summary.json`, `history.csv`, `mounts.csv`.
+//! `checkpoint_seconds`), `run.json` (hash of the problem file and its catalogues, seed,
+//! budget: a resume must match it), and at the end `best.toml`, `summary.json`,
+//! `history.csv`, `mounts.csv`.
 
 use super::evaluator::{Assessment, DesignEvaluator};
 use super::output;
@@ -45,11 +46,11 @@ pub enum OptimizeError {
     /// Bad settings or a resume that does not match (exit code 2).
     #[error("{0}")]
     Input(String),
-    /// The search engine failed.
-    #[error("search failed: {0}")]
+    /// The search engine failed (its message follows in the error chain).
+    #[error("search failed")]
     Search(#[from] SearchError),
     /// Writing an output failed.
-    #[error("writing `{path}`: {source}")]
+    #[error("writing `{path}`")]
     Io {
         /// The file.
         path: PathBuf,
@@ -63,7 +64,8 @@ pub enum OptimizeError {
 pub struct RunRecord {
     /// Problem name.
     pub problem: String,
-    /// FNV-1a hash of the problem file's canonical JSON form.
+    /// FNV-1a hash of the problem file's canonical JSON form and its catalogues' parts
+    /// ([`run_hash`]).
     pub problem_hash: String,
     /// Root seed.
     pub seed: u64,
@@ -76,6 +78,17 @@ pub struct RunRecord {
 /// Stable fingerprint of a problem file (canonical JSON of the parsed file).
 pub fn problem_hash(file: &ProblemFile) -> String {
     fnv1a64_hex(serde_json::to_string(file).unwrap_or_default().as_bytes())
+}
+
+/// Fingerprint of everything a run depends on: the problem file and the contents of the
+/// supplier catalogues it reads (a changed catalogue changes the design space).
+pub fn run_hash(ev: &DesignEvaluator) -> String {
+    let mut text = serde_json::to_string(&ev.problem.source).unwrap_or_default();
+    for c in ev.space.catalogues.iter().flatten() {
+        text.push('\n');
+        text.push_str(&serde_json::to_string(&c.parts).unwrap_or_default());
+    }
+    fnv1a64_hex(text.as_bytes())
 }
 
 /// The search settings: `[optimize.solver]` of the problem, then the command line's
@@ -118,6 +131,16 @@ pub fn search_config(
         c = c
             .with_max_restarts(r as u64)
             .map_err(|e| bad("restarts", e))?;
+    }
+    // Checked here, with the other settings, so that a bad interval is an input error
+    // reported before the output directory is touched.
+    if let Some(t) = s.checkpoint_seconds {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(FieldError::new(
+                "optimize.solver.checkpoint_seconds",
+                format!("expected a finite number of seconds > 0, found {t}"),
+            ));
+        }
     }
     Ok(c)
 }
@@ -167,7 +190,7 @@ pub fn optimize(
 ) -> Result<Outcome, OptimizeError> {
     let record = RunRecord {
         problem: ev.problem.name.clone(),
-        problem_hash: problem_hash(&ev.problem.source),
+        problem_hash: run_hash(ev),
         seed: config.seed(),
         budget: config.budget(),
         version: env!("CARGO_PKG_VERSION").to_string(),
@@ -231,8 +254,15 @@ pub fn optimize(
         None => search(ev, config.clone(), &mut control)?,
     };
     let wall_seconds = start.elapsed().as_secs_f64();
-    let before = ev.assess(&ev.space.nominal_coordinates());
-    let after = ev.assess(&result.best_point);
+    let nominal = ev.space.nominal_coordinates();
+    let before = ev.assess(&nominal);
+    // A run stopped before its first evaluation has no best point (NaN): the best design
+    // known is then the nominal one, and the outputs say so in numbers, not nulls.
+    let after = if result.best_point.iter().all(|x| x.is_finite()) {
+        ev.assess(&result.best_point)
+    } else {
+        before.clone()
+    };
     Ok(Outcome {
         result,
         before,
