@@ -95,6 +95,12 @@ pub fn optimize(
             error,
         })
     })?;
+    let robust = run::robust_objective(&ev).map_err(|error| {
+        InputError::Problem(ProblemError::Invalid {
+            path: file.to_path_buf(),
+            error,
+        })
+    })?;
     for w in &problem.warnings {
         eprintln!("warning: {w}");
     }
@@ -116,6 +122,7 @@ pub fn optimize(
     }
     let outcome = match run::optimize(
         &ev,
+        robust.as_ref(),
         config,
         &dir,
         resume.is_some(),
@@ -134,6 +141,22 @@ pub fn optimize(
         "{}",
         mountopt::optimize::output::before_after(&ev, &outcome.before, &outcome.after)
     );
+    if let Some(r) = &outcome.robust {
+        println!(
+            "robust ({} samples, mean + {}·std): before J {:.6} ± {:.6}, P(infeasible) {:.3}, cost {:.6}; \
+             after J {:.6} ± {:.6}, P(infeasible) {:.3}, cost {:.6}",
+            r.settings.samples,
+            r.settings.k,
+            r.before.mean,
+            r.before.std,
+            r.before.p_infeasible,
+            r.before.cost,
+            r.after.mean,
+            r.after.std,
+            r.after.p_infeasible,
+            r.after.cost
+        );
+    }
     println!(
         "{} evaluations in {:.2} s; outputs in {}",
         outcome.result.evaluations,

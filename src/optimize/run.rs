@@ -9,6 +9,7 @@
 
 use super::evaluator::{Assessment, DesignEvaluator};
 use super::output;
+use super::robust::{RobustFigures, RobustObjective, RobustSettings};
 use crate::error::FieldError;
 use crate::io::write_atomic;
 use crate::problem::raw::ProblemFile;
@@ -170,6 +171,27 @@ pub struct Outcome {
     pub config: SearchConfig,
     /// Whether this run continued a checkpoint.
     pub resumed: bool,
+    /// Robust figures of the nominal and the best design (robust optimization only).
+    pub robust: Option<RobustOutcome>,
+}
+
+/// The robust figures of a robust-optimization run.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct RobustOutcome {
+    /// Settings.
+    pub settings: RobustSettings,
+    /// The nominal design over the sample set.
+    pub before: RobustFigures,
+    /// The best design over the sample set.
+    pub after: RobustFigures,
+}
+
+/// The robust objective of a problem with `[optimize.robust]` (and `[tolerance]`), if any.
+pub fn robust_objective(ev: &DesignEvaluator) -> Result<Option<RobustObjective>, FieldError> {
+    match ev.problem.source.optimize.as_ref().and_then(|o| o.robust) {
+        None => Ok(None),
+        Some(spec) => RobustObjective::new(ev.clone(), &spec).map(Some),
+    }
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> OptimizeError + '_ {
@@ -182,6 +204,7 @@ fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> OptimizeError + '_ {
 /// Run (or resume) the search, checkpointing into `dir`.
 pub fn optimize(
     ev: &DesignEvaluator,
+    robust_obj: Option<&RobustObjective>,
     config: SearchConfig,
     dir: &Path,
     resume_run: bool,
@@ -249,9 +272,11 @@ pub fn optimize(
     }
     let start = Instant::now();
     let resumed = checkpoint.is_some();
-    let result = match checkpoint {
-        Some(c) => resume(ev, c, &mut control)?,
-        None => search(ev, config.clone(), &mut control)?,
+    let result = match (checkpoint, robust_obj) {
+        (Some(c), None) => resume(ev, c, &mut control)?,
+        (None, None) => search(ev, config.clone(), &mut control)?,
+        (Some(c), Some(r)) => resume(r, c, &mut control)?,
+        (None, Some(r)) => search(r, config.clone(), &mut control)?,
     };
     let wall_seconds = start.elapsed().as_secs_f64();
     let nominal = ev.space.nominal_coordinates();
@@ -263,6 +288,11 @@ pub fn optimize(
     } else {
         before.clone()
     };
+    let robust = robust_obj.map(|r| RobustOutcome {
+        settings: r.settings,
+        before: r.figures(&before.u),
+        after: r.figures(&after.u),
+    });
     Ok(Outcome {
         result,
         before,
@@ -270,6 +300,7 @@ pub fn optimize(
         wall_seconds,
         config,
         resumed,
+        robust,
     })
 }
 
@@ -312,6 +343,10 @@ pub struct Summary<'a> {
     pub best_point: &'a [f64],
     /// Phases of the search.
     pub phases: &'a [crate::search::PhaseInfo],
+    /// Robust figures (robust optimization only): the objective above is then the
+    /// nominal one of the best robust design.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub robust: Option<RobustOutcome>,
 }
 
 /// Write `best.toml`, `summary.json`, `history.csv` and `mounts.csv` into `dir`.
@@ -352,6 +387,7 @@ pub fn write_outputs(ev: &DesignEvaluator, o: &Outcome, dir: &Path) -> Result<()
         variables: output::variable_values(ev, &o.after.u),
         best_point: &o.after.u,
         phases: &o.result.phases,
+        robust: o.robust,
     };
     let files: [(&str, Vec<u8>); 4] = [
         ("best.toml", format!("{header}{toml_text}").into_bytes()),
