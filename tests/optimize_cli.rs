@@ -899,7 +899,7 @@ fn stop_before_the_first_iteration_reports_the_nominal_design() {
     let config = run::search_config(&ev, Some(1), Some(1000)).unwrap();
     let stop = AtomicBool::new(true);
     let dir = d.path().join("out");
-    let o = run::optimize(&ev, config, &dir, false, Some(&stop), None).unwrap();
+    let o = run::optimize(&ev, None, config, &dir, false, Some(&stop), None).unwrap();
     assert!(o.result.interrupted);
     assert_eq!(o.result.evaluations, 0);
     run::write_outputs(&ev, &o, &dir).unwrap();
@@ -915,8 +915,8 @@ fn stop_before_the_first_iteration_reports_the_nominal_design() {
     assert!((0..6).all(|j| rel(fs[j], fa[j]) < 1e-9));
     // Its checkpoint resumes to the uninterrupted result.
     let config = || run::search_config(&ev, Some(1), Some(1000)).unwrap();
-    let resumed = run::optimize(&ev, config(), &dir, true, None, None).unwrap();
-    let full = run::optimize(&ev, config(), &d.path().join("full"), false, None, None).unwrap();
+    let resumed = run::optimize(&ev, None, config(), &dir, true, None, None).unwrap();
+    let full = run::optimize(&ev, None, config(), &d.path().join("full"), false, None, None).unwrap();
     assert!(resumed.resumed && !resumed.result.interrupted);
     assert_eq!(resumed.result.evaluations, full.result.evaluations);
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
