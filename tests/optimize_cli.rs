@@ -916,7 +916,16 @@ fn stop_before_the_first_iteration_reports_the_nominal_design() {
     // Its checkpoint resumes to the uninterrupted result.
     let config = || run::search_config(&ev, Some(1), Some(1000)).unwrap();
     let resumed = run::optimize(&ev, None, config(), &dir, true, None, None).unwrap();
-    let full = run::optimize(&ev, None, config(), &d.path().join("full"), false, None, None).unwrap();
+    let full = run::optimize(
+        &ev,
+        None,
+        config(),
+        &d.path().join("full"),
+        false,
+        None,
+        None,
+    )
+    .unwrap();
     assert!(resumed.resumed && !resumed.result.interrupted);
     assert_eq!(resumed.result.evaluations, full.result.evaluations);
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();

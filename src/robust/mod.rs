@@ -69,6 +69,6 @@ pub use sampling::{
 pub use shard::Shard;
 pub use stats::Moments;
 pub use sweep::{
-    histogram_edges, sweep, sweep_blocks, sweep_with_state, OutputSpec, ProgressFn, RangeRule,
-    SweepOptions, SweepSpec, DEFAULT_CHUNK_SIZE, DEFAULT_PILOT_MARGIN, DEFAULT_PILOT_SAMPLES,
+    sweep, sweep_blocks, sweep_with_state, OutputSpec, ProgressFn, RangeRule, SweepOptions,
+    SweepSpec, DEFAULT_CHUNK_SIZE, DEFAULT_PILOT_MARGIN, DEFAULT_PILOT_SAMPLES,
 };

@@ -208,81 +208,6 @@ fn chunk_bounds(c: u64, size: u64, range: &Range<u64>) -> Range<u64> {
     start..end
 }
 
-/// Histogram edges of every output for `spec` (pilot or fixed; see the module docs).
-pub fn histogram_edges<S, I, F>(
-    spec: &SweepSpec,
-    sampler: &Sampler,
-    init: &I,
-    eval: &F,
-    chunk: u64,
-) -> Result<Vec<(f64, f64)>>
-where
-    I: Fn() -> S + Sync,
-    F: Fn(&mut S, &[f64], &mut [f64]) + Sync,
-{
-    let n_out = spec.outputs.len();
-    let needs_pilot = spec
-        .outputs
-        .iter()
-        .any(|o| matches!(o.range, RangeRule::Pilot { .. }));
-    let mut lo = vec![f64::INFINITY; n_out];
-    let mut hi = vec![f64::NEG_INFINITY; n_out];
-    if needs_pilot {
-        let pilot = 0..spec.pilot_samples.min(spec.sampling.samples);
-        let chunks = pilot.end.div_ceil(chunk) as usize;
-        // min/max are exact and order-independent, so a plain parallel reduction is fine.
-        let extremes: Vec<(Vec<f64>, Vec<f64>)> = (0..chunks)
-            .into_par_iter()
-            .map(|c| {
-                let mut state = init();
-                let mut scratch = sampler.scratch();
-                let mut params = vec![0.0; sampler.dimension()];
-                let mut out = vec![f64::NAN; n_out];
-                let mut mn = vec![f64::INFINITY; n_out];
-                let mut mx = vec![f64::NEG_INFINITY; n_out];
-                for k in chunk_bounds(c as u64, chunk, &pilot) {
-                    sampler.sample(k, &mut scratch, &mut params);
-                    out.fill(f64::NAN);
-                    eval(&mut state, &params, &mut out);
-                    for (i, &y) in out.iter().enumerate() {
-                        if y.is_finite() {
-                            mn[i] = mn[i].min(y);
-                            mx[i] = mx[i].max(y);
-                        }
-                    }
-                }
-                (mn, mx)
-            })
-            .collect();
-        for (mn, mx) in extremes {
-            for i in 0..n_out {
-                lo[i] = lo[i].min(mn[i]);
-                hi[i] = hi[i].max(mx[i]);
-            }
-        }
-    }
-    spec.outputs
-        .iter()
-        .enumerate()
-        .map(|(i, o)| match o.range {
-            RangeRule::Fixed { lo, hi } => Ok((lo, hi)),
-            RangeRule::Pilot { margin } => {
-                if !(lo[i].is_finite() && hi[i].is_finite()) {
-                    return Err(RobustError::InvalidOutput {
-                        output: o.name.clone(),
-                        reason: "the pilot produced no finite value; give a fixed range".into(),
-                    });
-                }
-                let mut span = hi[i] - lo[i];
-                if span <= 0.0 {
-                    span = 1e-6 * lo[i].abs().max(1.0);
-                }
-                Ok((lo[i] - margin * span, hi[i] + margin * span))
-            }
-        })
-        .collect()
-}
-
 /// Evaluate shard `shard` of `spec` with a stateless evaluator. See [`sweep_with_state`].
 pub fn sweep<F>(spec: &SweepSpec, shard: Shard, eval: F, options: &SweepOptions) -> Result<Partial>
 where
@@ -311,111 +236,15 @@ where
     I: Fn() -> S + Sync,
     F: Fn(&mut S, &[f64], &mut [f64]) + Sync,
 {
-    let sampler = Sampler::new(&spec.sampling)?;
-    validate_outputs(spec)?;
-    let chunk = options.chunk_size.max(1);
-    let edges = histogram_edges(spec, &sampler, &init, &eval, chunk)?;
-    let template = spec
-        .outputs
-        .iter()
-        .zip(&edges)
-        .map(|(o, &(lo, hi))| {
-            let h = Histogram::new(lo, hi, spec.bins).map_err(|e| match e {
-                RobustError::InvalidOutput { reason, .. } => RobustError::InvalidOutput {
-                    output: o.name.clone(),
-                    reason,
-                },
-                e => e,
-            })?;
-            OutputAccumulator::new(&o.name, h, o.limits)
-        })
-        .collect::<Result<Vec<_>>>()?;
-
-    let range = shard.range(spec.sampling.samples);
-    let (total, done_end) = accumulate(
-        &sampler,
-        &template,
-        range.clone(),
-        &init,
-        &eval,
-        chunk,
-        options,
-    );
-    Ok(Partial {
-        format: PARTIAL_FORMAT,
-        identity: spec.identity(),
+    // Blocks of one sample: exactly the per-sample semantics.
+    sweep_blocks(
+        spec,
         shard,
-        range: range.start..done_end,
-        complete: done_end == range.end,
-        outputs: total,
-    })
-}
-
-/// The chunked, wave-parallel, in-order accumulation over `range`. Returns the
-/// accumulators and the end of the samples done (`range.end` unless stopped).
-fn accumulate<S, I, F>(
-    sampler: &Sampler,
-    template: &[OutputAccumulator],
-    range: Range<u64>,
-    init: &I,
-    eval: &F,
-    chunk: u64,
-    options: &SweepOptions,
-) -> (Vec<OutputAccumulator>, u64)
-where
-    I: Fn() -> S + Sync,
-    F: Fn(&mut S, &[f64], &mut [f64]) + Sync,
-{
-    let mut total: Vec<OutputAccumulator> = template.iter().map(|o| o.empty_like()).collect();
-    if range.is_empty() {
-        return (total, range.end);
-    }
-    let first = range.start / chunk;
-    let last = range.end.div_ceil(chunk); // exclusive
-    let wave = (rayon::current_num_threads() * 4).max(1) as u64;
-    let n_in = range.end - range.start;
-    let mut done_end = range.start;
-    let mut c0 = first;
-    while c0 < last {
-        if options.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
-            break;
-        }
-        let c1 = (c0 + wave).min(last);
-        let results: Vec<Vec<OutputAccumulator>> = (0..(c1 - c0) as usize)
-            .into_par_iter()
-            .map(|w| {
-                let c = c0 + w as u64;
-                let mut acc: Vec<OutputAccumulator> =
-                    template.iter().map(|o| o.empty_like()).collect();
-                let mut state = init();
-                let mut scratch = sampler.scratch();
-                let mut params = vec![0.0; sampler.dimension()];
-                let mut out = vec![f64::NAN; template.len()];
-                for k in chunk_bounds(c, chunk, &range) {
-                    sampler.sample(k, &mut scratch, &mut params);
-                    out.fill(f64::NAN);
-                    eval(&mut state, &params, &mut out);
-                    for (a, &y) in acc.iter_mut().zip(&out) {
-                        a.push(y);
-                    }
-                }
-                acc
-            })
-            .collect();
-        // Fold strictly in chunk order: the bit-determinism across thread counts.
-        for acc in &results {
-            for (t, a) in total.iter_mut().zip(acc) {
-                t.merge(a)
-                    .expect("chunks share the template's edges and limits");
-            }
-        }
-        done_end = chunk_bounds(c1 - 1, chunk, &range).end;
-        if let Some(p) = options.progress {
-            p(done_end - range.start, n_in);
-        }
-        c0 = c1;
-    }
-    (total, done_end)
+        init,
+        |s: &mut S, p: &[f64], o: &mut [f64], _n: usize| eval(s, p, o),
+        1,
+        options,
+    )
 }
 
 /// Like [`sweep_with_state`], for an evaluator that takes blocks of up to `block` samples
