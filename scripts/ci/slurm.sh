@@ -11,7 +11,7 @@
 #   scripts/ci/slurm.sh --stop                stop daemons a previous --keep run left up
 # options:
 #   --mountopt PATH   binary (default: target/release/mountopt)
-#   --problem FILE    problem file (default: $ROBUST_PROBLEM, else examples/thesis.toml)
+#   --problem FILE    problem file (default: $ROBUST_PROBLEM, else problems/thesis-robust.toml)
 #   --samples N       total samples (default 3000)      --seed S   (default 7)
 #   --method mc|lhs   (default mc)                       --shards K (default 3)
 #   --work DIR        output root (default: a fresh mktemp dir)
@@ -26,7 +26,7 @@ set -euo pipefail
 repo=$(cd "$(dirname "$0")/../.." && pwd)
 mode=full keep=0
 mountopt="$repo/target/release/mountopt"
-problem=${ROBUST_PROBLEM:-$repo/examples/thesis.toml}
+problem=${ROBUST_PROBLEM:-$repo/problems/thesis-robust.toml}
 samples=3000 seed=7 method=mc shards=3 work=""
 while (($#)); do
     case $1 in
@@ -75,6 +75,11 @@ stop_pidfile() { # stop one daemon through its pid file, wait up to 20 s
 stop_all() { stop_pidfile "$slurmd_pid" slurmd; stop_pidfile "$ctld_pid" slurmctld; stop_pidfile "$munge_pid" munged; }
 
 if [[ $mode == stop ]]; then stop_all; exit 0; fi
+
+# The array tasks run with --chdir="$work": hand them absolute paths.
+abspath() { [[ $1 == /* ]] && printf '%s\n' "$1" || printf '%s\n' "$PWD/$1"; }
+mountopt=$(abspath "$mountopt")
+problem=$(abspath "$problem")
 
 # ---------------------------------------------------------------- packages
 need=()
@@ -276,6 +281,7 @@ jq -n -r --slurpfile m "$work/merged/robust.json" --slurpfile s "$work/single/ro
       | ("min", "max", "p01", "p05", "p50", "p95", "p99") as $k
       | ["mode\($i + 1).\($k)", $a[$k], $b[$k], ($a[$k] != null and $a[$k] == $b[$k])] )
   | @tsv' >"$work/compare.tsv"
-printf 'quantity\tmerged\tsingle\tok\n' | cat - "$work/compare.tsv" | column -t
+printf 'quantity\tmerged\tsingle\tok\n' | cat - "$work/compare.tsv" |
+    awk -F'\t' '{ printf "%-14s %-22s %-22s %s\n", $1, $2, $3, $4 }'
 if grep -q 'false$' "$work/compare.tsv"; then die "merged shards differ from the single-process run ($work)"; fi
 log "MATCH: merged $shards shards == single process ($work)"

@@ -58,7 +58,7 @@ pub fn robust(a: &RobustArgs) -> anyhow::Result<bool> {
     let shard: Shard = match a.shard {
         Some(s) => s.parse().map_err(|e| {
             InputError::Argument(format!(
-                "--shard {s:?}: {e}; expected I/N with 0 <= I < N (shards count from 0, as SLURM_ARRAY_TASK_ID)"
+                "--shard {s:?}: {e}; shards count from 0, as SLURM_ARRAY_TASK_ID"
             ))
         })?,
         None => Shard::WHOLE,
