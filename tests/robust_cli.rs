@@ -53,7 +53,15 @@ fn read(p: &Path) -> Value {
 /// Run `robust` on the thesis example into `out` with extra arguments.
 fn robust(out: &Path, extra: &[&str], envs: &[(&str, &str)]) {
     let file = thesis_robust();
-    let mut args = vec!["robust", s(&file), "--quiet", "--seed", "3", "--out", s(out)];
+    let mut args = vec![
+        "robust",
+        s(&file),
+        "--quiet",
+        "--seed",
+        "3",
+        "--out",
+        s(out),
+    ];
     args.extend_from_slice(extra);
     ok(mountopt(&args, envs));
 }
@@ -100,7 +108,10 @@ fn check_shards(dir: &Path, samples: u64, n: u32, extra: &[&str], single: &Value
         args.extend_from_slice(extra);
         robust(&d, &args, &[]);
         if n > 1 {
-            assert!(!d.join("robust.json").exists(), "a shard writes no robust.json");
+            assert!(
+                !d.join("robust.json").exists(),
+                "a shard writes no robust.json"
+            );
         }
         let p = read(&d.join("partial.json"));
         assert_eq!(p["shard"]["index"].as_u64(), Some(u64::from(i)));
@@ -158,13 +169,7 @@ fn shards_merged_equal_one_run_lhs() {
     robust(&single_dir, &["--samples", &total, "--method", "lhs"], &[]);
     let single = read(&single_dir.join("robust.json"));
     assert_eq!(single["method"], "lhs");
-    let worst = check_shards(
-        dir.path(),
-        samples,
-        3,
-        &["--method", "lhs"],
-        &single,
-    );
+    let worst = check_shards(dir.path(), samples, 3, &["--method", "lhs"], &single);
     eprintln!("LHS, 3 shards: largest relative difference {worst:e}");
     let t1 = dir.path().join("t1");
     robust(
@@ -203,7 +208,11 @@ fn keep_samples_rows_reproduce_the_report() {
     let mut maxima = [f64::MIN; 6];
     for (k, l) in lines.enumerate() {
         let f: Vec<&str> = l.split(',').collect();
-        assert_eq!(f[0].parse::<u64>().unwrap(), k as u64, "rows not in sample order");
+        assert_eq!(
+            f[0].parse::<u64>().unwrap(),
+            k as u64,
+            "rows not in sample order"
+        );
         for (j, &c) in cols.iter().enumerate() {
             let v: f64 = f[c].parse().unwrap();
             sums[j] += v;
@@ -230,9 +239,19 @@ fn keep_samples_rows_reproduce_the_report() {
 /// Expect exit 2, every `needles` in stderr, and nothing written in `out`.
 fn refused(args: &[&str], out: &Path, needles: &[&str]) {
     let o = mountopt(args, &[]);
-    assert_eq!(o.code, Some(2), "{args:?}: stdout {}\nstderr {}", o.stdout, o.stderr);
+    assert_eq!(
+        o.code,
+        Some(2),
+        "{args:?}: stdout {}\nstderr {}",
+        o.stdout,
+        o.stderr
+    );
     for n in needles {
-        assert!(o.stderr.contains(n), "{args:?}: {n:?} not in stderr: {}", o.stderr);
+        assert!(
+            o.stderr.contains(n),
+            "{args:?}: {n:?} not in stderr: {}",
+            o.stderr
+        );
     }
     assert!(!out.exists(), "{args:?} wrote {}", out.display());
 }
@@ -266,7 +285,10 @@ fn bad_tolerance_input_exits_2_naming_file_and_key() {
         (
             "corr-not-pd.toml",
             format!("{stiff}\nstiffness_correlation = -0.7"),
-            &["tolerance.mount[0].stiffness_correlation", "positive definite"],
+            &[
+                "tolerance.mount[0].stiffness_correlation",
+                "positive definite",
+            ],
         ),
         (
             "unknown-key.toml",
@@ -288,21 +310,43 @@ fn bad_tolerance_input_exits_2_naming_file_and_key() {
         let p = edited(d, name, stiff, &to);
         let mut n = needles.to_vec();
         n.push(name);
-        refused(&["robust", s(&p), "--samples", "10", "--out", s(&out)], &out, &n);
+        refused(
+            &["robust", s(&p), "--samples", "10", "--out", s(&out)],
+            &out,
+            &n,
+        );
     }
     // A tolerance on a mount that does not exist.
     let p = edited(d, "no-mount.toml", "name = \"*\"", "name = \"rear\"");
     refused(
         &["robust", s(&p), "--out", s(&out)],
         &out,
-        &["no-mount.toml", "tolerance.mount[0].name", "rear", "left_rear"],
+        &[
+            "no-mount.toml",
+            "tolerance.mount[0].name",
+            "rear",
+            "left_rear",
+        ],
     );
     // An unknown key in [tolerance] itself.
-    let p = edited(d, "unknown.toml", "method = \"mc\"", "method = \"mc\"\nsamplez = 3");
-    refused(&["robust", s(&p), "--out", s(&out)], &out, &["unknown.toml", "samplez"]);
+    let p = edited(
+        d,
+        "unknown.toml",
+        "method = \"mc\"",
+        "method = \"mc\"\nsamplez = 3",
+    );
+    refused(
+        &["robust", s(&p), "--out", s(&out)],
+        &out,
+        &["unknown.toml", "samplez"],
+    );
     // A bad method name in the file.
     let p = edited(d, "method.toml", "method = \"mc\"", "method = \"qmc\"");
-    refused(&["robust", s(&p), "--out", s(&out)], &out, &["method.toml", "qmc"]);
+    refused(
+        &["robust", s(&p), "--out", s(&out)],
+        &out,
+        &["method.toml", "qmc"],
+    );
     // No [tolerance] section at all.
     let thesis = Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/thesis.toml");
     refused(
@@ -320,7 +364,16 @@ fn bad_tolerance_input_exits_2_naming_file_and_key() {
         ("1/", "--shard"),
     ] {
         refused(
-            &["robust", s(&file), "--shard", shard, "--samples", "10", "--out", s(&out)],
+            &[
+                "robust",
+                s(&file),
+                "--shard",
+                shard,
+                "--samples",
+                "10",
+                "--out",
+                s(&out),
+            ],
             &out,
             &[why],
         );
@@ -345,15 +398,10 @@ fn merge_never_mixes_runs() {
     let other = edited(d, "other.toml", "sigma_percent = 5", "sigma_percent = 6");
     let shard = |name: &str, f: &Path, extra: &[&str]| -> PathBuf {
         let out = d.join(name);
-        let mut args = vec![
-            "robust",
-            s(f),
-            "--quiet",
-            "--samples",
-            "300",
-            "--out",
-            s(&out),
-        ];
+        let mut args = vec!["robust", s(f), "--quiet", "--out", s(&out)];
+        if !extra.contains(&"--samples") {
+            args.extend(["--samples", "300"]);
+        }
         args.extend_from_slice(extra);
         ok(mountopt(&args, &[]));
         out
@@ -385,5 +433,8 @@ fn merge_never_mixes_runs() {
     let mut args = vec!["merge", s(&a[2]), s(&a[0]), s(&a[1]), "--out"];
     args.push(s(&out));
     ok(mountopt(&args, &[]));
-    assert_eq!(read(&out.join("robust.json"))["samples"].as_u64(), Some(300));
+    assert_eq!(
+        read(&out.join("robust.json"))["samples"].as_u64(),
+        Some(300)
+    );
 }

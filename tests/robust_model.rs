@@ -162,15 +162,28 @@ fn check_mc(r: &Value, refs: (f64, f64, f64, f64), n: f64, what: &str) {
         (s_ - sd) / se_sd,
         (pv - p) / se_p
     );
-    assert!((m - mean).abs() <= 4.0 * se_mean, "{what}: mean {m} vs {mean} ± 4·{se_mean}");
-    assert!((s_ - sd).abs() <= 4.0 * se_sd, "{what}: std {s_} vs {sd} ± 4·{se_sd}");
-    assert!((pv - p).abs() <= 4.0 * se_p, "{what}: P {pv} vs {p} ± 4·{se_p}");
+    assert!(
+        (m - mean).abs() <= 4.0 * se_mean,
+        "{what}: mean {m} vs {mean} ± 4·{se_mean}"
+    );
+    assert!(
+        (s_ - sd).abs() <= 4.0 * se_sd,
+        "{what}: std {s_} vs {sd} ± 4·{se_sd}"
+    );
+    assert!(
+        (pv - p).abs() <= 4.0 * se_p,
+        "{what}: P {pv} vs {p} ± 4·{se_p}"
+    );
     assert_eq!(
         num(&s["capability"]["above"]),
         (pv * n).round(),
         "{what}: counts and probability disagree"
     );
-    assert_eq!(num(&s["capability"]["below"]), 0.0, "{what}: f_lo = 1 Hz is never crossed");
+    assert_eq!(
+        num(&s["capability"]["below"]),
+        0.0,
+        "{what}: f_lo = 1 Hz is never crossed"
+    );
 }
 
 #[test]
@@ -183,7 +196,11 @@ fn uniform_stiffness_factor_matches_closed_form_mc_and_lhs() {
     let closed = ((A + C * (1.0 + h)).powf(1.5) - (A + C * (1.0 - h)).powf(1.5))
         / (3.0 * C * h)
         / (2.0 * PI * M.sqrt());
-    assert!((closed - refs.0).abs() < 1e-12 * closed, "{closed} vs {}", refs.0);
+    assert!(
+        (closed - refs.0).abs() < 1e-12 * closed,
+        "{closed} vs {}",
+        refs.0
+    );
     // The x mode stays the highest over the whole range (mode 6 = g(F)).
     let n = 40_000u64;
     let factor = "{ uniform_percent = 20 }";
@@ -204,7 +221,11 @@ fn uniform_stiffness_factor_matches_closed_form_mc_and_lhs() {
     for (j, w) in pure.iter().enumerate() {
         let fj = w / (2.0 * PI);
         let st = &mc["modes"][j]["frequency_hz"];
-        assert!((num(&st["mean"]) - fj).abs() < 1e-9 * fj, "mode {}: {st} vs {fj}", j + 1);
+        assert!(
+            (num(&st["mean"]) - fj).abs() < 1e-9 * fj,
+            "mode {}: {st} vs {fj}",
+            j + 1
+        );
         assert!(num(&st["std"]) < 1e-9 * fj, "mode {} must not vary", j + 1);
     }
 
@@ -216,7 +237,10 @@ fn uniform_stiffness_factor_matches_closed_form_mc_and_lhs() {
         "uniform LHS: |mean − exact| = {err:.3e} Hz, MC standard error {se_mc:.3e} Hz (ratio {:.2e})",
         err / se_mc
     );
-    assert!(err < se_mc / 50.0, "LHS mean error {err} not far below MC error {se_mc}");
+    assert!(
+        err < se_mc / 50.0,
+        "LHS mean error {err} not far below MC error {se_mc}"
+    );
     // Stratified: the violation count is within 1 of N·p (one sample per stratum).
     let above = num(&s["capability"]["above"]);
     assert!(
@@ -236,7 +260,10 @@ fn uniform_stiffness_factor_matches_closed_form_mc_and_lhs() {
         assert!((0.0..1.0).contains(&u), "factor {v} outside ±20 %");
         hit[(u * n as f64) as usize] += 1;
     }
-    assert!(hit.iter().all(|&c| c == 1), "a stratum is not sampled exactly once");
+    assert!(
+        hit.iter().all(|&c| c == 1),
+        "a stratum is not sampled exactly once"
+    );
 }
 
 #[test]
@@ -259,9 +286,16 @@ fn normal_stiffness_factor_matches_quadrature_mc_and_lhs() {
         "normal LHS: |mean − exact| = {err:.3e} Hz, MC standard error {se_mc:.3e} Hz (ratio {:.2e})",
         err / se_mc
     );
-    assert!(err < se_mc / 50.0, "LHS mean error {err} not far below MC error {se_mc}");
+    assert!(
+        err < se_mc / 50.0,
+        "LHS mean error {err} not far below MC error {se_mc}"
+    );
     let p = num(&f6(&lhs)["capability"]["p_violation"]);
-    assert!((p - refs.3).abs() <= 2.0 / n as f64, "LHS P {p} vs {}", refs.3);
+    assert!(
+        (p - refs.3).abs() <= 2.0 / n as f64,
+        "LHS P {p} vs {}",
+        refs.3
+    );
 }
 
 /// The numpy reference of issue 4 (100k samples): mean ± σ per mode, Hz.
@@ -287,7 +321,12 @@ fn thesis_robust_100k_matches_numpy_reference() {
         .arg(&out)
         .output()
         .unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let r: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("robust.json")).unwrap()).unwrap();
     assert_eq!(r["samples"].as_u64(), Some(100_000));
@@ -309,7 +348,15 @@ fn thesis_robust_100k_matches_numpy_reference() {
             j + 1,
             sd / 1e5f64.sqrt()
         );
-        assert!((mean - mean_ref).abs() <= 0.002, "mode {} mean {mean} vs {mean_ref}", j + 1);
-        assert!((sd - sd_ref).abs() <= 0.002, "mode {} std {sd} vs {sd_ref}", j + 1);
+        assert!(
+            (mean - mean_ref).abs() <= 0.002,
+            "mode {} mean {mean} vs {mean_ref}",
+            j + 1
+        );
+        assert!(
+            (sd - sd_ref).abs() <= 0.002,
+            "mode {} std {sd} vs {sd_ref}",
+            j + 1
+        );
     }
 }
