@@ -266,7 +266,7 @@ for i in $(seq 0 "$last"); do shard_dirs+=("$work/shard-$i"); done
 "$mountopt" merge "${shard_dirs[@]}" --out "$work/merged"
 "$mountopt" robust "$problem" --samples "$samples" --seed "$seed" --method "$method" --out "$work/single"
 
-# Counts, min, max and percentiles must agree exactly (identical histograms), mean and std
+# Counts, min, max, percentiles and band-violation counts must agree exactly (identical histograms), mean and std
 # to rounding (relative 1e-9: merging changes only the order of the moment updates).
 jq -n -r --slurpfile m "$work/merged/robust.json" --slurpfile s "$work/single/robust.json" '
   def close(a; b): ((a - b) | fabs) <= 1e-9 * ([(a|fabs), (b|fabs), 1e-300] | max);
@@ -279,7 +279,11 @@ jq -n -r --slurpfile m "$work/merged/robust.json" --slurpfile s "$work/single/ro
     ( range(0; [($m.modes|length), ($s.modes|length)] | max) as $i
       | ($m.modes[$i].frequency_hz // {}) as $a | ($s.modes[$i].frequency_hz // {}) as $b
       | ("min", "max", "p01", "p05", "p50", "p95", "p99") as $k
-      | ["mode\($i + 1).\($k)", $a[$k], $b[$k], ($a[$k] != null and $a[$k] == $b[$k])] )
+      | ["mode\($i + 1).\($k)", $a[$k], $b[$k], ($a[$k] != null and $a[$k] == $b[$k])] ),
+    ( range(0; [($m.modes|length), ($s.modes|length)] | max) as $i
+      | ($m.modes[$i].frequency_hz.capability // {}) as $a | ($s.modes[$i].frequency_hz.capability // {}) as $b
+      | ("below", "above") as $k
+      | ["mode\($i + 1).band_\($k)", $a[$k], $b[$k], ($a[$k] != null and $a[$k] == $b[$k])] )
   | @tsv' >"$work/compare.tsv"
 printf 'quantity\tmerged\tsingle\tok\n' | cat - "$work/compare.tsv" |
     awk -F'\t' '{ printf "%-14s %-22s %-22s %s\n", $1, $2, $3, $4 }'
