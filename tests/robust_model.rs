@@ -360,3 +360,78 @@ fn thesis_robust_100k_matches_numpy_reference() {
         );
     }
 }
+
+/// `robust.json` of the thesis example with the KE frame `frame` and, if `mass`, an
+/// additional (negligible, 1e-6 %) mass tolerance, which switches the sweep to per-sample
+/// mass matrices.
+fn thesis_in_frame(dir: &Path, frame: &str, mass: bool) -> Value {
+    let base = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/thesis-robust.toml"),
+    )
+    .unwrap();
+    assert_eq!(base.matches("[tolerance]\n").count(), 1);
+    let mut text = base.replace(
+        "[tolerance]\n",
+        &format!("[optimize.objective]\nframe = \"{frame}\"\n\n[tolerance]\n"),
+    );
+    if mass {
+        text += "\n[tolerance.powertrain]\nmass = { sigma_percent = 1e-6 }\n";
+    }
+    let name = format!("{frame}-{mass}");
+    let p = dir.join(format!("{name}.toml"));
+    std::fs::write(&p, text).unwrap();
+    let out = dir.join(&name);
+    let o = Command::new(env!("CARGO_BIN_EXE_mountopt"))
+        .arg("robust")
+        .arg(&p)
+        .args(["--samples", "600", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    serde_json::from_str(&std::fs::read_to_string(out.join("robust.json")).unwrap()).unwrap()
+}
+
+/// KE shares in the principal and TRA frames must not fall back to vehicle axes when the
+/// mass properties are toleranced: a 1e-6 % mass tolerance leaves every KE share and
+/// objective term where it was (the rates' samples are the same: same seed, and the mass
+/// parameter comes after them in the sample vector).
+#[test]
+fn ke_frame_is_kept_when_mass_varies() {
+    let dir = tempfile::tempdir().unwrap();
+    for frame in ["principal", "tra"] {
+        let fixed = thesis_in_frame(dir.path(), frame, false);
+        let varying = thesis_in_frame(dir.path(), frame, true);
+        let vehicle = thesis_in_frame(dir.path(), "vehicle", false);
+        let mut differs_from_vehicle = false;
+        for j in 0..6 {
+            let a = num(&fixed["modes"][j]["ke_max_percent"]["mean"]);
+            let b = num(&varying["modes"][j]["ke_max_percent"]["mean"]);
+            let v = num(&vehicle["modes"][j]["ke_max_percent"]["mean"]);
+            assert!(
+                (a - b).abs() < 1e-4,
+                "{frame}, mode {}: KE {a} vs {b} with mass tolerance",
+                j + 1
+            );
+            differs_from_vehicle |= (a - v).abs() > 0.5;
+            let sa = num(&fixed["modes"][j]["dominant_switch_probability"]);
+            let sb = num(&varying["modes"][j]["dominant_switch_probability"]);
+            assert_eq!(sa, sb, "{frame}, mode {}: switch probability", j + 1);
+        }
+        assert!(
+            differs_from_vehicle,
+            "{frame}: the frame makes no difference, test is void"
+        );
+        let ja = num(&fixed["objective"][1]["mean"]);
+        let jb = num(&varying["objective"][1]["mean"]);
+        assert!(
+            (ja - jb).abs() < 1e-6 * ja.abs().max(1e-12),
+            "{frame}: decoupling {ja} vs {jb}"
+        );
+    }
+}

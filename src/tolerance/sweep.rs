@@ -10,19 +10,24 @@
 //! dominant DOF differs from nominal (`switch1..switch6`) and the nominal modes appear in
 //! a different order (`order_switch`). The mean of an indicator is its probability.
 //! Modes are taken in frequency order in every sample.
+//!
+//! KE shares are written in the objective's frame (vehicle, principal or TRA axes), fixed
+//! at its nominal orientation `Q`. When mass properties vary, each sample's shares use its
+//! own mass matrix in that frame, `E = KED(TᵀM_sT, Tᵀφ)` with `T = blockdiag(Q, Q)`, so
+//! that dominant DOFs are compared with the nominal ones in the same axes.
 
 use super::Tolerances;
 use crate::eigen6::lanes::{pack_lane, solve_lanes, GenEigenLanes, KLanes, MassLanes, LANES};
 use crate::eigen6::MassFactor6;
 use crate::error::FieldError;
-use crate::frames::COORDINATE_NAMES;
+use crate::frames::{Frame, FrameKind, COORDINATE_NAMES};
 use crate::model::{MountLayout, Powertrain, Problem};
 use crate::objective::{Objective, Separation, Terms, Violations};
 use crate::robust::{
     fnv1a64_hex, Limits, Method, OutputSpec, OutputSummary, Partial, RangeRule, SamplingSpec,
     SweepSpec, DEFAULT_BINS, DEFAULT_PILOT_SAMPLES,
 };
-use nalgebra::{Matrix6, Vector6};
+use nalgebra::{Matrix3, Matrix6, Vector6};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -52,6 +57,8 @@ pub struct ToleranceSweep {
     factor: MassFactor6,
     mass_lanes: MassLanes,
     gravity: Vector6<f64>,
+    /// `blockdiag(Qᵀ, Qᵀ)` of the objective's KE frame (nominal orientation).
+    frame_t: Matrix6<f64>,
 }
 
 /// Per-chunk scratch: a powertrain and layout to perturb, and a block's SIMD buffers.
@@ -109,6 +116,25 @@ impl ToleranceSweep {
         let g = -problem.axes.vertical.into_inner()
             * problem.powertrain.mass
             * problem.criteria.gravity;
+        let q: Matrix3<f64> = match objective.frame {
+            FrameKind::Vehicle => Matrix3::identity(),
+            FrameKind::Principal => Frame::principal(&problem.powertrain.inertia).0.axes,
+            FrameKind::Tra => {
+                Frame::tra(
+                    &crate::tra::tra_direction(&problem.powertrain.inertia, &problem.axes.crank),
+                    &problem.axes.crank,
+                    &problem.axes.vertical,
+                )
+                .axes
+            }
+        };
+        let mut frame_t = Matrix6::zeros();
+        frame_t
+            .fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&q.transpose());
+        frame_t
+            .fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&q.transpose());
         let k = problem.stiffness_matrix();
         let nominal = factor.solve(&k);
         let ke = objective.ke_fractions(&nominal.modes, objective.frame);
@@ -122,6 +148,7 @@ impl ToleranceSweep {
             mass_lanes: MassLanes::splat(&factor),
             factor,
             gravity: Vector6::new(g.x, g.y, g.z, 0.0, 0.0, 0.0),
+            frame_t,
         })
     }
 
@@ -239,7 +266,7 @@ impl ToleranceSweep {
             .layout_terms(&s.layout, &cg, &k, &mut t, &mut v);
         // KE shares; with varying mass properties the frames' M must follow the sample.
         let ke = if self.tolerances.mass_varies {
-            crate::ked::ked_percent(&s.pt.mass_matrix(), &g.modes) * 0.01
+            self.ke_sampled_mass(&s.pt.mass_matrix(), &g.modes)
         } else {
             self.objective.ke_fractions(&g.modes, self.objective.frame)
         };
@@ -329,7 +356,7 @@ impl ToleranceSweep {
                 }
             }
             let ke = if vary {
-                crate::ked::ked_percent(&s.masses[lane], &modes) * 0.01
+                self.ke_sampled_mass(&s.masses[lane], &modes)
             } else {
                 self.objective.ke_fractions(&modes, self.objective.frame)
             };
@@ -339,6 +366,13 @@ impl ToleranceSweep {
             self.objective.finish(t, v);
             self.outputs(&f, &ke, t, o);
         }
+    }
+
+    /// KE fractions of `modes` (vehicle axes) for a sample's own mass matrix `m`, in the
+    /// objective's frame at its nominal orientation.
+    fn ke_sampled_mass(&self, m: &Matrix6<f64>, modes: &Matrix6<f64>) -> Matrix6<f64> {
+        let t = &self.frame_t;
+        crate::ked::ked_percent(&(t * m * t.transpose()), &(t * modes)) * 0.01
     }
 
     /// Fill every output but the static deflection (index 21).
