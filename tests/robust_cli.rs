@@ -316,6 +316,33 @@ fn bad_tolerance_input_exits_2_naming_file_and_key() {
             &n,
         );
     }
+    // A bounded band that reaches a non-positive rate, and three values for one factor.
+    let p = edited(
+        d,
+        "reach-zero.toml",
+        stiff,
+        "stiffness = { uniform_percent = 100 }",
+    );
+    refused(
+        &["robust", s(&p), "--out", s(&out)],
+        &out,
+        &["reach-zero.toml", "front.ku", "positive"],
+    );
+    let p = edited(
+        d,
+        "factor3.toml",
+        stiff,
+        "stiffness_factor = { sigma_percent = [5, 6, 7] }",
+    );
+    refused(
+        &["robust", s(&p), "--out", s(&out)],
+        &out,
+        &[
+            "factor3.toml",
+            "tolerance.mount[0].stiffness_factor",
+            "one value",
+        ],
+    );
     // A tolerance on a mount that does not exist.
     let p = edited(d, "no-mount.toml", "name = \"*\"", "name = \"rear\"");
     refused(

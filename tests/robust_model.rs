@@ -435,3 +435,60 @@ fn ke_frame_is_kept_when_mass_varies() {
         );
     }
 }
+
+/// With σ = 60 % per rate, a rate is ≤ 0 with probability Φ(−1/0.6); such samples are not
+/// physical and must be failed as a whole (not clipped to 0 Hz and averaged in). The
+/// failed fraction is `1 − (1 − Φ(−1/0.6))¹²` (12 independent rates), checked within 4
+/// binomial standard errors; every frequency statistic counts exactly the other samples.
+#[test]
+fn non_physical_samples_are_failed_not_averaged() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/thesis-robust.toml"),
+    )
+    .unwrap();
+    let from = "stiffness = { sigma_percent = 5 }";
+    assert_eq!(base.matches(from).count(), 1);
+    let p = dir.path().join("wide.toml");
+    std::fs::write(&p, base.replace(from, "stiffness = { sigma_percent = 60 }")).unwrap();
+    let out = dir.path().join("out");
+    let n = 3000u64;
+    let o = Command::new(env!("CARGO_BIN_EXE_mountopt"))
+        .arg("robust")
+        .arg(&p)
+        .args(["--samples", &n.to_string(), "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let r: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("robust.json")).unwrap()).unwrap();
+    let phi = simpson(
+        |z| (-0.5 * z * z).exp() / (2.0 * PI).sqrt(),
+        -12.0,
+        -1.0 / 0.6,
+    );
+    let p_fail = 1.0 - (1.0 - phi).powi(12);
+    let failed = num(&r["failed_samples"]);
+    let se = (p_fail * (1.0 - p_fail) / n as f64).sqrt();
+    eprintln!(
+        "failed {failed} of {n}: {:.4} vs {p_fail:.4} ({:.2} SE)",
+        failed / n as f64,
+        (failed / n as f64 - p_fail) / se
+    );
+    assert!((failed / n as f64 - p_fail).abs() <= 4.0 * se);
+    for m in r["modes"].as_array().unwrap() {
+        let f = &m["frequency_hz"];
+        assert_eq!(num(&f["count"]) + failed, n as f64);
+        assert_eq!(num(&f["non_finite"]), failed);
+        assert!(
+            num(&f["min"]) > 0.0,
+            "a clipped 0 Hz frequency was counted: {f}"
+        );
+    }
+}

@@ -254,6 +254,12 @@ impl Tolerances {
                 }
                 if let Some(d) = &ms.stiffness_factor {
                     let ds = dist(&format!("{f}.stiffness_factor"), d, 1.0, false, true)?;
+                    if ds[0] != ds[1] || ds[0] != ds[2] {
+                        return Err(FieldError::new(
+                            format!("{f}.stiffness_factor"),
+                            "one factor scales all three rates: give one value, not three",
+                        ));
+                    }
                     push(
                         format!("{name}.k_factor"),
                         1.0,
@@ -325,6 +331,38 @@ impl Tolerances {
                 mass_varies = true;
             }
         }
+        // Rates, rate factors, mass and moments of inertia are positive: a bounded
+        // deviation (uniform, truncated normal) must not reach zero. Unbounded normals can
+        // (rarely) do so; such samples are counted as failed by the sweep.
+        for (p, t) in parameters.iter().zip(&targets) {
+            let positive = matches!(
+                t,
+                Target::Rate(..) | Target::RateFactor(_) | Target::Mass | Target::Inertia(_)
+            );
+            let lower = match p.distribution {
+                Distribution::Uniform { half_width } => Some(half_width),
+                Distribution::TruncatedNormal { lower, .. } => Some(-lower),
+                _ => None,
+            };
+            if let (true, Some(dev)) = (positive, lower) {
+                let dev = match p.scale {
+                    Scale::Relative => dev * p.nominal.abs(),
+                    Scale::Absolute => dev,
+                };
+                if p.nominal - dev <= 0.0 {
+                    return Err(FieldError::new(
+                        "tolerance",
+                        format!(
+                            "the tolerance band of `{}` reaches {:e} (nominal {:e}, SI units); \
+                             a rate, mass or moment of inertia must stay positive",
+                            p.name,
+                            p.nominal - dev,
+                            p.nominal
+                        ),
+                    ));
+                }
+            }
+        }
         if parameters.is_empty() {
             return Err(FieldError::new(
                 "tolerance",
@@ -358,6 +396,17 @@ impl Tolerances {
             ked_min_percent,
             max_deflection_m,
         })
+    }
+
+    /// Whether a perturbed design is physical: every rate and the mass positive and
+    /// finite (a normal deviation can, rarely, cross zero). Other samples are failed.
+    pub fn physical(pt: &Powertrain, layout: &MountLayout) -> bool {
+        pt.mass.is_finite()
+            && pt.mass > 0.0
+            && layout
+                .mounts
+                .iter()
+                .all(|m| m.rates.iter().all(|k| k.is_finite() && *k > 0.0))
     }
 
     /// Write sample `values` (in parameter order) into `pt` and `layout`, which must hold

@@ -250,6 +250,10 @@ impl ToleranceSweep {
             &mut s.pt,
             &mut s.layout,
         );
+        if !Tolerances::physical(&s.pt, &s.layout) {
+            out.fill(f64::NAN);
+            return;
+        }
         let cg = s.pt.cg;
         let k = s.layout.stiffness_matrix(&cg);
         let g = if self.tolerances.mass_varies {
@@ -309,10 +313,12 @@ impl ToleranceSweep {
             if lane == 0 {
                 first_k = k;
             }
-            s.failed[lane] = false;
+            // Non-physical samples (a rate or the mass ≤ 0) fail as a whole: their
+            // frequencies would be clipped to 0 Hz and distort the statistics.
+            s.failed[lane] = !Tolerances::physical(&s.pt, &s.layout);
             if vary {
                 let m = s.pt.mass_matrix();
-                match MassFactor6::new(&m) {
+                match MassFactor6::new(&m).filter(|_| !s.failed[lane]) {
                     Some(f) => s.mass_lanes.set_lane(lane, &f),
                     None => {
                         s.failed[lane] = true;
