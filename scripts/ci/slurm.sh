@@ -286,6 +286,6 @@ jq -n -r --slurpfile m "$work/merged/robust.json" --slurpfile s "$work/single/ro
       | ["mode\($i + 1).band_\($k)", $a[$k], $b[$k], ($a[$k] != null and $a[$k] == $b[$k])] )
   | @tsv' >"$work/compare.tsv"
 printf 'quantity\tmerged\tsingle\tok\n' | cat - "$work/compare.tsv" |
-    awk -F'\t' '{ printf "%-14s %-22s %-22s %s\n", $1, $2, $3, $4 }'
+    awk -F'\t' '{ printf "%-18s %-22s %-22s %s\n", $1, $2, $3, $4 }'
 if grep -q 'false$' "$work/compare.tsv"; then die "merged shards differ from the single-process run ($work)"; fi
 log "MATCH: merged $shards shards == single process ($work)"
