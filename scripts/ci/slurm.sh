@@ -11,7 +11,7 @@
 #   scripts/ci/slurm.sh --stop                stop daemons a previous --keep run left up
 # options:
 #   --mountopt PATH   binary (default: target/release/mountopt)
-#   --problem FILE    problem file (default: $ROBUST_PROBLEM, else examples/thesis.toml)
+#   --problem FILE    problem file (default: $ROBUST_PROBLEM, else problems/thesis-robust.toml)
 #   --samples N       total samples (default 3000)      --seed S   (default 7)
 #   --method mc|lhs   (default mc)                       --shards K (default 3)
 #   --work DIR        output root (default: a fresh mktemp dir)
@@ -26,7 +26,7 @@ set -euo pipefail
 repo=$(cd "$(dirname "$0")/../.." && pwd)
 mode=full keep=0
 mountopt="$repo/target/release/mountopt"
-problem=${ROBUST_PROBLEM:-$repo/examples/thesis.toml}
+problem=${ROBUST_PROBLEM:-$repo/problems/thesis-robust.toml}
 samples=3000 seed=7 method=mc shards=3 work=""
 while (($#)); do
     case $1 in
@@ -75,6 +75,11 @@ stop_pidfile() { # stop one daemon through its pid file, wait up to 20 s
 stop_all() { stop_pidfile "$slurmd_pid" slurmd; stop_pidfile "$ctld_pid" slurmctld; stop_pidfile "$munge_pid" munged; }
 
 if [[ $mode == stop ]]; then stop_all; exit 0; fi
+
+# The array tasks run with --chdir="$work": hand them absolute paths.
+abspath() { [[ $1 == /* ]] && printf '%s\n' "$1" || printf '%s\n' "$PWD/$1"; }
+mountopt=$(abspath "$mountopt")
+problem=$(abspath "$problem")
 
 # ---------------------------------------------------------------- packages
 need=()
@@ -261,7 +266,7 @@ for i in $(seq 0 "$last"); do shard_dirs+=("$work/shard-$i"); done
 "$mountopt" merge "${shard_dirs[@]}" --out "$work/merged"
 "$mountopt" robust "$problem" --samples "$samples" --seed "$seed" --method "$method" --out "$work/single"
 
-# Counts, min, max and percentiles must agree exactly (identical histograms), mean and std
+# Counts, min, max, percentiles and band-violation counts must agree exactly (identical histograms), mean and std
 # to rounding (relative 1e-9: merging changes only the order of the moment updates).
 jq -n -r --slurpfile m "$work/merged/robust.json" --slurpfile s "$work/single/robust.json" '
   def close(a; b): ((a - b) | fabs) <= 1e-9 * ([(a|fabs), (b|fabs), 1e-300] | max);
@@ -274,8 +279,13 @@ jq -n -r --slurpfile m "$work/merged/robust.json" --slurpfile s "$work/single/ro
     ( range(0; [($m.modes|length), ($s.modes|length)] | max) as $i
       | ($m.modes[$i].frequency_hz // {}) as $a | ($s.modes[$i].frequency_hz // {}) as $b
       | ("min", "max", "p01", "p05", "p50", "p95", "p99") as $k
-      | ["mode\($i + 1).\($k)", $a[$k], $b[$k], ($a[$k] != null and $a[$k] == $b[$k])] )
+      | ["mode\($i + 1).\($k)", $a[$k], $b[$k], ($a[$k] != null and $a[$k] == $b[$k])] ),
+    ( range(0; [($m.modes|length), ($s.modes|length)] | max) as $i
+      | ($m.modes[$i].frequency_hz.capability // {}) as $a | ($s.modes[$i].frequency_hz.capability // {}) as $b
+      | ("below", "above") as $k
+      | ["mode\($i + 1).band_\($k)", $a[$k], $b[$k], ($a[$k] != null and $a[$k] == $b[$k])] )
   | @tsv' >"$work/compare.tsv"
-printf 'quantity\tmerged\tsingle\tok\n' | cat - "$work/compare.tsv" | column -t
+printf 'quantity\tmerged\tsingle\tok\n' | cat - "$work/compare.tsv" |
+    awk -F'\t' '{ printf "%-18s %-22s %-22s %s\n", $1, $2, $3, $4 }'
 if grep -q 'false$' "$work/compare.tsv"; then die "merged shards differ from the single-process run ($work)"; fi
 log "MATCH: merged $shards shards == single process ($work)"
