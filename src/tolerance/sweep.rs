@@ -278,17 +278,27 @@ impl ToleranceSweep {
         self.objective.frequency_terms(&f, &mut t, &mut v);
         self.objective.finish(&mut t, &mut v);
         self.outputs(&f, &ke, &t, out);
-        out[21] = match k.cholesky() {
+        out[21] = self.max_static_deflection(&s.layout, &cg, &k);
+    }
+
+    /// Largest mount deflection under gravity, m (NaN if K is singular).
+    fn max_static_deflection(
+        &self,
+        layout: &MountLayout,
+        cg: &nalgebra::Vector3<f64>,
+        k: &Matrix6<f64>,
+    ) -> f64 {
+        match k.cholesky() {
             Some(c) => {
                 let u = c.solve(&self.gravity);
-                s.layout
+                layout
                     .mounts
                     .iter()
                     .map(|m| (MountLayout::point_matrix(&(m.position - cg)) * u).norm())
                     .fold(0.0, f64::max)
             }
             None => f64::NAN,
-        };
+        }
     }
 
     /// Evaluate `n ≤ BLOCK` samples at once (`values` row-major, `out` row-major with
@@ -331,17 +341,7 @@ impl ToleranceSweep {
             *t = Terms::default();
             *v = Violations::default();
             self.objective.layout_terms(&s.layout, &cg, &k, t, v);
-            o[21] = match k.cholesky() {
-                Some(c) => {
-                    let u = c.solve(&self.gravity);
-                    s.layout
-                        .mounts
-                        .iter()
-                        .map(|m| (MountLayout::point_matrix(&(m.position - cg)) * u).norm())
-                        .fold(0.0, f64::max)
-                }
-                None => f64::NAN,
-            };
+            o[21] = self.max_static_deflection(&s.layout, &cg, &k);
         }
         for lane in n..LANES {
             pack_lane(&first_k, lane, &mut s.k);
