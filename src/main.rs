@@ -53,6 +53,20 @@ enum Command {
         #[arg(long, value_name = "EVALS")]
         budget: Option<u64>,
     },
+    /// Powertrain modes on the full vehicle (frame, suspension, tyres) and transmissibility.
+    Vehicle {
+        /// Problem file with a [vehicle] section.
+        file: PathBuf,
+        /// All four stages for the flexible and the rigid frame (thesis Tables 7 and 8).
+        #[arg(long)]
+        stages: bool,
+        /// Print JSON on stdout instead of the text report.
+        #[arg(long)]
+        json: bool,
+        /// Write the tables (CSV), transmissibility.csv and SVG plots into this directory.
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -83,6 +97,12 @@ fn main() -> ExitCode {
             *quiet,
             *budget,
         ),
+        Command::Vehicle {
+            file,
+            stages,
+            json,
+            out,
+        } => cmd::vehicle::vehicle(file, *stages, *json, out.as_deref()).map(|()| false),
     };
     match result {
         Ok(false) => ExitCode::SUCCESS,

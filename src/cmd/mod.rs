@@ -3,6 +3,7 @@
 
 pub mod analyze;
 pub mod optimize;
+pub mod vehicle;
 
 use mountopt::error::ProblemError;
 use std::path::Path;

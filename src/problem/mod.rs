@@ -6,6 +6,7 @@
 
 pub mod raw;
 pub mod raw_optimize;
+pub mod raw_vehicle;
 pub mod validate;
 
 use crate::error::ProblemError;

@@ -33,6 +33,9 @@ pub struct ProblemFile {
     /// Design space, objective and solver settings for `mountopt optimize`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub optimize: Option<super::raw_optimize::OptimizeSpec>,
+    /// Frame, suspension and transmissibility for `mountopt vehicle`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vehicle: Option<super::raw_vehicle::VehicleSpec>,
 }
 
 /// `[axes]`.

@@ -63,3 +63,8 @@ pub mod eigen;
 pub mod frame;
 pub mod reduction;
 pub mod section;
+pub mod cb;
+pub mod coupled;
+pub mod report;
+pub mod spec;
+pub mod transmissibility;

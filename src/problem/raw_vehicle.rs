@@ -1,0 +1,240 @@
+//! The `[vehicle]` section of a problem file as plain data (file units, no checks).
+//!
+//! Lengths (node positions, section dimensions, `max_element_length`, force point) are in
+//! the file's `units.length`; section properties in `length²` / `length⁴`; spring and tyre
+//! rates in `units.stiffness`; unsprung masses in `units.mass`. Quantities with no file
+//! unit carry it in their key: `youngs_modulus_gpa` (GPa), `density_kg_m3` (kg/m³),
+//! `damping_n_s_per_m` (N·s/m), `amplitude_n` (N), `*_hz` (Hz).
+//! [`crate::vehicle::spec`] validates this into SI.
+
+use serde::{Deserialize, Serialize};
+
+/// Which frame variant a plain evaluation uses (`--stages` runs both).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FrameVariant {
+    /// The frame as given.
+    #[default]
+    Flexible,
+    /// The same frame with E × `rigid_factor` (default 10⁴), same mass.
+    Rigid,
+}
+
+/// Global axis name, for directions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AxisName {
+    /// Lateral.
+    X,
+    /// Vertical (in the thesis axes).
+    Y,
+    /// Longitudinal.
+    Z,
+}
+
+/// Torsional mass moment convention per unit length.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TorsionalMassSpec {
+    /// ρ·Ip (polar moment; default).
+    #[default]
+    PolarMoment,
+    /// ρ·J (Saint-Venant constant; OpenSees' `-cMass`).
+    TorsionConstant,
+}
+
+/// `[vehicle.material]` (or a member's `material`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialSpec {
+    /// Young's modulus, GPa.
+    pub youngs_modulus_gpa: f64,
+    /// Poisson's ratio.
+    pub poisson_ratio: f64,
+    /// Density, kg/m³.
+    pub density_kg_m3: f64,
+}
+
+/// A cross-section (`kind` tag); dimensions in `units.length`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum SectionSpec {
+    /// Rectangular hollow: `height` along the member's `up` (local y), `width`, `wall`.
+    RectangularHollow {
+        /// Outer depth along `up`.
+        height: f64,
+        /// Outer width.
+        width: f64,
+        /// Wall thickness.
+        wall: f64,
+    },
+    /// C-channel: web of `height` along `up`, flanges of `width`.
+    Channel {
+        /// Outer depth.
+        height: f64,
+        /// Flange width.
+        width: f64,
+        /// Web thickness.
+        web: f64,
+        /// Flange thickness.
+        flange: f64,
+    },
+    /// Doubly symmetric I-section.
+    ISection {
+        /// Outer depth.
+        height: f64,
+        /// Flange width.
+        width: f64,
+        /// Web thickness.
+        web: f64,
+        /// Flange thickness.
+        flange: f64,
+    },
+    /// Explicit properties: `area` (length²), `iy`, `iz`, `j`, `ip` (length⁴);
+    /// `iz` is about local z (bending along `up`); `ip` defaults to `iy + iz`.
+    Explicit {
+        /// Area.
+        area: f64,
+        /// Second moment about local y.
+        iy: f64,
+        /// Second moment about local z.
+        iz: f64,
+        /// Torsion constant.
+        j: f64,
+        /// Polar moment.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        ip: Option<f64>,
+    },
+}
+
+/// `[[vehicle.node]]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NodeSpec {
+    /// Unique name.
+    pub name: String,
+    /// Position, vehicle axes, `units.length`.
+    pub position: [f64; 3],
+}
+
+/// `[[vehicle.member]]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MemberSpec {
+    /// Unique name.
+    pub name: String,
+    /// Start node.
+    pub start: String,
+    /// End node.
+    pub end: String,
+    /// Section depth direction (default: the vertical axis of `[axes]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub up: Option<[f64; 3]>,
+    /// Overrides `[vehicle.section]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub section: Option<SectionSpec>,
+    /// Overrides `[vehicle.material]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub material: Option<MaterialSpec>,
+}
+
+/// `[[vehicle.attachment]]`: a mount's frame side, by a rigid bracket to a node.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AttachmentSpec {
+    /// Mount name (as in `[[mount]]`).
+    pub mount: String,
+    /// Frame node name.
+    pub node: String,
+}
+
+/// `[[vehicle.corner]]`: one suspension corner.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CornerSpec {
+    /// Unique name (e.g. `FL`).
+    pub name: String,
+    /// Frame node carrying the corner.
+    pub node: String,
+    /// Spring direction (default: the vertical axis of `[axes]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub direction: Option<AxisName>,
+    /// Suspension spring rate, `units.stiffness`.
+    pub spring_rate: f64,
+    /// Suspension damper, N·s/m (used by the transmissibility only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub damping_n_s_per_m: Option<f64>,
+    /// Unsprung mass, `units.mass` (moves along `direction` only).
+    pub unsprung_mass: f64,
+    /// Tyre rate to ground, `units.stiffness`.
+    pub tyre_rate: f64,
+    /// Directions in which the corner node is held (stages 3 and 4), e.g. `["x", "z"]`.
+    #[serde(default)]
+    pub restrained: Vec<AxisName>,
+}
+
+/// `[vehicle.transmissibility]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct TransmissibilitySpec {
+    /// Force point, vehicle axes, `units.length` (default: the powertrain CG).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force_point: Option<[f64; 3]>,
+    /// Force direction (normalised; default: down, −vertical).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force_direction: Option<[f64; 3]>,
+    /// Force amplitude, N (default 10).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub amplitude_n: Option<f64>,
+    /// Sweep range `[from, to]`, Hz (default `[1, 100]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frequency_range_hz: Option<[f64; 2]>,
+    /// Number of sweep frequencies, linearly spaced (default 991: 0.1 Hz steps on 1–100).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub points: Option<usize>,
+    /// Modal damping ratio ζ on every mode (default 0.05).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub modal_damping: Option<f64>,
+    /// Hysteretic loss factor η of the mounts (`K* = K + iηK_mounts`), default none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mount_loss_factor: Option<f64>,
+}
+
+/// `[vehicle]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleSpec {
+    /// Variant used by a plain `mountopt vehicle` run and by the reduced model.
+    #[serde(default)]
+    pub frame: FrameVariant,
+    /// Young's-modulus factor of the rigid variant (default 1e4).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rigid_factor: Option<f64>,
+    /// Largest beam element after subdivision, `units.length`.
+    pub max_element_length: f64,
+    /// Modes listed per stage up to this frequency, Hz (default 100).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub modes_up_to_hz: Option<f64>,
+    /// Torsional mass convention (default `polar_moment`, ρ·Ip).
+    #[serde(default)]
+    pub torsional_mass: TorsionalMassSpec,
+    /// Default material of the members.
+    pub material: MaterialSpec,
+    /// Default section of the members.
+    pub section: SectionSpec,
+    /// Frame nodes.
+    #[serde(rename = "node")]
+    pub nodes: Vec<NodeSpec>,
+    /// Frame members.
+    #[serde(rename = "member")]
+    pub members: Vec<MemberSpec>,
+    /// One per mount.
+    #[serde(rename = "attachment")]
+    pub attachments: Vec<AttachmentSpec>,
+    /// Suspension corners.
+    #[serde(rename = "corner", default)]
+    pub corners: Vec<CornerSpec>,
+    /// Harmonic-response settings.
+    #[serde(default)]
+    pub transmissibility: TransmissibilitySpec,
+}

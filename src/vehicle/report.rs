@@ -1,0 +1,375 @@
+//! `mountopt vehicle`: runs the stages (thesis chapter 6) and the transmissibility sweep
+//! (chapter 7), and renders them as text tables (like the thesis's Tables 7 and 8), CSV,
+//! JSON and an SVG plot.
+//!
+//! Reading the stage table: one column per stage (1 powertrain on grounded mounts, 2 +
+//! frame held at the suspension points, 3 + suspension springs, 4 + unsprung masses and
+//! tyres), one row per powertrain mode (the six modes with the largest kinetic-energy
+//! share in the powertrain DOFs, ascending); each cell is `frequency Hz share% dominant`.
+//! The `margin` row is the 6th share minus the 7th (a small margin means a frame or
+//! suspension mode competes with a powertrain mode), the `MAC` rows the best mass-
+//! weighted match of each mode with a stage-1 mode.
+
+use super::coupled::{
+    assemble_stage, solve_stage, stage1_shapes, variant_name, PowertrainMode, StageResult,
+};
+use super::eigen::lambda_to_hz;
+use super::spec::{VehicleError, VehicleModel};
+use super::transmissibility::{peaks, powertrain_force, HarmonicModel, Peak, SweepResult, CUTOFF_FACTOR};
+use crate::model::Problem;
+use crate::problem::raw_vehicle::FrameVariant;
+use serde::Serialize;
+use std::fmt::Write;
+
+/// One stage of one frame variant.
+#[derive(Debug, Clone, Serialize)]
+pub struct StageReport {
+    /// Stage 1–4.
+    pub stage: u8,
+    /// `"flexible"` or `"rigid"`.
+    pub frame: &'static str,
+    /// The six powertrain modes, ascending.
+    pub powertrain_modes: Vec<PowertrainMode>,
+    /// 6th minus 7th largest powertrain share, percentage points.
+    pub margin_percent: Option<f64>,
+    /// All modes up to `modes_up_to_hz`, Hz.
+    pub modes_hz: Vec<f64>,
+    /// Powertrain share of each of those modes, %.
+    pub modes_powertrain_percent: Vec<f64>,
+    /// Degrees of freedom of the stage model.
+    pub dofs: usize,
+}
+
+/// The transmissibility of one frame variant (complete vehicle, stage 4).
+#[derive(Debug, Clone, Serialize)]
+pub struct TransmissibilityReport {
+    /// `"flexible"` or `"rigid"`.
+    pub frame: &'static str,
+    /// Modes kept in the superposition (plus the static residual).
+    pub kept_modes: usize,
+    /// Local maxima per mount (three highest each).
+    pub peaks: Vec<Peak>,
+    /// Mount names, column order of the sweep.
+    pub mounts: Vec<String>,
+    /// The sweep.
+    #[serde(skip)]
+    pub sweep: SweepResult,
+}
+
+/// Everything `mountopt vehicle` prints.
+#[derive(Debug, Clone, Serialize)]
+pub struct VehicleReport {
+    /// Problem name.
+    pub problem: String,
+    /// Frame structural mass Σ ρ A L, kg.
+    pub frame_mass_kg: f64,
+    /// Idle firing frequency, Hz.
+    pub idle_firing_hz: f64,
+    /// Isolation limit `upper_limit_factor × f_idle`, Hz.
+    pub isolation_limit_hz: f64,
+    /// Stage results.
+    pub stages: Vec<StageReport>,
+    /// Transmissibility per frame variant.
+    pub transmissibility: Vec<TransmissibilityReport>,
+}
+
+fn stage_report(r: &StageResult, limit_hz: f64) -> StageReport {
+    let f: Vec<f64> = r.modes.eigenvalues.iter().map(|&l| lambda_to_hz(l)).collect();
+    let keep = f.iter().take_while(|&&x| x <= limit_hz).count();
+    let shares = super::coupled::powertrain_shares(&r.modes.shapes.columns(0, keep).into_owned(), &r.system.m_powertrain);
+    StageReport {
+        stage: r.system.stage,
+        frame: variant_name(r.system.variant),
+        powertrain_modes: r.selection.modes.clone(),
+        margin_percent: r.selection.margin_percent,
+        modes_hz: f[..keep].to_vec(),
+        modes_powertrain_percent: shares,
+        dofs: r.system.k.nrows(),
+    }
+}
+
+/// Transmissibility of stage 4 (`result` must be a stage-4 result).
+pub fn transmissibility(
+    problem: &Problem,
+    vehicle: &VehicleModel,
+    result: &StageResult,
+) -> Result<TransmissibilityReport, VehicleError> {
+    let t = &vehicle.transmissibility;
+    let n = result.system.k.nrows();
+    let force = powertrain_force(
+        n,
+        &problem.powertrain.cg,
+        &t.force_point,
+        &t.force_direction,
+        t.amplitude_n,
+    );
+    let model = HarmonicModel::new(
+        &result.system,
+        &result.modes,
+        &force,
+        CUTOFF_FACTOR * t.to_hz,
+        t.modal_damping,
+        t.mount_loss_factor,
+    )?;
+    let sweep = model.sweep(&t.frequencies_hz());
+    let names: Vec<String> = problem.layout.mounts.iter().map(|m| m.name.clone()).collect();
+    Ok(TransmissibilityReport {
+        frame: variant_name(result.system.variant),
+        kept_modes: model.kept_modes(),
+        peaks: peaks(&sweep, &names, 3),
+        mounts: names,
+        sweep,
+    })
+}
+
+/// Runs stages `1..=4` for both variants (`all_stages`) or stage 4 of the chosen variant
+/// only, and the transmissibility of every variant run.
+pub fn evaluate(
+    problem: &Problem,
+    vehicle: &VehicleModel,
+    all_stages: bool,
+) -> Result<VehicleReport, VehicleError> {
+    let s1 = stage1_shapes(problem, vehicle)?;
+    let variants: Vec<FrameVariant> = if all_stages {
+        vec![FrameVariant::Flexible, FrameVariant::Rigid]
+    } else {
+        vec![vehicle.variant]
+    };
+    let mut stages = Vec::new();
+    let mut trans = Vec::new();
+    for v in variants {
+        let list: &[u8] = if all_stages { &[1, 2, 3, 4] } else { &[4] };
+        for &s in list {
+            let r = solve_stage(assemble_stage(problem, vehicle, s, v)?, &s1)?;
+            let mut rep = stage_report(&r, vehicle.modes_up_to_hz);
+            rep.frame = variant_name(v);
+            stages.push(rep);
+            if s == 4 {
+                trans.push(transmissibility(problem, vehicle, &r)?);
+            }
+        }
+    }
+    let frame_mass_kg = vehicle.frame.build()?.structural_mass();
+    Ok(VehicleReport {
+        problem: problem.name.clone(),
+        frame_mass_kg,
+        idle_firing_hz: problem.firing_frequency_hz(),
+        isolation_limit_hz: problem.upper_limit_hz(),
+        stages,
+        transmissibility: trans,
+    })
+}
+
+/// The text report: per variant a stage table (Tables 7/8 style), then peaks.
+pub fn text(rep: &VehicleReport) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{}: frame mass {:.3} kg, idle firing {:.2} Hz, isolation limit {:.2} Hz",
+        rep.problem, rep.frame_mass_kg, rep.idle_firing_hz, rep.isolation_limit_hz
+    );
+    for frame in ["flexible", "rigid"] {
+        let st: Vec<&StageReport> = rep.stages.iter().filter(|x| x.frame == frame).collect();
+        if st.is_empty() {
+            continue;
+        }
+        let _ = writeln!(
+            s,
+            "\nPowertrain modes, {frame} frame (Hz, powertrain kinetic-energy share %, dominant DOF)"
+        );
+        let _ = write!(s, "{:<8}", "mode");
+        for x in &st {
+            let _ = write!(s, "{:>22}", format!("stage {}", x.stage));
+        }
+        let _ = writeln!(s);
+        for i in 0..6 {
+            let _ = write!(s, "{:<8}", i + 1);
+            for x in &st {
+                let m = &x.powertrain_modes[i];
+                let _ = write!(
+                    s,
+                    "{:>22}",
+                    format!(
+                        "{:7.2} {:5.1}% {:<2}",
+                        m.frequency_hz, m.powertrain_energy_percent, m.dominant
+                    )
+                );
+            }
+            let _ = writeln!(s);
+        }
+        let _ = write!(s, "{:<8}", "margin");
+        for x in &st {
+            let v = x
+                .margin_percent
+                .map_or("-".to_string(), |m| format!("{m:.1} pts"));
+            let _ = write!(s, "{v:>22}");
+        }
+        let _ = writeln!(s);
+        let _ = write!(s, "{:<8}", "MAC");
+        for x in &st {
+            let v: Vec<String> = x
+                .powertrain_modes
+                .iter()
+                .map(|m| format!("{}:{:.2}", m.stage1_mode, m.mac))
+                .collect();
+            let _ = write!(s, "  [{}]", v.join(" "));
+        }
+        let _ = writeln!(s);
+        for x in &st {
+            let _ = writeln!(
+                s,
+                "stage {} ({} DOF): {} modes up to the listing limit",
+                x.stage,
+                x.dofs,
+                x.modes_hz.len()
+            );
+        }
+    }
+    for t in &rep.transmissibility {
+        let _ = writeln!(
+            s,
+            "\nTransmissibility |u_frame|/|u_engine|, {} frame ({} modes + static residual); peaks:",
+            t.frame, t.kept_modes
+        );
+        for p in &t.peaks {
+            let _ = writeln!(
+                s,
+                "  {:<12} {:8.2} Hz  ratio {:9.4}  force {:9.3} N",
+                p.mount, p.frequency_hz, p.ratio, p.force_n
+            );
+        }
+    }
+    s
+}
+
+/// `stages.csv`: one row per (frame, stage, powertrain mode).
+pub fn stages_csv(rep: &VehicleReport) -> String {
+    let mut s = String::from(
+        "frame,stage,rank,mode,frequency_hz,powertrain_energy_percent,dominant,stage1_mode,mac,margin_percent\n",
+    );
+    for x in &rep.stages {
+        for (i, m) in x.powertrain_modes.iter().enumerate() {
+            let _ = writeln!(
+                s,
+                "{},{},{},{},{},{},{},{},{},{}",
+                x.frame,
+                x.stage,
+                i + 1,
+                m.mode,
+                m.frequency_hz,
+                m.powertrain_energy_percent,
+                m.dominant,
+                m.stage1_mode,
+                m.mac,
+                x.margin_percent.map_or(String::new(), |v| v.to_string())
+            );
+        }
+    }
+    s
+}
+
+/// `modes.csv`: every mode up to the limit, per frame and stage.
+pub fn modes_csv(rep: &VehicleReport) -> String {
+    let mut s = String::from("frame,stage,mode,frequency_hz,powertrain_energy_percent\n");
+    for x in &rep.stages {
+        for (i, (f, e)) in x.modes_hz.iter().zip(&x.modes_powertrain_percent).enumerate() {
+            let _ = writeln!(s, "{},{},{},{f},{e}", x.frame, x.stage, i + 1);
+        }
+    }
+    s
+}
+
+/// A sweep as CSV: `frequency_hz`, then one column per mount (`values` = ratio or force).
+pub fn sweep_csv(t: &TransmissibilityReport, force: bool) -> String {
+    let mut s = String::from("frequency_hz");
+    for m in &t.mounts {
+        s.push(',');
+        s.push_str(m);
+    }
+    s.push('\n');
+    let v = if force { &t.sweep.force_n } else { &t.sweep.ratio };
+    for (i, f) in t.sweep.frequencies_hz.iter().enumerate() {
+        let _ = write!(s, "{f}");
+        for c in v {
+            let _ = write!(s, ",{}", c[i]);
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// SVG plot of the transmissibility curves (log ratio vs frequency), with the idle firing
+/// frequency and `limit_factor × idle` marked.
+pub fn plot_svg(
+    t: &TransmissibilityReport,
+    idle_hz: f64,
+    limit_hz: f64,
+    path: &std::path::Path,
+) -> Result<(), String> {
+    use plotters::prelude::*;
+    let e = |x: &dyn std::fmt::Display| x.to_string();
+    let sw = &t.sweep;
+    let (f0, f1) = (
+        *sw.frequencies_hz.first().unwrap_or(&1.0),
+        *sw.frequencies_hz.last().unwrap_or(&100.0),
+    );
+    let pos = sw.ratio.iter().flatten().copied().filter(|v| *v > 0.0);
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for v in pos {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        (lo, hi) = (1e-3, 1.0);
+    }
+    let (lo, hi) = (lo / 2.0, hi.max(1.0) * 2.0);
+    let root = SVGBackend::new(path, (960, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("Transmissibility |u_frame|/|u_engine|, {} frame", t.frame),
+            ("sans-serif", 20),
+        )
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(f0..f1, (lo..hi).log_scale())
+        .map_err(|x| e(&x))?;
+    chart
+        .configure_mesh()
+        .x_desc("frequency (Hz)")
+        .y_desc("transmissibility")
+        .draw()
+        .map_err(|x| e(&x))?;
+    for (i, (name, r)) in t.mounts.iter().zip(&sw.ratio).enumerate() {
+        let color = Palette99::pick(i).to_rgba();
+        chart
+            .draw_series(LineSeries::new(
+                sw.frequencies_hz.iter().copied().zip(r.iter().map(|v| v.max(lo))),
+                color.stroke_width(2),
+            ))
+            .map_err(|x| e(&x))?
+            .label(name.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+    }
+    for (f, label, color) in [
+        (idle_hz, format!("idle firing {idle_hz:.1} Hz"), BLACK),
+        (limit_hz, format!("0.707 x idle {limit_hz:.1} Hz"), RED),
+    ] {
+        if f >= f0 && f <= f1 {
+            chart
+                .draw_series(LineSeries::new(vec![(f, lo), (f, hi)], color.stroke_width(1)))
+                .map_err(|x| e(&x))?
+                .label(label)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+        }
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|x| e(&x))?;
+    root.present().map_err(|x| e(&x))?;
+    Ok(())
+}

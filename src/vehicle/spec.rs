@@ -1,0 +1,448 @@
+//! The validated `[vehicle]` section in SI: frame, mount attachments, suspension corners,
+//! transmissibility settings ([`VehicleModel::from_problem`]).
+//!
+//! Conversion (file → SI): lengths × `units.length_to_si()` (positions, section
+//! dimensions; section areas × its square, second moments × its fourth power), rates ×
+//! `units.stiffness_to_si()`, masses × `units.mass_to_si()`, E = `youngs_modulus_gpa`·10⁹ Pa.
+//! The rigid variant multiplies every member's E by `rigid_factor` (default 10⁴) and keeps
+//! ρ, ν and the geometry, so the frame mass is unchanged.
+//!
+//! A mount's frame side is a rigid bracket from its attachment node `n` to the mount's
+//! elastic centre `p`: `u_p = u_n + θ_n × (p − x_n)` (exact small-rotation rigid link).
+
+use super::beam::TorsionalMass;
+use super::frame::{Dof, FrameError, FrameSpec, Material, Member, Node};
+use super::section::Section;
+use crate::model::Problem;
+use crate::problem::raw_vehicle::{
+    AxisName, FrameVariant, MaterialSpec, SectionSpec, TorsionalMassSpec, VehicleSpec,
+};
+use nalgebra::Vector3;
+use thiserror::Error;
+
+/// Why a vehicle cannot be built or solved.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum VehicleError {
+    /// The problem has no `[vehicle]` section.
+    #[error("the problem file has no [vehicle] section")]
+    NoVehicleSection,
+    /// The frame is invalid.
+    #[error("vehicle frame: {0}")]
+    Frame(#[from] FrameError),
+    /// An attachment names a mount that is not in `[[mount]]`.
+    #[error("vehicle.attachment[{index}]: unknown mount {mount:?}")]
+    UnknownMount {
+        /// Index of the attachment.
+        index: usize,
+        /// The name given.
+        mount: String,
+    },
+    /// A mount has no attachment, or two.
+    #[error("mount {mount:?}: {problem}")]
+    Attachment {
+        /// Mount name.
+        mount: String,
+        /// What is wrong.
+        problem: &'static str,
+    },
+    /// A reference to a node that does not exist.
+    #[error("{by} refers to unknown frame node {node:?}")]
+    UnknownNode {
+        /// Who refers to it.
+        by: String,
+        /// Missing node.
+        node: String,
+    },
+    /// No suspension corners.
+    #[error("the frame is not connected to the suspension: no [[vehicle.corner]] given")]
+    NoSuspension,
+    /// A value out of range.
+    #[error("{what} = {value} is invalid: {rule}")]
+    BadValue {
+        /// Key.
+        what: String,
+        /// Value.
+        value: f64,
+        /// Rule.
+        rule: &'static str,
+    },
+    /// A stage has a (near) zero-frequency mode.
+    #[error("stage {stage} ({frame} frame): free rigid-body mode at {frequency_hz:.2e} Hz: {motion}; restrain it (e.g. vehicle.corner.restrained)")]
+    FreeRigidBodyMode {
+        /// Stage 1–4.
+        stage: u8,
+        /// "flexible" or "rigid".
+        frame: &'static str,
+        /// Frequency, Hz.
+        frequency_hz: f64,
+        /// Which motion dominates.
+        motion: String,
+    },
+    /// The eigen solve failed.
+    #[error("eigen solve: {0}")]
+    Eigen(#[from] super::eigen::EigenError),
+}
+
+/// A suspension corner (SI).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Corner {
+    /// Name.
+    pub name: String,
+    /// Frame node.
+    pub node: String,
+    /// Spring direction (translation DOF).
+    pub direction: Dof,
+    /// Suspension rate k_s, N/m.
+    pub spring_rate: f64,
+    /// Suspension damping, N·s/m (0 if none).
+    pub damping: f64,
+    /// Unsprung mass m_u, kg.
+    pub unsprung_mass: f64,
+    /// Tyre rate k_t, N/m.
+    pub tyre_rate: f64,
+    /// Held translations of the corner node in stages 3 and 4.
+    pub restrained: Vec<Dof>,
+}
+
+/// Harmonic-response settings (SI).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TransmissibilitySettings {
+    /// Force point, m, vehicle axes.
+    pub force_point: Vector3<f64>,
+    /// Unit force direction.
+    pub force_direction: Vector3<f64>,
+    /// Amplitude, N.
+    pub amplitude_n: f64,
+    /// Sweep start, Hz.
+    pub from_hz: f64,
+    /// Sweep end, Hz.
+    pub to_hz: f64,
+    /// Number of frequencies.
+    pub points: usize,
+    /// Modal damping ratio ζ.
+    pub modal_damping: f64,
+    /// Mount loss factor η (0 if none).
+    pub mount_loss_factor: f64,
+}
+
+impl TransmissibilitySettings {
+    /// The sweep frequencies (Hz), linearly spaced.
+    pub fn frequencies_hz(&self) -> Vec<f64> {
+        let n = self.points;
+        if n == 1 {
+            return vec![self.from_hz];
+        }
+        (0..n)
+            .map(|i| self.from_hz + (self.to_hz - self.from_hz) * i as f64 / (n - 1) as f64)
+            .collect()
+    }
+}
+
+/// The validated vehicle (SI).
+#[derive(Debug, Clone, PartialEq)]
+pub struct VehicleModel {
+    /// The flexible frame: nodes and members only (stages add supports and wheels).
+    pub frame: FrameSpec,
+    /// E multiplier of the rigid variant.
+    pub rigid_factor: f64,
+    /// Variant of a plain run.
+    pub variant: FrameVariant,
+    /// Attachment node of each mount, index-aligned with `problem.layout.mounts`.
+    pub attachments: Vec<String>,
+    /// Suspension corners.
+    pub corners: Vec<Corner>,
+    /// Listing limit for stage modes, Hz.
+    pub modes_up_to_hz: f64,
+    /// Transmissibility settings.
+    pub transmissibility: TransmissibilitySettings,
+}
+
+fn axis_dof(a: AxisName) -> Dof {
+    match a {
+        AxisName::X => Dof::Ux,
+        AxisName::Y => Dof::Uy,
+        AxisName::Z => Dof::Uz,
+    }
+}
+
+fn positive(what: String, value: f64) -> Result<(), VehicleError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(VehicleError::BadValue {
+            what,
+            value,
+            rule: "must be positive and finite",
+        })
+    }
+}
+
+fn non_negative(what: String, value: f64) -> Result<(), VehicleError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(VehicleError::BadValue {
+            what,
+            value,
+            rule: "must be non-negative and finite",
+        })
+    }
+}
+
+fn material(m: &MaterialSpec) -> Material {
+    Material {
+        youngs_modulus: m.youngs_modulus_gpa * 1e9,
+        poisson_ratio: m.poisson_ratio,
+        density: m.density_kg_m3,
+    }
+}
+
+fn section(s: &SectionSpec, l: f64) -> Section {
+    match *s {
+        SectionSpec::RectangularHollow {
+            height,
+            width,
+            wall,
+        } => Section::RectangularHollow {
+            height: height * l,
+            width: width * l,
+            wall: wall * l,
+        },
+        SectionSpec::Channel {
+            height,
+            width,
+            web,
+            flange,
+        } => Section::Channel {
+            height: height * l,
+            width: width * l,
+            web: web * l,
+            flange: flange * l,
+        },
+        SectionSpec::ISection {
+            height,
+            width,
+            web,
+            flange,
+        } => Section::ISection {
+            height: height * l,
+            width: width * l,
+            web: web * l,
+            flange: flange * l,
+        },
+        SectionSpec::Explicit {
+            area,
+            iy,
+            iz,
+            j,
+            ip,
+        } => {
+            let l4 = l.powi(4);
+            Section::Explicit {
+                area: area * l * l,
+                iy: iy * l4,
+                iz: iz * l4,
+                j: j * l4,
+                ip: ip.map(|v| v * l4),
+            }
+        }
+    }
+}
+
+impl VehicleModel {
+    /// Validates `problem.source.vehicle` (SI conversion, names, values; the frame is
+    /// meshed once to surface its errors).
+    pub fn from_problem(problem: &Problem) -> Result<VehicleModel, VehicleError> {
+        let spec = problem
+            .source
+            .vehicle
+            .as_ref()
+            .ok_or(VehicleError::NoVehicleSection)?;
+        Self::from_spec(spec, problem)
+    }
+
+    /// As [`Self::from_problem`] with an explicit section.
+    pub fn from_spec(spec: &VehicleSpec, problem: &Problem) -> Result<VehicleModel, VehicleError> {
+        let units = &problem.source.units;
+        let (l, k, m) = (
+            units.length_to_si(),
+            units.stiffness_to_si(),
+            units.mass_to_si(),
+        );
+        let up_axis = problem.axes.vertical.into_inner();
+        let torsional_mass = match spec.torsional_mass {
+            TorsionalMassSpec::PolarMoment => TorsionalMass::PolarMoment,
+            TorsionalMassSpec::TorsionConstant => TorsionalMass::TorsionConstant,
+        };
+        let rigid_factor = spec.rigid_factor.unwrap_or(1e4);
+        positive("vehicle.rigid_factor".into(), rigid_factor)?;
+        let frame = FrameSpec {
+            nodes: spec
+                .nodes
+                .iter()
+                .map(|n| Node {
+                    name: n.name.clone(),
+                    position: n.position.map(|x| x * l),
+                })
+                .collect(),
+            members: spec
+                .members
+                .iter()
+                .map(|mb| Member {
+                    name: mb.name.clone(),
+                    start: mb.start.clone(),
+                    end: mb.end.clone(),
+                    section: section(mb.section.as_ref().unwrap_or(&spec.section), l),
+                    material: material(mb.material.as_ref().unwrap_or(&spec.material)),
+                    up: mb.up.unwrap_or([up_axis.x, up_axis.y, up_axis.z]),
+                    torsional_mass,
+                })
+                .collect(),
+            max_element_length: spec.max_element_length * l,
+            point_masses: vec![],
+            ground_springs: vec![],
+            wheels: vec![],
+            supports: vec![],
+        };
+        let model = frame.build()?;
+        // attachments: exactly one per mount
+        let mounts = &problem.layout.mounts;
+        let mut attachments: Vec<Option<String>> = vec![None; mounts.len()];
+        for (index, a) in spec.attachments.iter().enumerate() {
+            let i = mounts
+                .iter()
+                .position(|mt| mt.name == a.mount)
+                .ok_or_else(|| VehicleError::UnknownMount {
+                    index,
+                    mount: a.mount.clone(),
+                })?;
+            model.node(&a.node).map_err(|_| VehicleError::UnknownNode {
+                by: format!("vehicle.attachment[{index}] (mount {:?})", a.mount),
+                node: a.node.clone(),
+            })?;
+            if attachments[i].replace(a.node.clone()).is_some() {
+                return Err(VehicleError::Attachment {
+                    mount: a.mount.clone(),
+                    problem: "has two [[vehicle.attachment]] entries",
+                });
+            }
+        }
+        let attachments = attachments
+            .into_iter()
+            .zip(mounts)
+            .map(|(a, mt)| {
+                a.ok_or_else(|| VehicleError::Attachment {
+                    mount: mt.name.clone(),
+                    problem: "has no [[vehicle.attachment]]: say which frame node carries it",
+                })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        if spec.corners.is_empty() {
+            return Err(VehicleError::NoSuspension);
+        }
+        let vertical = vertical_dof(&up_axis);
+        let mut corners = Vec::new();
+        for (i, c) in spec.corners.iter().enumerate() {
+            model.node(&c.node).map_err(|_| VehicleError::UnknownNode {
+                by: format!("vehicle.corner[{i}] ({:?})", c.name),
+                node: c.node.clone(),
+            })?;
+            let p = |key: &str| format!("vehicle.corner[{i}].{key}");
+            positive(p("spring_rate"), c.spring_rate)?;
+            positive(p("unsprung_mass"), c.unsprung_mass)?;
+            non_negative(p("tyre_rate"), c.tyre_rate)?;
+            let damping = c.damping_n_s_per_m.unwrap_or(0.0);
+            non_negative(p("damping_n_s_per_m"), damping)?;
+            let direction = c.direction.map(axis_dof).unwrap_or(vertical);
+            let restrained: Vec<Dof> = c.restrained.iter().map(|&a| axis_dof(a)).collect();
+            if restrained.contains(&direction) {
+                return Err(VehicleError::BadValue {
+                    what: p("restrained"),
+                    value: f64::NAN,
+                    rule: "must not hold the spring direction",
+                });
+            }
+            corners.push(Corner {
+                name: c.name.clone(),
+                node: c.node.clone(),
+                direction,
+                spring_rate: c.spring_rate * k,
+                damping,
+                unsprung_mass: c.unsprung_mass * m,
+                tyre_rate: c.tyre_rate * k,
+                restrained,
+            });
+        }
+        let t = &spec.transmissibility;
+        let force_point = t
+            .force_point
+            .map(|p| Vector3::from(p) * l)
+            .unwrap_or(problem.powertrain.cg);
+        let dir = t.force_direction.map(Vector3::from).unwrap_or(-up_axis);
+        let norm = dir.norm();
+        positive("vehicle.transmissibility.force_direction (length)".into(), norm)?;
+        let amplitude_n = t.amplitude_n.unwrap_or(10.0);
+        positive("vehicle.transmissibility.amplitude_n".into(), amplitude_n)?;
+        let [from_hz, to_hz] = t.frequency_range_hz.unwrap_or([1.0, 100.0]);
+        positive("vehicle.transmissibility.frequency_range_hz[0]".into(), from_hz)?;
+        if !(to_hz.is_finite() && to_hz > from_hz) {
+            return Err(VehicleError::BadValue {
+                what: "vehicle.transmissibility.frequency_range_hz[1]".into(),
+                value: to_hz,
+                rule: "must be finite and above the start",
+            });
+        }
+        let points = t.points.unwrap_or(991);
+        positive("vehicle.transmissibility.points".into(), points as f64)?;
+        let modal_damping = t.modal_damping.unwrap_or(0.05);
+        non_negative("vehicle.transmissibility.modal_damping".into(), modal_damping)?;
+        let mount_loss_factor = t.mount_loss_factor.unwrap_or(0.0);
+        non_negative(
+            "vehicle.transmissibility.mount_loss_factor".into(),
+            mount_loss_factor,
+        )?;
+        let modes_up_to_hz = spec.modes_up_to_hz.unwrap_or(100.0);
+        positive("vehicle.modes_up_to_hz".into(), modes_up_to_hz)?;
+        Ok(VehicleModel {
+            frame,
+            rigid_factor,
+            variant: spec.frame,
+            attachments,
+            corners,
+            modes_up_to_hz,
+            transmissibility: TransmissibilitySettings {
+                force_point,
+                force_direction: dir / norm,
+                amplitude_n,
+                from_hz,
+                to_hz,
+                points,
+                modal_damping,
+                mount_loss_factor,
+            },
+        })
+    }
+
+    /// The frame of a variant: E × `rigid_factor` on every member for [`FrameVariant::Rigid`].
+    pub fn frame_variant(&self, variant: FrameVariant) -> FrameSpec {
+        let mut f = self.frame.clone();
+        if variant == FrameVariant::Rigid {
+            for m in &mut f.members {
+                m.material.youngs_modulus *= self.rigid_factor;
+            }
+        }
+        f
+    }
+}
+
+/// The translation DOF closest to the vertical axis.
+fn vertical_dof(up: &Vector3<f64>) -> Dof {
+    let a = up.abs();
+    if a.x >= a.y && a.x >= a.z {
+        Dof::Ux
+    } else if a.y >= a.z {
+        Dof::Uy
+    } else {
+        Dof::Uz
+    }
+}

@@ -1,0 +1,294 @@
+//! Harmonic response of the complete vehicle (stage 4) to a force at the powertrain
+//! (thesis chapter 7): per mount, the transmissibility `|u_frame| / |u_engine|` (ratio of
+//! the frame-side to the engine-side displacement amplitude of the mount, the thesis's
+//! definition; vector norms of the complex 3-D amplitudes) and the transmitted force
+//! `|k_i (u_engine − u_frame)|` (N).
+//!
+//! **Method: modal superposition with a static residual** (mode-acceleration form).
+//! With M-normalised modes `φ_j`, `λ_j = ω_j²`, modal force `p_j = φ_jᵀ F`:
+//!
+//! ```text
+//! u(ω) = Σ_{j ≤ J} φ_j p_j / (λ_j (1 + i η_j) − ω² + i ω (2 ζ ω_j + c_j))  +  r,
+//! r = K⁻¹ F − Σ_{j ≤ J} φ_j p_j / λ_j
+//! ```
+//!
+//! The J kept modes are those up to `cutoff_factor × f_max` (default 5); `r` carries the
+//! quasi-static contribution of the higher modes exactly at ω = 0 and to O(ω²/ω_{J+1}²)
+//! above. Damping: ζ on every mode (modal damping); the hysteretic mount loss factor η
+//! (`K* = K + iη K_mounts`) enters as the *modal strain-energy approximation*
+//! `η_j = η φ_jᵀ K_mounts φ_j / λ_j` (the off-diagonal modal coupling of `iηK_mounts` is
+//! neglected); discrete suspension dampers likewise as `c_j = φ_jᵀ C φ_j`.
+//! Only the `9 × n_mounts` output rows (engine side, frame side, force) are kept, so one
+//! frequency costs `O(J · n_mounts)`.
+
+use super::coupled::StageSystem;
+use super::eigen::Modes;
+use super::frame::PointLink;
+use nalgebra::{DMatrix, DVector};
+use serde::Serialize;
+
+/// Default: modes kept up to this factor × the sweep's top frequency.
+pub const CUTOFF_FACTOR: f64 = 5.0;
+
+/// A prepared sweep: output rows per kept mode, modal forces, damping terms.
+#[derive(Debug, Clone)]
+pub struct HarmonicModel {
+    /// Mount count.
+    pub n_mounts: usize,
+    /// Kept modes' λ_j (rad²/s²).
+    lambda: Vec<f64>,
+    /// `(1 + iη_j) λ_j` imaginary part.
+    hyst: Vec<f64>,
+    /// Viscous modal term `2ζω_j + c_j` (1/s).
+    visc: Vec<f64>,
+    /// `C φ_j p_j`: rows `9 × n_mounts` (engine xyz, frame xyz, force xyz per mount) per mode,
+    /// stored mode-major.
+    rows: Vec<f64>,
+    /// Static residual rows (9 × n_mounts).
+    residual: Vec<f64>,
+}
+
+/// Sweep output per mount.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SweepResult {
+    /// Frequencies, Hz.
+    pub frequencies_hz: Vec<f64>,
+    /// Per mount (layout order), `|u_frame| / |u_engine|` at each frequency.
+    pub ratio: Vec<Vec<f64>>,
+    /// Per mount, transmitted force amplitude (N).
+    pub force_n: Vec<Vec<f64>>,
+}
+
+/// A local maximum of a mount's transmissibility curve.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Peak {
+    /// Mount name.
+    pub mount: String,
+    /// Frequency, Hz.
+    pub frequency_hz: f64,
+    /// Transmissibility there.
+    pub ratio: f64,
+    /// Transmitted force there, N.
+    pub force_n: f64,
+}
+
+fn output_rows(sys: &StageSystem, v: &DVector<f64>, out: &mut [f64]) {
+    let take = |link: &PointLink| {
+        let mut q = nalgebra::Vector6::zeros();
+        for (c, d) in link.dofs.iter().enumerate() {
+            if let Some(g) = d {
+                q[c] = v[*g];
+            }
+        }
+        link.t * q
+    };
+    for (i, l) in sys.mounts.iter().enumerate() {
+        let ue = take(&l.engine);
+        let uf = take(&l.frame);
+        let f = l.stiffness * (ue - uf);
+        for c in 0..3 {
+            out[9 * i + c] = ue[c];
+            out[9 * i + 3 + c] = uf[c];
+            out[9 * i + 6 + c] = f[c];
+        }
+    }
+}
+
+impl HarmonicModel {
+    /// Prepares the sweep for `force` (N, system DOFs) on `sys` with its `modes`
+    /// (all modes, M-normalised), keeping modes up to `cutoff_hz`; `zeta` modal damping,
+    /// `eta` mount loss factor.
+    pub fn new(
+        sys: &StageSystem,
+        modes: &Modes,
+        force: &DVector<f64>,
+        cutoff_hz: f64,
+        zeta: f64,
+        eta: f64,
+    ) -> Result<Self, super::eigen::EigenError> {
+        let nm = sys.mounts.len();
+        let w = 9 * nm;
+        let lam_cut = (2.0 * std::f64::consts::PI * cutoff_hz).powi(2);
+        let (mut lambda, mut hyst, mut visc, mut rows) = (vec![], vec![], vec![], vec![]);
+        let chol = sys
+            .k
+            .clone()
+            .cholesky()
+            .ok_or(super::eigen::EigenError::NotPositiveDefinite("K"))?;
+        let mut resid_vec = chol.solve(force);
+        let mut buf = vec![0.0; w];
+        for (j, &l) in modes.eigenvalues.iter().enumerate() {
+            if l > lam_cut {
+                break;
+            }
+            let phi = modes.shapes.column(j).into_owned();
+            let p = phi.dot(force);
+            resid_vec.axpy(-p / l, &phi, 1.0);
+            let kphi = &sys.k_mounts * &phi;
+            let cphi = &sys.c_dampers * &phi;
+            lambda.push(l);
+            hyst.push(eta * phi.dot(&kphi));
+            visc.push(2.0 * zeta * l.sqrt() + phi.dot(&cphi));
+            output_rows(sys, &(phi * p), &mut buf);
+            rows.extend_from_slice(&buf);
+        }
+        let mut residual = vec![0.0; w];
+        output_rows(sys, &resid_vec, &mut residual);
+        Ok(HarmonicModel {
+            n_mounts: nm,
+            lambda,
+            hyst,
+            visc,
+            rows,
+            residual,
+        })
+    }
+
+    /// Number of kept modes.
+    pub fn kept_modes(&self) -> usize {
+        self.lambda.len()
+    }
+
+    /// Evaluates the sweep at `freqs` (Hz) into `ratio` and `force` (each
+    /// `n_mounts × freqs.len()`, frequency-major: `[f * n_mounts + mount]`) using the
+    /// scratch `acc` (length `18 × n_mounts`). Allocates nothing.
+    pub fn evaluate_into(&self, freqs: &[f64], acc: &mut [f64], ratio: &mut [f64], force: &mut [f64]) {
+        let nm = self.n_mounts;
+        let w = 9 * nm;
+        for (fi, &f) in freqs.iter().enumerate() {
+            let om = 2.0 * std::f64::consts::PI * f;
+            let om2 = om * om;
+            let (re, im) = acc.split_at_mut(w);
+            re.copy_from_slice(&self.residual);
+            im.fill(0.0);
+            for j in 0..self.lambda.len() {
+                // 1 / (a + i b) = (a − i b) / (a² + b²)
+                let a = self.lambda[j] - om2;
+                let b = self.hyst[j] + om * self.visc[j];
+                let d = 1.0 / (a * a + b * b);
+                let (hr, hi) = (a * d, -b * d);
+                let r = &self.rows[j * w..(j + 1) * w];
+                for k in 0..w {
+                    re[k] += r[k] * hr;
+                    im[k] += r[k] * hi;
+                }
+            }
+            for m in 0..nm {
+                let norm = |o: usize| {
+                    let mut s = 0.0;
+                    for c in 0..3 {
+                        s += re[9 * m + o + c].powi(2) + im[9 * m + o + c].powi(2);
+                    }
+                    s.sqrt()
+                };
+                let (ue, uf, fo) = (norm(0), norm(3), norm(6));
+                ratio[fi * nm + m] = if ue > 0.0 { uf / ue } else { 0.0 };
+                force[fi * nm + m] = fo;
+            }
+        }
+    }
+
+    /// Evaluates the sweep (allocating the result).
+    pub fn sweep(&self, freqs: &[f64]) -> SweepResult {
+        let nm = self.n_mounts;
+        let mut acc = vec![0.0; 18 * nm];
+        let mut r = vec![0.0; nm * freqs.len()];
+        let mut f = vec![0.0; nm * freqs.len()];
+        self.evaluate_into(freqs, &mut acc, &mut r, &mut f);
+        let per = |v: &[f64]| {
+            (0..nm)
+                .map(|m| (0..freqs.len()).map(|i| v[i * nm + m]).collect())
+                .collect()
+        };
+        SweepResult {
+            frequencies_hz: freqs.to_vec(),
+            ratio: per(&r),
+            force_n: per(&f),
+        }
+    }
+}
+
+/// System force vector of a force `amplitude · direction` (N) at `point` (m) applied to
+/// the powertrain (DOFs 0..6 at the CG `cg`), `n` DOFs.
+pub fn powertrain_force(
+    n: usize,
+    cg: &nalgebra::Vector3<f64>,
+    point: &nalgebra::Vector3<f64>,
+    direction: &nalgebra::Vector3<f64>,
+    amplitude: f64,
+) -> DVector<f64> {
+    let q = super::coupled::powertrain_load(cg, point, &(direction * amplitude));
+    let mut f = DVector::zeros(n);
+    for i in 0..6 {
+        f[i] = q[i];
+    }
+    f
+}
+
+/// Local maxima of each mount's ratio curve (interior points), the `per_mount` highest
+/// per mount, in mount order then descending ratio.
+pub fn peaks(sweep: &SweepResult, names: &[String], per_mount: usize) -> Vec<Peak> {
+    let mut out = Vec::new();
+    for (m, r) in sweep.ratio.iter().enumerate() {
+        let mut p: Vec<usize> = (1..r.len().saturating_sub(1))
+            .filter(|&i| r[i] > r[i - 1] && r[i] >= r[i + 1])
+            .collect();
+        p.sort_by(|&a, &b| r[b].total_cmp(&r[a]));
+        for i in p.into_iter().take(per_mount) {
+            out.push(Peak {
+                mount: names[m].clone(),
+                frequency_hz: sweep.frequencies_hz[i],
+                ratio: r[i],
+                force_n: sweep.force_n[m][i],
+            });
+        }
+    }
+    out
+}
+
+/// Direct complex solve `(K + iηK_mounts + iωC_modal − ω²M) u = F` at one frequency
+/// (reference for tests; `C_modal = M Φ diag(2ζω_j) Φᵀ M` with all modes), returning
+/// the `9 × n_mounts` output amplitudes `|·|` grouped as in [`HarmonicModel`]:
+/// `(ratio, force)` per mount.
+pub fn direct_response(
+    sys: &StageSystem,
+    modes: &Modes,
+    force: &DVector<f64>,
+    f_hz: f64,
+    zeta: f64,
+    eta: f64,
+) -> Vec<(f64, f64)> {
+    use nalgebra::Complex;
+    let n = sys.k.nrows();
+    let om = 2.0 * std::f64::consts::PI * f_hz;
+    let mphi = &sys.m * &modes.shapes;
+    let d = DVector::from_iterator(
+        modes.len(),
+        modes.eigenvalues.iter().map(|l| 2.0 * zeta * l.sqrt()),
+    );
+    let c = &mphi * DMatrix::from_diagonal(&d) * mphi.transpose() + &sys.c_dampers;
+    let a = DMatrix::from_fn(n, n, |i, j| {
+        Complex::new(
+            sys.k[(i, j)] - om * om * sys.m[(i, j)],
+            eta * sys.k_mounts[(i, j)] + om * c[(i, j)],
+        )
+    });
+    let b = force.map(|x| Complex::new(x, 0.0));
+    let u = a.lu().solve(&b).expect("regular dynamic stiffness");
+    let (re, im) = (u.map(|z| z.re), u.map(|z| z.im));
+    let nm = sys.mounts.len();
+    let (mut orr, mut oi) = (vec![0.0; 9 * nm], vec![0.0; 9 * nm]);
+    output_rows(sys, &re, &mut orr);
+    output_rows(sys, &im, &mut oi);
+    (0..nm)
+        .map(|m| {
+            let norm = |o: usize| {
+                (0..3)
+                    .map(|c| orr[9 * m + o + c].powi(2) + oi[9 * m + o + c].powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            };
+            (norm(3) / norm(0), norm(6))
+        })
+        .collect()
+}
