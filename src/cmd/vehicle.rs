@@ -10,7 +10,9 @@ use std::path::Path;
 
 fn input(file: &Path, e: VehicleError) -> anyhow::Error {
     match e {
-        VehicleError::Eigen(_) => anyhow::Error::new(e).context(format!("solving {}", file.display())),
+        VehicleError::Eigen(_) => {
+            anyhow::Error::new(e).context(format!("solving {}", file.display()))
+        }
         e => InputError::Argument(format!("{}: {e}", file.display())).into(),
     }
 }
@@ -45,7 +47,10 @@ pub fn vehicle(file: &Path, stages: bool, json: bool, out: Option<&Path>) -> any
             if t.frame == chosen {
                 write("transmissibility.csv", ratio.as_bytes())?;
             }
-            write(&format!("transmissibility_{}.csv", t.frame), ratio.as_bytes())?;
+            write(
+                &format!("transmissibility_{}.csv", t.frame),
+                ratio.as_bytes(),
+            )?;
             write(
                 &format!("transmitted_force_{}.csv", t.frame),
                 report::sweep_csv(t, true).as_bytes(),

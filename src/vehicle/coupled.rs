@@ -26,8 +26,7 @@
 
 use super::eigen::{lambda_to_hz, EigenOptions, GeneralizedEigen, Modes};
 use super::frame::{
-    add_point_spring, Dof, FrameModel, FrameSpec, GroundSpring, PointLink, Support,
-    WheelStation,
+    add_point_spring, Dof, FrameModel, FrameSpec, GroundSpring, PointLink, Support, WheelStation,
 };
 use super::spec::{VehicleError, VehicleModel};
 use crate::frames::COORDINATE_NAMES;
@@ -264,7 +263,9 @@ pub fn select_powertrain_modes(
             let p = modes.shapes.fixed_view::<6, 1>(0, j).into_owned();
             let mpp = mp * p;
             let ked: [f64; 6] = std::array::from_fn(|k| 100.0 * p[k] * mpp[k]);
-            let dominant = (0..6).max_by(|&a, &b| ked[a].total_cmp(&ked[b])).unwrap_or(0);
+            let dominant = (0..6)
+                .max_by(|&a, &b| ked[a].total_cmp(&ked[b]))
+                .unwrap_or(0);
             let pp = (p.transpose() * mpp)[0];
             let (mut best, mut mac) = (0, -1.0);
             for i in 0..6 {
@@ -381,7 +382,10 @@ pub fn solve_stage(sys: StageSystem, stage1: &Matrix6<f64>) -> Result<StageResul
 
 /// Stage-1 shapes (M_p-normalised 6×6) of the problem's layout, from the same assembly
 /// and solver as the other stages.
-pub fn stage1_shapes(problem: &Problem, vehicle: &VehicleModel) -> Result<Matrix6<f64>, VehicleError> {
+pub fn stage1_shapes(
+    problem: &Problem,
+    vehicle: &VehicleModel,
+) -> Result<Matrix6<f64>, VehicleError> {
     let sys = assemble_stage(problem, vehicle, 1, FrameVariant::Flexible)?;
     let modes = GeneralizedEigen::new(6).solve(&sys.k, &sys.m, &EigenOptions::default())?;
     Ok(Matrix6::from_fn(|i, j| modes.shapes[(i, j)]))

@@ -59,12 +59,12 @@
 //! ```
 
 pub mod beam;
+pub mod cb;
+pub mod coupled;
 pub mod eigen;
 pub mod frame;
 pub mod reduction;
-pub mod section;
-pub mod cb;
-pub mod coupled;
 pub mod report;
+pub mod section;
 pub mod spec;
 pub mod transmissibility;

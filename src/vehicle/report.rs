@@ -15,7 +15,9 @@ use super::coupled::{
 };
 use super::eigen::lambda_to_hz;
 use super::spec::{VehicleError, VehicleModel};
-use super::transmissibility::{peaks, powertrain_force, HarmonicModel, Peak, SweepResult, CUTOFF_FACTOR};
+use super::transmissibility::{
+    peaks, powertrain_force, HarmonicModel, Peak, SweepResult, CUTOFF_FACTOR,
+};
 use crate::model::Problem;
 use crate::problem::raw_vehicle::FrameVariant;
 use serde::Serialize;
@@ -74,9 +76,17 @@ pub struct VehicleReport {
 }
 
 fn stage_report(r: &StageResult, limit_hz: f64) -> StageReport {
-    let f: Vec<f64> = r.modes.eigenvalues.iter().map(|&l| lambda_to_hz(l)).collect();
+    let f: Vec<f64> = r
+        .modes
+        .eigenvalues
+        .iter()
+        .map(|&l| lambda_to_hz(l))
+        .collect();
     let keep = f.iter().take_while(|&&x| x <= limit_hz).count();
-    let shares = super::coupled::powertrain_shares(&r.modes.shapes.columns(0, keep).into_owned(), &r.system.m_powertrain);
+    let shares = super::coupled::powertrain_shares(
+        &r.modes.shapes.columns(0, keep).into_owned(),
+        &r.system.m_powertrain,
+    );
     StageReport {
         stage: r.system.stage,
         frame: variant_name(r.system.variant),
@@ -112,7 +122,12 @@ pub fn transmissibility(
         t.mount_loss_factor,
     )?;
     let sweep = model.sweep(&t.frequencies_hz());
-    let names: Vec<String> = problem.layout.mounts.iter().map(|m| m.name.clone()).collect();
+    let names: Vec<String> = problem
+        .layout
+        .mounts
+        .iter()
+        .map(|m| m.name.clone())
+        .collect();
     Ok(TransmissibilityReport {
         frame: variant_name(result.system.variant),
         kept_modes: model.kept_modes(),
@@ -272,7 +287,12 @@ pub fn stages_csv(rep: &VehicleReport) -> String {
 pub fn modes_csv(rep: &VehicleReport) -> String {
     let mut s = String::from("frame,stage,mode,frequency_hz,powertrain_energy_percent\n");
     for x in &rep.stages {
-        for (i, (f, e)) in x.modes_hz.iter().zip(&x.modes_powertrain_percent).enumerate() {
+        for (i, (f, e)) in x
+            .modes_hz
+            .iter()
+            .zip(&x.modes_powertrain_percent)
+            .enumerate()
+        {
             let _ = writeln!(s, "{},{},{},{f},{e}", x.frame, x.stage, i + 1);
         }
     }
@@ -287,7 +307,11 @@ pub fn sweep_csv(t: &TransmissibilityReport, force: bool) -> String {
         s.push_str(m);
     }
     s.push('\n');
-    let v = if force { &t.sweep.force_n } else { &t.sweep.ratio };
+    let v = if force {
+        &t.sweep.force_n
+    } else {
+        &t.sweep.ratio
+    };
     for (i, f) in t.sweep.frequencies_hz.iter().enumerate() {
         let _ = write!(s, "{f}");
         for c in v {
@@ -345,7 +369,10 @@ pub fn plot_svg(
         let color = Palette99::pick(i).to_rgba();
         chart
             .draw_series(LineSeries::new(
-                sw.frequencies_hz.iter().copied().zip(r.iter().map(|v| v.max(lo))),
+                sw.frequencies_hz
+                    .iter()
+                    .copied()
+                    .zip(r.iter().map(|v| v.max(lo))),
                 color.stroke_width(2),
             ))
             .map_err(|x| e(&x))?
@@ -358,7 +385,10 @@ pub fn plot_svg(
     ] {
         if f >= f0 && f <= f1 {
             chart
-                .draw_series(LineSeries::new(vec![(f, lo), (f, hi)], color.stroke_width(1)))
+                .draw_series(LineSeries::new(
+                    vec![(f, lo), (f, hi)],
+                    color.stroke_width(1),
+                ))
                 .map_err(|x| e(&x))?
                 .label(label)
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));

@@ -380,11 +380,17 @@ impl VehicleModel {
             .unwrap_or(problem.powertrain.cg);
         let dir = t.force_direction.map(Vector3::from).unwrap_or(-up_axis);
         let norm = dir.norm();
-        positive("vehicle.transmissibility.force_direction (length)".into(), norm)?;
+        positive(
+            "vehicle.transmissibility.force_direction (length)".into(),
+            norm,
+        )?;
         let amplitude_n = t.amplitude_n.unwrap_or(10.0);
         positive("vehicle.transmissibility.amplitude_n".into(), amplitude_n)?;
         let [from_hz, to_hz] = t.frequency_range_hz.unwrap_or([1.0, 100.0]);
-        positive("vehicle.transmissibility.frequency_range_hz[0]".into(), from_hz)?;
+        positive(
+            "vehicle.transmissibility.frequency_range_hz[0]".into(),
+            from_hz,
+        )?;
         if !(to_hz.is_finite() && to_hz > from_hz) {
             return Err(VehicleError::BadValue {
                 what: "vehicle.transmissibility.frequency_range_hz[1]".into(),
@@ -395,7 +401,10 @@ impl VehicleModel {
         let points = t.points.unwrap_or(991);
         positive("vehicle.transmissibility.points".into(), points as f64)?;
         let modal_damping = t.modal_damping.unwrap_or(0.05);
-        non_negative("vehicle.transmissibility.modal_damping".into(), modal_damping)?;
+        non_negative(
+            "vehicle.transmissibility.modal_damping".into(),
+            modal_damping,
+        )?;
         let mount_loss_factor = t.mount_loss_factor.unwrap_or(0.0);
         non_negative(
             "vehicle.transmissibility.mount_loss_factor".into(),

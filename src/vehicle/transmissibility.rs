@@ -14,12 +14,19 @@
 //!
 //! The J kept modes are those up to `cutoff_factor × f_max` (default 5); `r` carries the
 //! quasi-static contribution of the higher modes exactly at ω = 0 and to O(ω²/ω_{J+1}²)
-//! above. Damping: ζ on every mode (modal damping); the hysteretic mount loss factor η
-//! (`K* = K + iη K_mounts`) enters as the *modal strain-energy approximation*
-//! `η_j = η φ_jᵀ K_mounts φ_j / λ_j` (the off-diagonal modal coupling of `iηK_mounts` is
-//! neglected); discrete suspension dampers likewise as `c_j = φ_jᵀ C φ_j`.
-//! Only the `9 × n_mounts` output rows (engine side, frame side, force) are kept, so one
-//! frequency costs `O(J · n_mounts)`.
+//! above. Damping: ζ on every mode (modal damping), a diagonal modal term, so that one
+//! frequency costs `O(J · n_mounts)` (only the `9 × n_mounts` output rows are kept:
+//! engine side, frame side, force).
+//!
+//! The hysteretic mount loss factor η (`K* = K + iη K_mounts`) and the discrete
+//! suspension dampers `C` couple the modes. When either is present, the response is the
+//! exact solution *in the basis of the J kept modes* (a Ritz projection):
+//! `(Λ + iη Φᵀ K_mounts Φ + iω (diag(2ζω_j) + Φᵀ C Φ) − ω² I) q = Φᵀ F`, solved per
+//! frequency by complex Gaussian elimination (`O(J³)`), `u = Φ q + r − iη R K_mounts Φ q`
+//! with the residual flexibility `R = K⁻¹ − Φ_J Λ_J⁻¹ Φ_Jᵀ` (the truncated modes' quasi-
+//! static answer to the mounts' hysteretic forces, first order). Only the modal
+//! truncation is approximate; the measured difference to a direct complex solve of the
+//! full system is in the tests.
 
 use super::coupled::StageSystem;
 use super::eigen::Modes;
@@ -37,15 +44,21 @@ pub struct HarmonicModel {
     pub n_mounts: usize,
     /// Kept modes' λ_j (rad²/s²).
     lambda: Vec<f64>,
-    /// `(1 + iη_j) λ_j` imaginary part.
-    hyst: Vec<f64>,
-    /// Viscous modal term `2ζω_j + c_j` (1/s).
+    /// Viscous modal term `2ζω_j` (1/s).
     visc: Vec<f64>,
     /// `C φ_j p_j`: rows `9 × n_mounts` (engine xyz, frame xyz, force xyz per mount) per mode,
     /// stored mode-major.
     rows: Vec<f64>,
     /// Static residual rows (9 × n_mounts).
     residual: Vec<f64>,
+    /// Coupled damping (J × J, row-major): `η Φᵀ K_mounts Φ` and `Φᵀ C Φ`; `None` if
+    /// the damping is purely modal.
+    coupled: Option<(Vec<f64>, Vec<f64>)>,
+    /// Modal forces p_j (for the coupled solve).
+    p: Vec<f64>,
+    /// Output rows of the residual flexibility times the mount stiffness,
+    /// `R K_mounts φ_j` (`R = K⁻¹ − Φ Λ⁻¹ Φᵀ`), mode-major, scaled by η.
+    residual_damping: Vec<f64>,
 }
 
 /// Sweep output per mount.
@@ -109,7 +122,7 @@ impl HarmonicModel {
         let nm = sys.mounts.len();
         let w = 9 * nm;
         let lam_cut = (2.0 * std::f64::consts::PI * cutoff_hz).powi(2);
-        let (mut lambda, mut hyst, mut visc, mut rows) = (vec![], vec![], vec![], vec![]);
+        let (mut lambda, mut visc, mut rows) = (vec![], vec![], vec![]);
         let chol = sys
             .k
             .clone()
@@ -117,19 +130,55 @@ impl HarmonicModel {
             .ok_or(super::eigen::EigenError::NotPositiveDefinite("K"))?;
         let mut resid_vec = chol.solve(force);
         let mut buf = vec![0.0; w];
-        for (j, &l) in modes.eigenvalues.iter().enumerate() {
-            if l > lam_cut {
-                break;
+        let nkeep = modes
+            .eigenvalues
+            .iter()
+            .take_while(|&&l| l <= lam_cut)
+            .count();
+        let phi_k = modes.shapes.columns(0, nkeep).into_owned();
+        let has_dampers = sys.c_dampers.iter().any(|&c| c != 0.0);
+        let coupled = (eta > 0.0 || has_dampers).then(|| {
+            let h = phi_k.transpose() * (&sys.k_mounts * &phi_k) * eta;
+            let c = phi_k.transpose() * (&sys.c_dampers * &phi_k);
+            // row-major copies
+            let rm = |a: &DMatrix<f64>| {
+                (0..nkeep)
+                    .flat_map(|i| (0..nkeep).map(move |j| (i, j)))
+                    .map(|(i, j)| a[(i, j)])
+                    .collect::<Vec<f64>>()
+            };
+            (rm(&h), rm(&c))
+        });
+        let mut pv = Vec::with_capacity(nkeep);
+        let mut residual_damping = Vec::new();
+        if eta > 0.0 {
+            // R K_m φ_j = K⁻¹ K_m φ_j − Σ_k φ_k (φ_kᵀ K_m φ_j) / λ_k
+            let kmphi = &sys.k_mounts * &phi_k;
+            let mut g = chol.solve(&kmphi);
+            let proj = phi_k.transpose() * &kmphi;
+            for j in 0..nkeep {
+                for k in 0..nkeep {
+                    let c = -proj[(k, j)] / modes.eigenvalues[k];
+                    g.column_mut(j).axpy(c, &phi_k.column(k), 1.0);
+                }
+                output_rows(sys, &(g.column(j) * eta), &mut buf);
+                residual_damping.extend_from_slice(&buf);
             }
-            let phi = modes.shapes.column(j).into_owned();
+        }
+        for j in 0..nkeep {
+            let l = modes.eigenvalues[j];
+            let phi = phi_k.column(j).into_owned();
             let p = phi.dot(force);
             resid_vec.axpy(-p / l, &phi, 1.0);
-            let kphi = &sys.k_mounts * &phi;
-            let cphi = &sys.c_dampers * &phi;
             lambda.push(l);
-            hyst.push(eta * phi.dot(&kphi));
-            visc.push(2.0 * zeta * l.sqrt() + phi.dot(&cphi));
-            output_rows(sys, &(phi * p), &mut buf);
+            pv.push(p);
+            visc.push(2.0 * zeta * l.sqrt());
+            if coupled.is_some() {
+                // the coupled solve returns q itself: rows per unit q
+                output_rows(sys, &phi, &mut buf);
+            } else {
+                output_rows(sys, &(phi * p), &mut buf);
+            }
             rows.extend_from_slice(&buf);
         }
         let mut residual = vec![0.0; w];
@@ -137,10 +186,12 @@ impl HarmonicModel {
         Ok(HarmonicModel {
             n_mounts: nm,
             lambda,
-            hyst,
             visc,
             rows,
             residual,
+            coupled,
+            p: pv,
+            residual_damping,
         })
     }
 
@@ -149,22 +200,76 @@ impl HarmonicModel {
         self.lambda.len()
     }
 
+    /// Scratch length needed by [`Self::evaluate_into`].
+    pub fn scratch_len(&self) -> usize {
+        let j = self.lambda.len();
+        18 * self.n_mounts
+            + if self.coupled.is_some() {
+                2 * j * (j + 1)
+            } else {
+                0
+            }
+    }
+
     /// Evaluates the sweep at `freqs` (Hz) into `ratio` and `force` (each
     /// `n_mounts × freqs.len()`, frequency-major: `[f * n_mounts + mount]`) using the
-    /// scratch `acc` (length `18 × n_mounts`). Allocates nothing.
-    pub fn evaluate_into(&self, freqs: &[f64], acc: &mut [f64], ratio: &mut [f64], force: &mut [f64]) {
+    /// scratch `acc` (length [`Self::scratch_len`]). Allocates nothing.
+    pub fn evaluate_into(
+        &self,
+        freqs: &[f64],
+        acc: &mut [f64],
+        ratio: &mut [f64],
+        force: &mut [f64],
+    ) {
         let nm = self.n_mounts;
         let w = 9 * nm;
+        let nj = self.lambda.len();
+        let (acc, work) = acc.split_at_mut(18 * nm);
         for (fi, &f) in freqs.iter().enumerate() {
             let om = 2.0 * std::f64::consts::PI * f;
             let om2 = om * om;
             let (re, im) = acc.split_at_mut(w);
             re.copy_from_slice(&self.residual);
             im.fill(0.0);
-            for j in 0..self.lambda.len() {
+            if let Some((h, c)) = &self.coupled {
+                let (ar, rest) = work.split_at_mut(nj * (nj + 1));
+                let ai = &mut rest[..nj * (nj + 1)];
+                // augmented [A | p], A = Λ − ω²I + i(H + ω(D + C)), row-major, width nj + 1
+                let wd = nj + 1;
+                for i in 0..nj {
+                    for j in 0..nj {
+                        let diag = i == j;
+                        ar[i * wd + j] = if diag { self.lambda[i] - om2 } else { 0.0 };
+                        ai[i * wd + j] = h[i * nj + j]
+                            + om * (c[i * nj + j] + if diag { self.visc[i] } else { 0.0 });
+                    }
+                    ar[i * wd + nj] = self.p[i];
+                    ai[i * wd + nj] = 0.0;
+                }
+                complex_solve_in_place(ar, ai, nj);
+                let with_residual = !self.residual_damping.is_empty();
+                for j in 0..nj {
+                    let (qr, qi) = (ar[j * wd + nj], ai[j * wd + nj]);
+                    let r = &self.rows[j * w..(j + 1) * w];
+                    for k in 0..w {
+                        re[k] += r[k] * qr;
+                        im[k] += r[k] * qi;
+                    }
+                    if with_residual {
+                        // quasi-static response of the truncated modes to the mounts'
+                        // hysteretic force −iη K_m Φ q: −i (R η K_m φ_j) q_j
+                        let g = &self.residual_damping[j * w..(j + 1) * w];
+                        for k in 0..w {
+                            re[k] += g[k] * qi;
+                            im[k] -= g[k] * qr;
+                        }
+                    }
+                }
+            }
+            for j in 0..if self.coupled.is_some() { 0 } else { nj } {
                 // 1 / (a + i b) = (a − i b) / (a² + b²)
                 let a = self.lambda[j] - om2;
-                let b = self.hyst[j] + om * self.visc[j];
+                let b = om * self.visc[j];
                 let d = 1.0 / (a * a + b * b);
                 let (hr, hi) = (a * d, -b * d);
                 let r = &self.rows[j * w..(j + 1) * w];
@@ -191,7 +296,7 @@ impl HarmonicModel {
     /// Evaluates the sweep (allocating the result).
     pub fn sweep(&self, freqs: &[f64]) -> SweepResult {
         let nm = self.n_mounts;
-        let mut acc = vec![0.0; 18 * nm];
+        let mut acc = vec![0.0; self.scratch_len()];
         let mut r = vec![0.0; nm * freqs.len()];
         let mut f = vec![0.0; nm * freqs.len()];
         self.evaluate_into(freqs, &mut acc, &mut r, &mut f);
@@ -205,6 +310,55 @@ impl HarmonicModel {
             ratio: per(&r),
             force_n: per(&f),
         }
+    }
+}
+
+/// Gaussian elimination with partial pivoting on the row-major augmented complex matrix
+/// `[A | b]` (`n × (n + 1)`, real and imaginary parts separate); the solution overwrites
+/// the last column.
+fn complex_solve_in_place(ar: &mut [f64], ai: &mut [f64], n: usize) {
+    let wd = n + 1;
+    for k in 0..n {
+        let mut piv = k;
+        let mut best = 0.0;
+        for i in k..n {
+            let v = ar[i * wd + k].powi(2) + ai[i * wd + k].powi(2);
+            if v > best {
+                best = v;
+                piv = i;
+            }
+        }
+        if piv != k {
+            for j in k..wd {
+                ar.swap(k * wd + j, piv * wd + j);
+                ai.swap(k * wd + j, piv * wd + j);
+            }
+        }
+        let (pr, pi) = (ar[k * wd + k], ai[k * wd + k]);
+        let d = 1.0 / (pr * pr + pi * pi);
+        let (ir, ii) = (pr * d, -pi * d); // 1 / pivot
+        for i in k + 1..n {
+            let (xr, xi) = (ar[i * wd + k], ai[i * wd + k]);
+            let (fr, fi) = (xr * ir - xi * ii, xr * ii + xi * ir);
+            for j in k..wd {
+                let (yr, yi) = (ar[k * wd + j], ai[k * wd + j]);
+                ar[i * wd + j] -= fr * yr - fi * yi;
+                ai[i * wd + j] -= fr * yi + fi * yr;
+            }
+        }
+    }
+    for k in (0..n).rev() {
+        let (mut sr, mut si) = (ar[k * wd + n], ai[k * wd + n]);
+        for j in k + 1..n {
+            let (xr, xi) = (ar[k * wd + j], ai[k * wd + j]);
+            let (yr, yi) = (ar[j * wd + n], ai[j * wd + n]);
+            sr -= xr * yr - xi * yi;
+            si -= xr * yi + xi * yr;
+        }
+        let (pr, pi) = (ar[k * wd + k], ai[k * wd + k]);
+        let d = 1.0 / (pr * pr + pi * pi);
+        ar[k * wd + n] = (sr * pr + si * pi) * d;
+        ai[k * wd + n] = (si * pr - sr * pi) * d;
     }
 }
 
