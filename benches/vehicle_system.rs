@@ -1,0 +1,71 @@
+//! Full-vehicle benches on `problems/vehicle.toml`: the stage-4 modal solve (assembly +
+//! all modes), one transmissibility sweep of 10,000 frequencies (modal superposition;
+//! also with a mount loss factor, which couples the modes), and one Craig–Bampton
+//! reduced-model evaluation of a layout.
+//!
+//! Run: `cargo bench --bench vehicle_system`.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use mountopt::problem::raw_vehicle::FrameVariant;
+use mountopt::vehicle::cb::ReducedVehicle;
+use mountopt::vehicle::coupled::{assemble_stage, solve_stage, stage1_shapes};
+use mountopt::vehicle::spec::VehicleModel;
+use mountopt::vehicle::transmissibility::{powertrain_force, HarmonicModel};
+use std::hint::black_box;
+use std::path::Path;
+
+fn bench(c: &mut Criterion) {
+    let p = mountopt::problem::load(Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/problems/vehicle.toml"
+    )))
+    .unwrap();
+    let v = VehicleModel::from_problem(&p).unwrap();
+    let s1 = stage1_shapes(&p, &v).unwrap();
+    let mut group = c.benchmark_group("vehicle_system");
+    group.sample_size(20);
+    group.bench_function("stage4_flexible_assemble_and_all_modes", |b| {
+        b.iter(|| {
+            let sys = assemble_stage(&p, &v, 4, FrameVariant::Flexible).unwrap();
+            black_box(solve_stage(sys, &s1).unwrap().selection.modes[0].frequency_hz)
+        })
+    });
+    let r = solve_stage(assemble_stage(&p, &v, 4, FrameVariant::Flexible).unwrap(), &s1).unwrap();
+    let t = &v.transmissibility;
+    let force = powertrain_force(
+        r.system.k.nrows(),
+        &p.powertrain.cg,
+        &t.force_point,
+        &t.force_direction,
+        t.amplitude_n,
+    );
+    let freqs: Vec<f64> = (0..10_000).map(|i| 1.0 + 99.0 * i as f64 / 9999.0).collect();
+    for (name, eta) in [("sweep_10000_modal_zeta", 0.0), ("sweep_10000_loss_factor", 0.1)] {
+        let h = HarmonicModel::new(&r.system, &r.modes, &force, 500.0, 0.05, eta).unwrap();
+        let nm = h.n_mounts;
+        let mut acc = vec![0.0; h.scratch_len()];
+        let mut ratio = vec![0.0; nm * freqs.len()];
+        let mut fo = vec![0.0; nm * freqs.len()];
+        eprintln!("{name}: {} modes kept", h.kept_modes());
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                h.evaluate_into(&freqs, &mut acc, &mut ratio, &mut fo);
+                black_box(ratio[0])
+            })
+        });
+    }
+    for variant in [FrameVariant::Flexible, FrameVariant::Rigid] {
+        let red = ReducedVehicle::with_options(&p, &v, variant, 12).unwrap();
+        eprintln!("reduced {variant:?}: {} DOF", red.size());
+        group.bench_function(format!("reduced_powertrain_modes_{variant:?}"), |b| {
+            b.iter(|| black_box(red.powertrain_modes(&p.layout)))
+        });
+    }
+    group.bench_function("reduce_once_flexible", |b| {
+        b.iter(|| black_box(ReducedVehicle::with_options(&p, &v, FrameVariant::Flexible, 12).unwrap().size()))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,107 @@
+//! `mountopt vehicle` end to end: the JSON schema of `--stages --json`, the `--out` files,
+//! and bad input (exit 2 with a message naming the problem). The JSON run uses the
+//! example with 0.4 m elements to stay fast in debug builds; the physics tests on the
+//! shipped mesh are in `vehicle_stages.rs`.
+
+use std::path::Path;
+use std::process::Command;
+
+fn example() -> String {
+    std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/vehicle.toml")).unwrap()
+}
+
+fn run(text: &str, args: &[&str]) -> (i32, String, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("v.toml");
+    std::fs::write(&file, text).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_mountopt"))
+        .arg("vehicle")
+        .arg(&file)
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn stages_json_and_out_files() {
+    let text = example().replace("max_element_length = 100", "max_element_length = 400");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("res");
+    let (code, stdout, stderr) = run(
+        &text,
+        &["--stages", "--json", "--out", out.to_str().unwrap()],
+    );
+    assert_eq!(code, 0, "{stderr}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let stages = v["stages"].as_array().unwrap();
+    assert_eq!(stages.len(), 8);
+    let mut seen = Vec::new();
+    for s in stages {
+        let stage = s["stage"].as_u64().unwrap();
+        let frame = s["frame"].as_str().unwrap().to_string();
+        assert!((1..=4).contains(&stage) && (frame == "flexible" || frame == "rigid"));
+        seen.push((stage, frame));
+        let modes = s["powertrain_modes"].as_array().unwrap();
+        assert_eq!(modes.len(), 6);
+        let f: Vec<f64> = modes.iter().map(|m| m["frequency_hz"].as_f64().unwrap()).collect();
+        assert!(f.windows(2).all(|w| w[0] < w[1]), "{f:?}");
+        for m in modes {
+            let e = m["powertrain_energy_percent"].as_f64().unwrap();
+            assert!(e > 0.0 && e <= 100.0 + 1e-9);
+            let d = m["dominant"].as_str().unwrap();
+            assert!(["x", "y", "z", "rx", "ry", "rz"].contains(&d));
+        }
+    }
+    seen.sort();
+    seen.dedup();
+    assert_eq!(seen.len(), 8);
+    let csv = std::fs::read_to_string(out.join("transmissibility.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert_eq!(header, "frequency_hz,front,mid,left_rear,right_rear");
+    assert_eq!(csv.lines().count(), 1 + 991);
+    for f in ["stages.csv", "modes.csv", "transmissibility_flexible.svg", "transmissibility_rigid.svg"] {
+        assert!(Path::new(&out.join(f)).exists(), "{f}");
+    }
+    let svg = std::fs::read_to_string(out.join("transmissibility_flexible.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("idle firing"));
+}
+
+fn bad(text: &str, expect: &str) {
+    let (code, _, stderr) = run(text, &[]);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains(expect), "expected {expect:?} in {stderr}");
+}
+
+#[test]
+fn bad_input_exits_2_with_a_clear_message() {
+    let t = example();
+    bad(
+        &t.replace("node = \"mount_mid\"\n", "node = \"nowhere\"\n"),
+        "unknown frame node \"nowhere\"",
+    );
+    bad(
+        &t.replacen("end = \"L_z-0.30\"", "end = \"L_z-0.20\"", 1),
+        "zero length",
+    );
+    bad(&t.replace("wall = 4", "wall = -4"), "wall must be positive");
+    let no_corners: String = t
+        .split("[[vehicle.corner]]")
+        .next()
+        .unwrap()
+        .to_string()
+        + "[vehicle.transmissibility]\n";
+    bad(&no_corners, "not connected to the suspension");
+    bad(
+        &t.replace("[[vehicle.attachment]]\nmount = \"mid\"", "[[vehicle.attachment]]\nmount = \"middle\""),
+        "unknown mount \"middle\"",
+    );
+    bad(
+        &t.replace("restrained = [\"x\", \"z\"]\n", ""),
+        "free rigid-body mode",
+    );
+}
