@@ -30,7 +30,11 @@ fn bench(c: &mut Criterion) {
             black_box(solve_stage(sys, &s1).unwrap().selection.modes[0].frequency_hz)
         })
     });
-    let r = solve_stage(assemble_stage(&p, &v, 4, FrameVariant::Flexible).unwrap(), &s1).unwrap();
+    let r = solve_stage(
+        assemble_stage(&p, &v, 4, FrameVariant::Flexible).unwrap(),
+        &s1,
+    )
+    .unwrap();
     let t = &v.transmissibility;
     let force = powertrain_force(
         r.system.k.nrows(),
@@ -39,8 +43,13 @@ fn bench(c: &mut Criterion) {
         &t.force_direction,
         t.amplitude_n,
     );
-    let freqs: Vec<f64> = (0..10_000).map(|i| 1.0 + 99.0 * i as f64 / 9999.0).collect();
-    for (name, eta) in [("sweep_10000_modal_zeta", 0.0), ("sweep_10000_loss_factor", 0.1)] {
+    let freqs: Vec<f64> = (0..10_000)
+        .map(|i| 1.0 + 99.0 * i as f64 / 9999.0)
+        .collect();
+    for (name, eta) in [
+        ("sweep_10000_modal_zeta", 0.0),
+        ("sweep_10000_loss_factor", 0.1),
+    ] {
         let h = HarmonicModel::new(&r.system, &r.modes, &force, 500.0, 0.05, eta).unwrap();
         let nm = h.n_mounts;
         let mut acc = vec![0.0; h.scratch_len()];
@@ -62,7 +71,13 @@ fn bench(c: &mut Criterion) {
         });
     }
     group.bench_function("reduce_once_flexible", |b| {
-        b.iter(|| black_box(ReducedVehicle::with_options(&p, &v, FrameVariant::Flexible, 12).unwrap().size()))
+        b.iter(|| {
+            black_box(
+                ReducedVehicle::with_options(&p, &v, FrameVariant::Flexible, 12)
+                    .unwrap()
+                    .size(),
+            )
+        })
     });
     group.finish();
 }

@@ -7,7 +7,11 @@ use std::path::Path;
 use std::process::Command;
 
 fn example() -> String {
-    std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/problems/vehicle.toml")).unwrap()
+    std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/problems/vehicle.toml"
+    ))
+    .unwrap()
 }
 
 fn run(text: &str, args: &[&str]) -> (i32, String, String) {
@@ -48,7 +52,10 @@ fn stages_json_and_out_files() {
         seen.push((stage, frame));
         let modes = s["powertrain_modes"].as_array().unwrap();
         assert_eq!(modes.len(), 6);
-        let f: Vec<f64> = modes.iter().map(|m| m["frequency_hz"].as_f64().unwrap()).collect();
+        let f: Vec<f64> = modes
+            .iter()
+            .map(|m| m["frequency_hz"].as_f64().unwrap())
+            .collect();
         assert!(f.windows(2).all(|w| w[0] < w[1]), "{f:?}");
         for m in modes {
             let e = m["powertrain_energy_percent"].as_f64().unwrap();
@@ -64,7 +71,12 @@ fn stages_json_and_out_files() {
     let header = csv.lines().next().unwrap();
     assert_eq!(header, "frequency_hz,front,mid,left_rear,right_rear");
     assert_eq!(csv.lines().count(), 1 + 991);
-    for f in ["stages.csv", "modes.csv", "transmissibility_flexible.svg", "transmissibility_rigid.svg"] {
+    for f in [
+        "stages.csv",
+        "modes.csv",
+        "transmissibility_flexible.svg",
+        "transmissibility_rigid.svg",
+    ] {
         assert!(Path::new(&out.join(f)).exists(), "{f}");
     }
     let svg = std::fs::read_to_string(out.join("transmissibility_flexible.svg")).unwrap();
@@ -89,15 +101,14 @@ fn bad_input_exits_2_with_a_clear_message() {
         "zero length",
     );
     bad(&t.replace("wall = 4", "wall = -4"), "wall must be positive");
-    let no_corners: String = t
-        .split("[[vehicle.corner]]")
-        .next()
-        .unwrap()
-        .to_string()
-        + "[vehicle.transmissibility]\n";
+    let no_corners: String =
+        t.split("[[vehicle.corner]]").next().unwrap().to_string() + "[vehicle.transmissibility]\n";
     bad(&no_corners, "not connected to the suspension");
     bad(
-        &t.replace("[[vehicle.attachment]]\nmount = \"mid\"", "[[vehicle.attachment]]\nmount = \"middle\""),
+        &t.replace(
+            "[[vehicle.attachment]]\nmount = \"mid\"",
+            "[[vehicle.attachment]]\nmount = \"middle\"",
+        ),
         "unknown mount \"middle\"",
     );
     bad(
