@@ -455,3 +455,43 @@ fn vertical_dof(up: &Vector3<f64>) -> Dof {
         Dof::Uz
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::problem::raw_vehicle::SectionSpec;
+
+    #[test]
+    fn section_units_scale_with_length_powers() {
+        let mm = 1e-3;
+        let s = section(
+            &SectionSpec::Explicit {
+                area: 1136.0,
+                iy: 1.0e6,
+                iz: 2.0e6,
+                j: 3.0e6,
+                ip: None,
+            },
+            mm,
+        );
+        let Section::Explicit {
+            area,
+            iy,
+            iz,
+            j,
+            ip,
+        } = s
+        else {
+            panic!("kind changed")
+        };
+        assert!((area - 1.136e-3).abs() < 1e-15);
+        assert!((iy - 1.0e-6).abs() < 1e-18 && (iz - 2.0e-6).abs() < 1e-18);
+        assert!((j - 3.0e-6).abs() < 1e-18 && ip.is_none());
+        let m = material(&MaterialSpec {
+            youngs_modulus_gpa: 200.0,
+            poisson_ratio: 0.3,
+            density_kg_m3: 7850.0,
+        });
+        assert_eq!(m, Material::steel());
+    }
+}

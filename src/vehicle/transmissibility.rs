@@ -446,3 +446,56 @@ pub fn direct_response(
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Complex;
+    use rand::{Rng, SeedableRng};
+
+    /// Gaussian elimination against nalgebra's complex LU on random systems (seeded).
+    #[test]
+    fn complex_solve_matches_lu() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for n in [1, 3, 8] {
+            let a = DMatrix::from_fn(n, n, |_, _| {
+                Complex::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0))
+            });
+            let b = DVector::from_fn(n, |_, _| Complex::new(rng.random_range(-1.0..1.0), 0.0));
+            let x = a.clone().lu().solve(&b).unwrap();
+            let wd = n + 1;
+            let mut ar = vec![0.0; n * wd];
+            let mut ai = vec![0.0; n * wd];
+            for i in 0..n {
+                for j in 0..n {
+                    ar[i * wd + j] = a[(i, j)].re;
+                    ai[i * wd + j] = a[(i, j)].im;
+                }
+                ar[i * wd + n] = b[i].re;
+                ai[i * wd + n] = b[i].im;
+            }
+            complex_solve_in_place(&mut ar, &mut ai, n);
+            for i in 0..n {
+                let y = Complex::new(ar[i * wd + n], ai[i * wd + n]);
+                assert!(
+                    (y - x[i]).norm() < 1e-10 * (1.0 + x[i].norm()),
+                    "n {n} row {i}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn peaks_are_interior_local_maxima() {
+        let sweep = SweepResult {
+            frequencies_hz: vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0],
+            ratio: vec![vec![5.0, 1.0, 2.0, 1.0, 3.0, 2.0]],
+            force_n: vec![vec![0.0; 6]],
+        };
+        // the end points (5 at 1 Hz) are not peaks; the two interior maxima, highest first
+        let p = peaks(&sweep, &["m".to_string()], 3);
+        assert_eq!(p.len(), 2);
+        assert_eq!((p[0].frequency_hz, p[1].frequency_hz), (5.0, 3.0));
+        assert_eq!(peaks(&sweep, &["m".to_string()], 1).len(), 1);
+    }
+}
