@@ -7,7 +7,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use mountopt::problem::raw_vehicle::FrameVariant;
-use mountopt::vehicle::cb::ReducedVehicle;
+use mountopt::vehicle::cb::{ReducedVehicle, DEFAULT_INTERFACE_MODES};
 use mountopt::vehicle::coupled::{assemble_stage, solve_stage, stage1_shapes};
 use mountopt::vehicle::spec::VehicleModel;
 use mountopt::vehicle::transmissibility::{powertrain_force, HarmonicModel};
@@ -64,7 +64,7 @@ fn bench(c: &mut Criterion) {
         });
     }
     for variant in [FrameVariant::Flexible, FrameVariant::Rigid] {
-        let red = ReducedVehicle::with_options(&p, &v, variant, 12).unwrap();
+        let red = ReducedVehicle::with_options(&p, &v, variant, DEFAULT_INTERFACE_MODES).unwrap();
         eprintln!("reduced {variant:?}: {} DOF", red.size());
         group.bench_function(format!("reduced_powertrain_modes_{variant:?}"), |b| {
             b.iter(|| black_box(red.powertrain_modes(&p.layout)))
@@ -73,9 +73,14 @@ fn bench(c: &mut Criterion) {
     group.bench_function("reduce_once_flexible", |b| {
         b.iter(|| {
             black_box(
-                ReducedVehicle::with_options(&p, &v, FrameVariant::Flexible, 12)
-                    .unwrap()
-                    .size(),
+                ReducedVehicle::with_options(
+                    &p,
+                    &v,
+                    FrameVariant::Flexible,
+                    DEFAULT_INTERFACE_MODES,
+                )
+                .unwrap()
+                .size(),
             )
         })
     });

@@ -6,7 +6,7 @@
 
 use mountopt::model::Problem;
 use mountopt::problem::raw_vehicle::FrameVariant;
-use mountopt::vehicle::cb::ReducedVehicle;
+use mountopt::vehicle::cb::{ReducedVehicle, DEFAULT_INTERFACE_MODES};
 use mountopt::vehicle::coupled::{
     assemble_stage, energy_partition, powertrain_shares, run_stage, solve_stage, stage1_shapes,
 };
@@ -149,7 +149,7 @@ fn reduced_model_matches_full_stage4() {
     let s1 = stage1_shapes(&p, &v).unwrap();
     for variant in [FrameVariant::Flexible, FrameVariant::Rigid] {
         let full = solve_stage(assemble_stage(&p, &v, 4, variant).unwrap(), &s1).unwrap();
-        let red = ReducedVehicle::with_options(&p, &v, variant, 12).unwrap();
+        let red = ReducedVehicle::with_options(&p, &v, variant, DEFAULT_INTERFACE_MODES).unwrap();
         let f = red.powertrain_modes(&p.layout);
         let mut worst: f64 = 0.0;
         for (a, b) in full.selection.modes.iter().zip(&f) {

@@ -27,7 +27,7 @@ use crate::problem::raw_vehicle::FrameVariant;
 use nalgebra::{DMatrix, Matrix6, Vector3};
 
 /// Default number of fixed-interface modes kept.
-pub const DEFAULT_INTERFACE_MODES: usize = 12;
+pub const DEFAULT_INTERFACE_MODES: usize = 8;
 
 /// A frame + suspension reduced for fast layout evaluation (one per frame variant).
 #[derive(Debug, Clone)]
