@@ -17,6 +17,14 @@
 //! `K = blockdiag(0₆, K_r) + Σ mounts`, `M = blockdiag(M_p, M_r) = L Lᵀ` (factored once),
 //! solve `L⁻¹ K L⁻ᵀ y = λ y` (dense symmetric, size `6 + n_b + n_modes`), pick the six
 //! modes of largest powertrain kinetic-energy share (as [`super::coupled`]).
+//!
+//! Measured on `problems/vehicle.toml` (tests/vehicle_stages.rs, benches/vehicle_system.rs):
+//! with 8 interface modes (38 DOF) the six powertrain frequencies are within 4.2e-5
+//! (flexible frame) and 4.6e-7 (rigid) of the full 584-DOF model (4 modes: 8.4e-3, too
+//! coarse); one evaluation takes ~0.13 ms (dense symmetric eigen of 38 × 38 with
+//! vectors), building the reduction ~90 ms. For the optimizer: build once per frame
+//! with [`ReducedVehicle::new`], call [`ReducedVehicle::powertrain_modes`] per candidate
+//! (`&self`, so one instance serves a rayon loop).
 
 use super::coupled::stage_frame;
 use super::eigen::{lambda_to_hz, solve_generalized, EigenOptions};

@@ -10,6 +10,14 @@
 //!   the example ladder frame.
 //! - [`eigen`]: dense `K φ = λ M φ` (inverted / mass-Cholesky reductions via faer).
 //! - [`reduction`]: rigid-body / flexible split for a floating stiff frame.
+//! - [`spec`]: the problem file's `[vehicle]` section validated into SI ([`spec::VehicleModel`]).
+//! - [`coupled`]: powertrain + mounts + frame + suspension per stage (thesis ch. 6), the
+//!   six powertrain modes (kinetic-energy share, margin, dominant DOF, MAC vs stage 1).
+//! - [`transmissibility`]: harmonic response (thesis ch. 7) by modal superposition.
+//! - [`cb`]: Craig–Bampton reduced frame + suspension for fast layout evaluation
+//!   ([`cb::ReducedVehicle::new`] once per frame, then
+//!   [`cb::ReducedVehicle::powertrain_modes`] per layout, ~0.13 ms).
+//! - [`report`]: `mountopt vehicle` orchestration, text tables, CSV, JSON, SVG plot.
 //!
 //! # Coupling a 6-DOF rigid body (the powertrain) to a frame
 //!
