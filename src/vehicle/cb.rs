@@ -21,7 +21,7 @@
 //! Measured on `problems/vehicle.toml` (tests/vehicle_stages.rs, benches/vehicle_system.rs):
 //! with 8 interface modes (38 DOF) the six powertrain frequencies are within 4.2e-5
 //! (flexible frame) and 4.6e-7 (rigid) of the full 584-DOF model (4 modes: 8.4e-3, too
-//! coarse); one evaluation takes ~0.13 ms (dense symmetric eigen of 38 × 38 with
+//! coarse); one evaluation takes ~0.11 ms (faer dense symmetric eigen of 38 × 38 with
 //! vectors), building the reduction ~90 ms. For the optimizer: build once per frame
 //! with [`ReducedVehicle::new`], call [`ReducedVehicle::powertrain_modes`] per candidate
 //! (`&self`, so one instance serves a rayon loop).
@@ -174,15 +174,25 @@ impl ReducedVehicle {
             add_point_spring(&mut k, &engine, &frame, &mt.global_stiffness());
         }
         let a = &self.l_inv * k * self.l_inv.transpose();
-        let eig = a.symmetric_eigen();
-        let phi = self.l_inv.transpose() * &eig.eigenvectors;
-        let mut idx: Vec<usize> = (0..self.n).collect();
-        idx.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
-        let lam = idx.iter().map(|&i| eig.eigenvalues[i]).collect();
-        let shares = idx
-            .iter()
-            .map(|&j| {
-                let p = phi.fixed_view::<6, 1>(0, j).into_owned();
+        let n = self.n;
+        // faer's self-adjoint solver (eigenvalues ascending); ~2× nalgebra's at this size
+        let fa = faer::MatRef::from_column_major_slice(a.as_slice(), n, n);
+        let Ok(evd) = fa.self_adjoint_eigen(faer::Side::Lower) else {
+            return (vec![f64::NAN; n], vec![0.0; n]);
+        };
+        let (s, u) = (evd.S().column_vector(), evd.U());
+        let lam: Vec<f64> = (0..n).map(|i| s[i]).collect();
+        // powertrain rows of φ = L⁻ᵀ y: (L⁻ᵀ)[0..6, :] = (L⁻¹[:, 0..6])ᵀ
+        let shares = (0..n)
+            .map(|j| {
+                let mut p = nalgebra::Vector6::zeros();
+                for r in 0..6 {
+                    let mut acc = 0.0;
+                    for i in 0..n {
+                        acc += self.l_inv[(i, r)] * u[(i, j)];
+                    }
+                    p[r] = acc;
+                }
                 100.0 * (p.transpose() * self.mp * p)[0]
             })
             .collect();
