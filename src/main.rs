@@ -88,6 +88,20 @@ enum Command {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
     },
+    /// Full vehicle: the powertrain on its mounts on a frame, suspension and tyres.
+    Vehicle {
+        /// Problem file with a [vehicle] section.
+        file: PathBuf,
+        /// All four stages for the flexible and the rigid frame (thesis Tables 7 and 8).
+        #[arg(long)]
+        stages: bool,
+        /// Print JSON on stdout instead of the text report.
+        #[arg(long)]
+        json: bool,
+        /// Write the tables (CSV), transmissibility.csv and SVG plots into this directory.
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -138,6 +152,12 @@ fn main() -> ExitCode {
             quiet: *quiet,
         }),
         Command::Merge { dirs, out } => cmd::robust::merge(dirs, out).map(|()| false),
+        Command::Vehicle {
+            file,
+            stages,
+            json,
+            out,
+        } => cmd::vehicle::vehicle(file, *stages, *json, out.as_deref()).map(|()| false),
     };
     match result {
         Ok(false) => ExitCode::SUCCESS,

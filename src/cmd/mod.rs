@@ -4,6 +4,7 @@
 pub mod analyze;
 pub mod optimize;
 pub mod robust;
+pub mod vehicle;
 
 use mountopt::error::ProblemError;
 use std::path::Path;

@@ -7,6 +7,7 @@
 pub mod raw;
 pub mod raw_optimize;
 pub mod raw_tolerance;
+pub mod raw_vehicle;
 pub mod validate;
 
 use crate::error::ProblemError;
