@@ -60,11 +60,51 @@ impl EulerSequence {
     }
 
     /// The rotation matrix for angles `[a, b, c]` in radians.
+    ///
+    /// Written out in closed form (the products expanded), since the optimizer
+    /// evaluates it for every free mount of every design.
+    #[inline]
     pub fn matrix(self, a: [f64; 3]) -> Matrix3<f64> {
+        let (s1, c1) = a[0].sin_cos();
+        let (s2, c2) = a[1].sin_cos();
+        let (s3, c3) = a[2].sin_cos();
         match self {
-            EulerSequence::EulerZxz => rot_z(a[0]) * rot_x(a[1]) * rot_z(a[2]),
-            EulerSequence::EulerZyx => rot_z(a[0]) * rot_y(a[1]) * rot_x(a[2]),
-            EulerSequence::EulerXyz => rot_x(a[0]) * rot_y(a[1]) * rot_z(a[2]),
+            // Rz(a)·Rx(b)·Rz(c)
+            EulerSequence::EulerZxz => Matrix3::new(
+                c1 * c3 - s1 * c2 * s3,
+                -c1 * s3 - s1 * c2 * c3,
+                s1 * s2,
+                s1 * c3 + c1 * c2 * s3,
+                -s1 * s3 + c1 * c2 * c3,
+                -c1 * s2,
+                s2 * s3,
+                s2 * c3,
+                c2,
+            ),
+            // Rz(a)·Ry(b)·Rx(c)
+            EulerSequence::EulerZyx => Matrix3::new(
+                c1 * c2,
+                c1 * s2 * s3 - s1 * c3,
+                c1 * s2 * c3 + s1 * s3,
+                s1 * c2,
+                s1 * s2 * s3 + c1 * c3,
+                s1 * s2 * c3 - c1 * s3,
+                -s2,
+                c2 * s3,
+                c2 * c3,
+            ),
+            // Rx(a)·Ry(b)·Rz(c)
+            EulerSequence::EulerXyz => Matrix3::new(
+                c2 * c3,
+                -c2 * s3,
+                s2,
+                c1 * s3 + s1 * s2 * c3,
+                c1 * c3 - s1 * s2 * s3,
+                -s1 * c2,
+                s1 * s3 - c1 * s2 * c3,
+                s1 * c3 + c1 * s2 * s3,
+                c1 * c2,
+            ),
         }
     }
 
@@ -266,6 +306,23 @@ mod tests {
             };
             let r = seq.matrix(lock);
             assert_relative_eq!(seq.matrix(seq.angles(&r)), r, epsilon = 1e-9);
+        }
+    }
+
+    #[test]
+    fn closed_forms_equal_the_products_of_elementary_rotations() {
+        for a in [
+            [0.3, 0.7, -1.1],
+            [-2.0, 1.2, 0.4],
+            [0.0, -0.35, 0.0],
+            [3.0, -2.5, 1.7],
+        ] {
+            let zxz = rot_z(a[0]) * rot_x(a[1]) * rot_z(a[2]);
+            let zyx = rot_z(a[0]) * rot_y(a[1]) * rot_x(a[2]);
+            let xyz = rot_x(a[0]) * rot_y(a[1]) * rot_z(a[2]);
+            assert_relative_eq!(EulerSequence::EulerZxz.matrix(a), zxz, epsilon = 1e-15);
+            assert_relative_eq!(EulerSequence::EulerZyx.matrix(a), zyx, epsilon = 1e-15);
+            assert_relative_eq!(EulerSequence::EulerXyz.matrix(a), xyz, epsilon = 1e-15);
         }
     }
 
