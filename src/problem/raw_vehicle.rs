@@ -55,57 +55,10 @@ pub struct MaterialSpec {
     pub density_kg_m3: f64,
 }
 
-/// A cross-section (`kind` tag); dimensions in `units.length`.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-pub enum SectionSpec {
-    /// Rectangular hollow: `height` along the member's `up` (local y), `width`, `wall`.
-    RectangularHollow {
-        /// Outer depth along `up`.
-        height: f64,
-        /// Outer width.
-        width: f64,
-        /// Wall thickness.
-        wall: f64,
-    },
-    /// C-channel: web of `height` along `up`, flanges of `width`.
-    Channel {
-        /// Outer depth.
-        height: f64,
-        /// Flange width.
-        width: f64,
-        /// Web thickness.
-        web: f64,
-        /// Flange thickness.
-        flange: f64,
-    },
-    /// Doubly symmetric I-section.
-    ISection {
-        /// Outer depth.
-        height: f64,
-        /// Flange width.
-        width: f64,
-        /// Web thickness.
-        web: f64,
-        /// Flange thickness.
-        flange: f64,
-    },
-    /// Explicit properties: `area` (length²), `iy`, `iz`, `j`, `ip` (length⁴);
-    /// `iz` is about local z (bending along `up`); `ip` defaults to `iy + iz`.
-    Explicit {
-        /// Area.
-        area: f64,
-        /// Second moment about local y.
-        iy: f64,
-        /// Second moment about local z.
-        iz: f64,
-        /// Torsion constant.
-        j: f64,
-        /// Polar moment.
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        ip: Option<f64>,
-    },
-}
+/// A cross-section (`kind` tag), in the file's `units.length` (areas length², second
+/// moments length⁴): the same plain data as [`crate::vehicle::section::Section`], scaled
+/// to SI at validation by [`crate::vehicle::section::Section::scaled`].
+pub type SectionSpec = crate::vehicle::section::Section;
 
 /// `[[vehicle.node]]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -135,6 +135,58 @@ fn wall_fits(what: &'static str, wall: f64, outer: f64) -> Result<(), SectionErr
 }
 
 impl Section {
+    /// The same section with lengths multiplied by `l` (areas by `l²`, second moments
+    /// by `l⁴`): file units to SI.
+    pub fn scaled(&self, l: f64) -> Section {
+        let l4 = l.powi(4);
+        match *self {
+            Section::RectangularHollow {
+                height,
+                width,
+                wall,
+            } => Section::RectangularHollow {
+                height: height * l,
+                width: width * l,
+                wall: wall * l,
+            },
+            Section::Channel {
+                height,
+                width,
+                web,
+                flange,
+            } => Section::Channel {
+                height: height * l,
+                width: width * l,
+                web: web * l,
+                flange: flange * l,
+            },
+            Section::ISection {
+                height,
+                width,
+                web,
+                flange,
+            } => Section::ISection {
+                height: height * l,
+                width: width * l,
+                web: web * l,
+                flange: flange * l,
+            },
+            Section::Explicit {
+                area,
+                iy,
+                iz,
+                j,
+                ip,
+            } => Section::Explicit {
+                area: area * l * l,
+                iy: iy * l4,
+                iz: iz * l4,
+                j: j * l4,
+                ip: ip.map(|v| v * l4),
+            },
+        }
+    }
+
     /// Checks the dimensions and returns the derived properties.
     pub fn properties(&self) -> Result<SectionProperties, SectionError> {
         match *self {

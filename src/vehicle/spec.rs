@@ -12,10 +12,9 @@
 
 use super::beam::TorsionalMass;
 use super::frame::{Dof, FrameError, FrameSpec, Material, Member, Node};
-use super::section::Section;
 use crate::model::Problem;
 use crate::problem::raw_vehicle::{
-    AxisName, FrameVariant, MaterialSpec, SectionSpec, TorsionalMassSpec, VehicleSpec,
+    AxisName, FrameVariant, MaterialSpec, TorsionalMassSpec, VehicleSpec,
 };
 use nalgebra::Vector3;
 use thiserror::Error;
@@ -197,58 +196,6 @@ fn material(m: &MaterialSpec) -> Material {
     }
 }
 
-fn section(s: &SectionSpec, l: f64) -> Section {
-    match *s {
-        SectionSpec::RectangularHollow {
-            height,
-            width,
-            wall,
-        } => Section::RectangularHollow {
-            height: height * l,
-            width: width * l,
-            wall: wall * l,
-        },
-        SectionSpec::Channel {
-            height,
-            width,
-            web,
-            flange,
-        } => Section::Channel {
-            height: height * l,
-            width: width * l,
-            web: web * l,
-            flange: flange * l,
-        },
-        SectionSpec::ISection {
-            height,
-            width,
-            web,
-            flange,
-        } => Section::ISection {
-            height: height * l,
-            width: width * l,
-            web: web * l,
-            flange: flange * l,
-        },
-        SectionSpec::Explicit {
-            area,
-            iy,
-            iz,
-            j,
-            ip,
-        } => {
-            let l4 = l.powi(4);
-            Section::Explicit {
-                area: area * l * l,
-                iy: iy * l4,
-                iz: iz * l4,
-                j: j * l4,
-                ip: ip.map(|v| v * l4),
-            }
-        }
-    }
-}
-
 impl VehicleModel {
     /// Validates `problem.source.vehicle` (SI conversion, names, values; the frame is
     /// meshed once to surface its errors).
@@ -292,7 +239,7 @@ impl VehicleModel {
                     name: mb.name.clone(),
                     start: mb.start.clone(),
                     end: mb.end.clone(),
-                    section: section(mb.section.as_ref().unwrap_or(&spec.section), l),
+                    section: mb.section.as_ref().unwrap_or(&spec.section).scaled(l),
                     material: material(mb.material.as_ref().unwrap_or(&spec.material)),
                     up: mb.up.unwrap_or([up_axis.x, up_axis.y, up_axis.z]),
                     torsional_mass,
@@ -460,20 +407,19 @@ fn vertical_dof(up: &Vector3<f64>) -> Dof {
 mod tests {
     use super::*;
     use crate::problem::raw_vehicle::SectionSpec;
+    use crate::vehicle::section::Section;
 
     #[test]
     fn section_units_scale_with_length_powers() {
         let mm = 1e-3;
-        let s = section(
-            &SectionSpec::Explicit {
-                area: 1136.0,
-                iy: 1.0e6,
-                iz: 2.0e6,
-                j: 3.0e6,
-                ip: None,
-            },
-            mm,
-        );
+        let s = SectionSpec::Explicit {
+            area: 1136.0,
+            iy: 1.0e6,
+            iz: 2.0e6,
+            j: 3.0e6,
+            ip: None,
+        }
+        .scaled(mm);
         let Section::Explicit {
             area,
             iy,
