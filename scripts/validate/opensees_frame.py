@@ -30,7 +30,8 @@ TOL = 5e-3
 DOF_INDEX = {"ux": 0, "uy": 1, "uz": 2, "rx": 3, "ry": 4, "rz": 5}
 
 
-def opensees_frequencies(mesh, n_modes):
+def build_frame(mesh):
+    """A fresh OpenSees model of the exported mesh: nodes, held DOFs, beams (cMass)."""
     ops.wipe()
     ops.model("basic", "-ndm", 3, "-ndf", 6)
     for i, node in enumerate(mesh["nodes"]):
@@ -50,6 +51,10 @@ def opensees_frequencies(mesh, n_modes):
             el["iy"], el["iz"], tag,
             "-mass", el["density"] * el["area"], "-cMass",
         )
+
+
+def opensees_frequencies(mesh, n_modes):
+    build_frame(mesh)
     n_nodes = len(mesh["nodes"])
     for node_index, mass, rotary in mesh.get("point_masses", []):
         ops.mass(node_index + 1, mass, mass, mass, *rotary)

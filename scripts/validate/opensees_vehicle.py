@@ -22,31 +22,14 @@ import sys
 
 import openseespy.opensees as ops
 
+from opensees_frame import DOF_INDEX, build_frame
+
 TOL = 5e-3
-DOF_INDEX = {"ux": 0, "uy": 1, "uz": 2, "rx": 3, "ry": 4, "rz": 5}
 
 
 def build_and_solve(data, n_modes):
     mesh = data["mesh"]
-    ops.wipe()
-    ops.model("basic", "-ndm", 3, "-ndf", 6)
-    for i, node in enumerate(mesh["nodes"]):
-        ops.node(i + 1, *node["position"])
-    for node_index, dofs in mesh["held"]:
-        flags = [0] * 6
-        for d in dofs:
-            flags[DOF_INDEX[d]] = 1
-        ops.fix(node_index + 1, *flags)
-    for e, el in enumerate(mesh["elements"]):
-        tag = e + 1
-        ops.geomTransf("Linear", tag, *el["local_z"])
-        i, j = el["nodes"]
-        ops.element(
-            "elasticBeamColumn", tag, i + 1, j + 1,
-            el["area"], el["youngs_modulus"], el["shear_modulus"], el["j"],
-            el["iy"], el["iz"], tag,
-            "-mass", el["density"] * el["area"], "-cMass",
-        )
+    build_frame(mesh)
     mat = 1
     ele = len(mesh["elements"]) + 1
     nxt = len(mesh["nodes"]) + 1
