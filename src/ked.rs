@@ -34,16 +34,35 @@ fn rotate_rows(q: &Matrix3<f64>, a: &Matrix6<f64>) -> Matrix6<f64> {
 /// The KED table, percent, of M-orthogonal `modes` in vehicle coordinates. Allocation-free.
 #[inline]
 pub fn ked_percent(m: &Matrix6<f64>, modes: &Matrix6<f64>) -> Matrix6<f64> {
-    let mphi = m * modes;
-    let mut e = modes.component_mul(&mphi);
+    ked_fractions(m, modes) * 100.0
+}
+
+/// The KED table as fractions (columns sum to 1): `E_ij = φ_ij (M φ_j)_i / φ_jᵀ M φ_j`.
+/// Written over the column arrays (fixed trip counts, no bounds checks): it runs once
+/// per sample in tolerance sweeps. Allocation-free.
+#[inline]
+pub fn ked_fractions(m: &Matrix6<f64>, modes: &Matrix6<f64>) -> Matrix6<f64> {
+    let mc = &m.data.0; // column-major: m[(i, k)] = mc[k][i]
+    let phi = &modes.data.0;
+    let mut e = [[0.0; 6]; 6];
     for j in 0..6 {
-        let total: f64 = e.column(j).sum();
-        let scale = 100.0 / total;
+        let mut mp = [0.0; 6];
         for k in 0..6 {
-            e[(k, j)] *= scale;
+            for i in 0..6 {
+                mp[i] += mc[k][i] * phi[j][k];
+            }
+        }
+        let mut total = 0.0;
+        for i in 0..6 {
+            e[j][i] = phi[j][i] * mp[i];
+            total += e[j][i];
+        }
+        let scale = 1.0 / total;
+        for v in &mut e[j] {
+            *v *= scale;
         }
     }
-    e
+    Matrix6::from_data(nalgebra::ArrayStorage(e))
 }
 
 impl KineticEnergy {

@@ -20,7 +20,7 @@
 use crate::design::RatioLimit;
 use crate::error::FieldError;
 use crate::frames::{Frame, FrameKind, COORDINATE_NAMES};
-use crate::ked::ked_percent;
+use crate::ked::ked_fractions;
 use crate::model::{MountLayout, Problem};
 use crate::problem::raw_optimize::{DecouplingForm, FrameName, ObjectiveSpec};
 use crate::tra::tra_direction;
@@ -322,7 +322,7 @@ impl Objective {
     pub fn ke_fractions(&self, modes: &Matrix6<f64>, k: FrameKind) -> Matrix6<f64> {
         let (q, m) = &self.frames[frame_index(k)];
         let e = if k == FrameKind::Vehicle {
-            ked_percent(m, modes)
+            ked_fractions(m, modes)
         } else {
             let qt = q.transpose();
             let mut phi = Matrix6::zeros();
@@ -330,9 +330,9 @@ impl Objective {
                 let rows = qt * modes.fixed_view::<3, 6>(blk, 0);
                 phi.fixed_view_mut::<3, 6>(blk, 0).copy_from(&rows);
             }
-            ked_percent(m, &phi)
+            ked_fractions(m, &phi)
         };
-        e * 0.01
+        e
     }
 
     /// The terms and violations for a design with frequencies `f` (Hz, ascending),

@@ -596,3 +596,41 @@ pub(crate) fn gen_scalar<const VECTORS: bool>(li: &[[f64; 6]; 6], k: &[f64; 21])
     }
     gen_on::<f64, VECTORS>(li, k)
 }
+
+/// Modes from eigenvectors in a basis: `φ_j = Σ_c y_jc w_c`, where `w[c]` is basis
+/// vector `c` (a row) and `y[j]` eigenvector `j` of `A = Wᵀ K W` in that basis.
+#[inline(always)]
+pub(crate) fn basis_transform<T: Real>(w: &[[T; 6]; 6], y: &[[T; 6]; 6]) -> [[T; 6]; 6] {
+    let mut phi = [[T::splat(0.0); 6]; 6];
+    unroll6!(J => {
+        unroll6!(C => {
+            let yc = y[J][C];
+            unroll6!(I => {
+                if C == 0 {
+                    phi[J][I] = w[C][I] * yc;
+                } else {
+                    phi[J][I] = T::mul_add(w[C][I], yc, phi[J][I]);
+                }
+            });
+        });
+    });
+    phi
+}
+
+/// Solve in a basis: Jacobi on the packed `a = Wᵀ K W` (already formed by the
+/// caller), then `φ = W y`. With `W` the M-orthonormal modes of a nearby problem, `a`
+/// is nearly diagonal and the sweeps start in the quadratically convergent regime.
+#[inline(always)]
+pub(crate) fn solve_in_basis<T: Real, const VECTORS: bool>(
+    w: &[[T; 6]; 6],
+    a: &[T; 21],
+) -> ([T; 6], [[T; 6]; 6]) {
+    let mut j = Jacobi::new(*a);
+    j.run::<VECTORS>();
+    let (values, y) = j.sorted::<VECTORS>();
+    if VECTORS {
+        (values, basis_transform(w, &y))
+    } else {
+        (values, y)
+    }
+}

@@ -256,7 +256,7 @@ fn dispatch<const VECTORS: bool>(
     }
 }
 
-fn cached_backend() -> Backend {
+pub(crate) fn cached_backend() -> Backend {
     use std::sync::OnceLock;
     static BACKEND: OnceLock<Backend> = OnceLock::new();
     *BACKEND.get_or_init(Backend::detect)

@@ -57,6 +57,7 @@
 
 #[cfg(target_arch = "x86_64")]
 mod avx2;
+pub mod basis;
 mod kernel;
 pub mod lanes;
 

@@ -64,6 +64,13 @@ impl Histogram {
         (self.hi - self.lo) / self.bins() as f64
     }
 
+    /// Bins per unit, `B/(hi − lo)`: a value `x` in range goes to bin
+    /// `⌊(x − lo)·scale⌋` (clamped to the last bin).
+    #[inline]
+    pub fn scale(&self) -> f64 {
+        self.bins() as f64 / (self.hi - self.lo)
+    }
+
     /// Total count including under/overflow.
     pub fn total(&self) -> u64 {
         self.underflow + self.overflow + self.counts.iter().sum::<u64>()
@@ -78,7 +85,7 @@ impl Histogram {
             self.overflow += 1;
         } else {
             let b = self.bins();
-            let i = ((x - self.lo) / (self.hi - self.lo) * b as f64) as usize;
+            let i = ((x - self.lo) * self.scale()) as usize;
             self.counts[i.min(b - 1)] += 1;
         }
     }

@@ -45,6 +45,7 @@
 //! assert!((s.mean - 10.9).abs() < 0.1 && s.p05 < s.p50 && s.p50 < s.p95);
 //! ```
 
+pub mod chunk;
 pub mod error;
 pub mod histogram;
 pub mod lhs;

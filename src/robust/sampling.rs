@@ -21,10 +21,10 @@
 //!   `α > 0` so that the tail probabilities keep full relative precision.
 //!
 //! `Φ(z) = ½·erfc(−z/√2)` uses `libm::erfc` (the musl/FreeBSD msun port, < 1 ulp);
-//! `Φ⁻¹(p) = −√2·erfc⁻¹(2p)` uses `statrs::function::erf::erfc_inv` (Boost's rational
-//! approximations; `Φ⁻¹(0.975)` is within 1 ulp of 1.959963984540054). statrs's own `erfc`
-//! is not used: it is off by ~5·10⁻¹¹ relative at |z| = 1.96 (measured), libm's is exact
-//! to rounding. `rand_distr` samples distributions but has no quantile functions, which
+//! `Φ⁻¹(p)` is Wichura's AS 241 ([`normal_quantile`], ~1e-16 relative; tested against
+//! `−√2·erfc⁻¹(2p)` of statrs, which it replaced in the hot path at a fifth of the cost).
+//! statrs's own `erfc` is not used: it is off by ~5·10⁻¹¹ relative at |z| = 1.96
+//! (measured), libm's is exact to rounding. `rand_distr` samples distributions but has no quantile functions, which
 //! Latin hypercube sampling and the copula below need.
 //!
 //! # Latin hypercube
@@ -49,7 +49,6 @@ use nalgebra::DMatrix;
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use statrs::function::erf::erfc_inv;
 use std::f64::consts::SQRT_2;
 
 /// Standard normal CDF `Φ(z) = ½·erfc(−z/√2)`.
@@ -58,10 +57,114 @@ pub fn normal_cdf(z: f64) -> f64 {
     0.5 * libm::erfc(-z / SQRT_2)
 }
 
-/// Standard normal quantile `Φ⁻¹(p) = −√2·erfc⁻¹(2p)`, `p ∈ (0, 1)`.
+/// Standard normal quantile `Φ⁻¹(p)`, `p ∈ (0, 1)`: Wichura's AS 241 (`PPND16`,
+/// Applied Statistics 37 (1988) 477–484), rational approximations of degree 7/7 in
+/// three regions, about 1e-16 relative. `|p − ½| ≤ 0.425`:
+/// `z = q·A(r)/B(r)`, `r = 0.180625 − q²`, `q = p − ½`; else with `r = √(−ln min(p, 1−p))`:
+/// `C(r − 1.6)/D(r − 1.6)` for `r ≤ 5`, `E(r − 5)/F(r − 5)` beyond (`|z|` ≳ 6.9), signed
+/// like `q`. About a fifth of the cost of `−√2·erfc⁻¹(2p)` in statrs (which the tests
+/// compare it with), and the sampler calls it once per normal parameter per sample.
+/// Returns ±∞ at `p` = 0 or 1 and NaN outside `[0, 1]`.
 #[inline]
+#[allow(clippy::excessive_precision)] // coefficients as published (checked by hash sums)
 pub fn normal_quantile(p: f64) -> f64 {
-    -SQRT_2 * erfc_inv(2.0 * p)
+    #[inline(always)]
+    fn poly(c: &[f64; 8], x: f64) -> f64 {
+        let mut s = c[7];
+        for k in (0..7).rev() {
+            s = s * x + c[k];
+        }
+        s
+    }
+    const A: [f64; 8] = [
+        3.387_132_872_796_366_608_0e0,
+        1.331_416_678_917_843_774_5e2,
+        1.971_590_950_306_551_442_7e3,
+        1.373_169_376_550_946_112_5e4,
+        4.592_195_393_154_987_145_7e4,
+        6.726_577_092_700_870_085_3e4,
+        3.343_057_558_358_812_810_5e4,
+        2.509_080_928_730_122_672_7e3,
+    ];
+    const B: [f64; 8] = [
+        1.0,
+        4.231_333_070_160_091_125_2e1,
+        6.871_870_074_920_579_083_0e2,
+        5.394_196_021_424_751_107_7e3,
+        2.121_379_430_158_659_586_7e4,
+        3.930_789_580_009_271_061_0e4,
+        2.872_908_573_572_194_267_4e4,
+        5.226_495_278_852_854_561_0e3,
+    ];
+    const C: [f64; 8] = [
+        1.423_437_110_749_683_577_34e0,
+        4.630_337_846_156_545_295_90e0,
+        5.769_497_221_460_691_405_50e0,
+        3.647_848_324_763_204_605_04e0,
+        1.270_458_252_452_368_382_58e0,
+        2.417_807_251_774_506_117_70e-1,
+        2.272_384_498_926_918_458_33e-2,
+        7.745_450_142_783_414_076_40e-4,
+    ];
+    const D: [f64; 8] = [
+        1.0,
+        2.053_191_626_637_758_821_87e0,
+        1.676_384_830_183_803_849_40e0,
+        6.897_673_349_851_000_045_50e-1,
+        1.481_039_764_274_800_745_90e-1,
+        1.519_866_656_361_645_719_66e-2,
+        5.475_938_084_995_344_946_00e-4,
+        1.050_750_071_644_416_843_24e-9,
+    ];
+    const E: [f64; 8] = [
+        6.657_904_643_501_103_777_20e0,
+        5.463_784_911_164_114_369_90e0,
+        1.784_826_539_917_291_335_80e0,
+        2.965_605_718_285_048_912_30e-1,
+        2.653_218_952_657_612_309_30e-2,
+        1.242_660_947_388_078_438_60e-3,
+        2.711_555_568_743_487_578_15e-5,
+        2.010_334_399_292_288_132_65e-7,
+    ];
+    const F: [f64; 8] = [
+        1.0,
+        5.998_322_065_558_879_376_90e-1,
+        1.369_298_809_227_358_053_10e-1,
+        1.487_536_129_085_061_485_25e-2,
+        7.868_691_311_456_132_591_00e-4,
+        1.846_318_317_510_054_681_80e-5,
+        1.421_511_758_316_445_888_70e-7,
+        2.044_263_103_389_939_785_64e-15,
+    ];
+    let q = p - 0.5;
+    if q.abs() <= 0.425 {
+        let r = 0.180_625 - q * q;
+        return q * poly(&A, r) / poly(&B, r);
+    }
+    if !(0.0..=1.0).contains(&p) {
+        return f64::NAN;
+    }
+    let tail = if q < 0.0 { p } else { 1.0 - p };
+    if tail <= 0.0 {
+        return if q < 0.0 {
+            f64::NEG_INFINITY
+        } else {
+            f64::INFINITY
+        };
+    }
+    let r = (-tail.ln()).sqrt();
+    let z = if r <= 5.0 {
+        let x = r - 1.6;
+        poly(&C, x) / poly(&D, x)
+    } else {
+        let x = r - 5.0;
+        poly(&E, x) / poly(&F, x)
+    };
+    if q < 0.0 {
+        -z
+    } else {
+        z
+    }
 }
 
 /// Standard normal density `φ(z)`.
@@ -543,6 +646,32 @@ mod tests {
             nominal: 100.0,
             scale: Scale::Absolute,
             distribution: d,
+        }
+    }
+
+    #[test]
+    fn as241_quantile_matches_statrs_erfc_inv() {
+        // Dense grid in the centre, geometric in both tails down to 1e-300.
+        let mut ps: Vec<f64> = (1..2000).map(|i| i as f64 / 2000.0).collect();
+        for e in 1..=300 {
+            let t = 10f64.powi(-e);
+            ps.extend([t, 3.7 * t, 1.0 - t.max(1e-16)]);
+        }
+        for p in ps {
+            let z = normal_quantile(p);
+            let r = -SQRT_2 * statrs::function::erf::erfc_inv(2.0 * p);
+            assert!(
+                (z - r).abs() <= 4e-15 * r.abs().max(1e-300) + 1e-300,
+                "p {p:e}: {z} vs statrs {r}"
+            );
+        }
+        assert_eq!(normal_quantile(0.5), 0.0);
+        assert_eq!(normal_quantile(0.0), f64::NEG_INFINITY);
+        assert_eq!(normal_quantile(1.0), f64::INFINITY);
+        assert!(normal_quantile(1.5).is_nan() && normal_quantile(-0.1).is_nan());
+        // Odd symmetry holds exactly where 1 − p is exact (the tails use min(p, 1 − p)).
+        for p in [2f64.powi(-30), 2f64.powi(-7), 0.125, 0.25] {
+            assert_eq!(normal_quantile(p), -normal_quantile(1.0 - p));
         }
     }
 

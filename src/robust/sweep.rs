@@ -6,7 +6,8 @@
 //! chunks `[c·C, (c+1)·C)` aligned to absolute sample indices (`C` =
 //! [`SweepOptions::chunk_size`]); each chunk is accumulated sequentially into its own
 //! accumulators, chunks run in parallel on rayon in waves, and the chunk results are
-//! folded into the running total strictly in chunk order. So the floating-point
+//! folded into the running total strictly in chunk order (a chunk's statistics are
+//! collected by [`ChunkStats`]: shifted sums, then Chan's merge). So the floating-point
 //! operations, and hence every bit of the result, are the same for any thread count.
 //! Counts, histograms and extremes are also independent of the chunk size; the moments
 //! change with it only by rounding. Memory: one wave (4 chunks per thread) of
@@ -29,6 +30,7 @@
 //! units) and writes the outputs (spec order, output units). `outputs` is pre-filled with
 //! NaN; a NaN or infinite output counts as a failed sample (`non_finite`).
 
+use super::chunk::ChunkStats;
 use super::error::{Result, RobustError};
 use super::histogram::{Histogram, DEFAULT_BINS};
 use super::limits::Limits;
@@ -381,29 +383,21 @@ where
                 break;
             }
             let c1 = (c0 + wave).min(last);
-            let results: Vec<Vec<OutputAccumulator>> = (c0..c1)
+            let results: Vec<ChunkStats> = (c0..c1)
                 .into_par_iter()
                 .map(|c| {
-                    let mut acc: Vec<OutputAccumulator> =
-                        template.iter().map(|o| o.empty_like()).collect();
+                    let mut acc = ChunkStats::new(&template);
                     let mut state = init();
                     run(
                         chunk_bounds(c, chunk, &range),
                         &mut state,
-                        &mut |o: &[f64]| {
-                            for (a, &y) in acc.iter_mut().zip(o) {
-                                a.push(y);
-                            }
-                        },
+                        &mut |o: &[f64]| acc.push_row(o),
                     );
                     acc
                 })
                 .collect();
             for acc in &results {
-                for (t, a) in total.iter_mut().zip(acc) {
-                    t.merge(a)
-                        .expect("chunks share the template's edges and limits");
-                }
+                acc.fold_into(&mut total);
             }
             done_end = chunk_bounds(c1 - 1, chunk, &range).end;
             if let Some(p) = options.progress {

@@ -409,6 +409,30 @@ impl Tolerances {
                 .all(|m| m.rates.iter().all(|k| k.is_finite() && *k > 0.0))
     }
 
+    /// Whether every toleranced parameter is a mount rate (or a mount's rate factor):
+    /// then geometry and mass properties stay nominal in every sample.
+    pub fn rates_only(&self) -> bool {
+        self.targets
+            .iter()
+            .all(|t| matches!(t, Target::Rate(..) | Target::RateFactor(_)))
+    }
+
+    /// [`Self::apply`] when [`Self::rates_only`]: resets and perturbs only the rates
+    /// (positions, axes and the powertrain are never changed, so need no reset).
+    pub fn apply_rates(&self, values: &[f64], nominal: &MountLayout, layout: &mut MountLayout) {
+        debug_assert!(self.rates_only());
+        for (o, m) in layout.mounts.iter_mut().zip(&nominal.mounts) {
+            o.rates = m.rates;
+        }
+        for (t, &v) in self.targets.iter().zip(values) {
+            match *t {
+                Target::Rate(i, a) => layout.mounts[i].rates[a] = v,
+                Target::RateFactor(i) => layout.mounts[i].rates *= v,
+                _ => {}
+            }
+        }
+    }
+
     /// Write sample `values` (in parameter order) into `pt` and `layout`, which must hold
     /// the nominal design (they are reset first from `nominal_pt`/`nominal`).
     pub fn apply(

@@ -17,7 +17,10 @@
 //! that dominant DOFs are compared with the nominal ones in the same axes.
 
 use super::Tolerances;
-use crate::eigen6::lanes::{pack_lane, solve_lanes, GenEigenLanes, KLanes, MassLanes, LANES};
+use crate::eigen6::basis::{accumulate_terms, solve_lanes_in_basis, ModalBasis};
+use crate::eigen6::lanes::{
+    pack_lane, packed_index, solve_lanes, GenEigenLanes, KLanes, MassLanes, LANES,
+};
 use crate::eigen6::MassFactor6;
 use crate::error::FieldError;
 use crate::frames::{Frame, FrameKind, COORDINATE_NAMES};
@@ -27,7 +30,7 @@ use crate::robust::{
     fnv1a64_hex, Limits, Method, OutputSpec, OutputSummary, Partial, RangeRule, SamplingSpec,
     SweepSpec, DEFAULT_BINS, DEFAULT_PILOT_SAMPLES,
 };
-use nalgebra::{Matrix3, Matrix6, Vector6};
+use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -59,6 +62,21 @@ pub struct ToleranceSweep {
     gravity: Vector6<f64>,
     /// `blockdiag(Qᵀ, Qᵀ)` of the objective's KE frame (nominal orientation).
     frame_t: Matrix6<f64>,
+    /// Nominal modes as the basis of every sample's solve, when `M` is fixed.
+    basis: Option<ModalBasis>,
+    /// Per spring, when only rates vary: `A = Σ_s k_s h_s h_sᵀ` in the basis.
+    springs: Option<Vec<SpringTerm>>,
+    /// The packed `h_s h_sᵀ` of `springs`, in the same order.
+    spring_hh: Vec<[f64; 21]>,
+}
+
+/// One mount spring (mount, local axis) whose rate weights its modal term
+/// `h hᵀ` in `A = Σ_s k_s h_s h_sᵀ`; `h = Wᵀ g`, `g = [r_a; r × r_a]` (unit direction
+/// `r_a` of the local axis, `r` the mount's offset from the CG).
+#[derive(Debug, Clone, Copy)]
+struct SpringTerm {
+    mount: usize,
+    axis: usize,
 }
 
 /// Per-chunk scratch: a powertrain and layout to perturb, and a block's SIMD buffers.
@@ -72,6 +90,10 @@ pub struct SampleState {
     masses: [Matrix6<f64>; LANES],
     terms: [(Terms, Violations); LANES],
     failed: [bool; LANES],
+    /// Each lane's mount offsets from its CG, m (for the static deflections).
+    offsets: Vec<[Vector3<f64>; LANES]>,
+    /// Each lane's spring rates, N/m, in `ToleranceSweep::springs` order.
+    rates: Vec<[f64; LANES]>,
 }
 
 /// `meta.json` of a run or shard: what the report needs besides the statistics.
@@ -87,9 +109,43 @@ pub struct SweepMeta {
     pub parameters: Vec<String>,
 }
 
+/// The coordinate of largest share in mode `j` (the last of equal maxima).
+#[inline]
 fn dominant(ke: &Matrix6<f64>, j: usize) -> usize {
-    let c = ke.column(j);
-    (0..6).max_by(|&a, &b| c[a].total_cmp(&c[b])).unwrap_or(0)
+    let c = &ke.data.0[j];
+    let mut best = 0;
+    for i in 1..6 {
+        if c[i] >= c[best] {
+            best = i;
+        }
+    }
+    best
+}
+
+/// The springs of the nominal layout and their packed `h hᵀ` in `basis` (see
+/// [`SpringTerm`]).
+fn spring_terms(basis: &ModalBasis, problem: &Problem) -> (Vec<SpringTerm>, Vec<[f64; 21]>) {
+    let cg = problem.powertrain.cg;
+    let mut out = Vec::with_capacity(3 * problem.layout.mounts.len());
+    let mut terms = Vec::with_capacity(3 * problem.layout.mounts.len());
+    for (mount, m) in problem.layout.mounts.iter().enumerate() {
+        let r = m.position - cg;
+        for axis in 0..3 {
+            let d: Vector3<f64> = m.axes.column(axis).into();
+            let c = r.cross(&d);
+            let g = Vector6::new(d.x, d.y, d.z, c.x, c.y, c.z);
+            let h = basis.project_vector(&g);
+            let mut hh = [0.0; 21];
+            for p in 0..6 {
+                for q in p..6 {
+                    hh[packed_index(p, q)] = h[p] * h[q];
+                }
+            }
+            out.push(SpringTerm { mount, axis });
+            terms.push(hh);
+        }
+    }
+    (out, terms)
 }
 
 impl ToleranceSweep {
@@ -139,6 +195,15 @@ impl ToleranceSweep {
         let nominal = factor.solve(&k);
         let ke = objective.ke_fractions(&nominal.modes, objective.frame);
         let nominal_dominant = [0, 1, 2, 3, 4, 5].map(|j| dominant(&ke, j));
+        let basis = (!tolerances.mass_varies).then(|| ModalBasis::new(&nominal.modes));
+        let rates_only = tolerances.rates_only();
+        let (springs, spring_hh) = match (&basis, rates_only) {
+            (Some(b), true) => {
+                let (s, h) = spring_terms(b, problem);
+                (Some(s), h)
+            }
+            _ => (None, Vec::new()),
+        };
         Ok(Self {
             problem: problem.clone(),
             tolerances,
@@ -149,6 +214,9 @@ impl ToleranceSweep {
             factor,
             gravity: Vector6::new(g.x, g.y, g.z, 0.0, 0.0, 0.0),
             frame_t,
+            basis,
+            spring_hh,
+            springs,
         })
     }
 
@@ -237,6 +305,8 @@ impl ToleranceSweep {
             masses: [self.problem.mass_matrix(); LANES],
             terms: [(Terms::default(), Violations::default()); LANES],
             failed: [false; LANES],
+            offsets: vec![[Vector3::zeros(); LANES]; self.problem.layout.mounts.len()],
+            rates: vec![[0.0; LANES]; self.spring_hh.len()],
         }
     }
 
@@ -303,50 +373,94 @@ impl ToleranceSweep {
 
     /// Evaluate `n ≤ BLOCK` samples at once (`values` row-major, `out` row-major with
     /// [`OUTPUTS`] per sample), solving their modal problems in one SIMD batch.
-    /// Allocation-free. Equal to [`Self::evaluate`] up to rounding.
+    /// Allocation-free. Equal to [`Self::evaluate`] up to rounding (tested).
+    ///
+    /// With the nominal mass matrix (no mass, CG or inertia tolerance) the batch is
+    /// solved in the nominal modal basis ([`crate::eigen6::basis`]): `A = Wᵀ K W`, formed
+    /// from precomputed spring terms when only rates vary, else by projecting `K`; the
+    /// static deflection is then `u = Φ Λ⁻¹ Φᵀ F` from the modes (no second solve).
+    /// Otherwise each lane gets its own Cholesky factor of `M` and is solved cold.
     pub fn evaluate_block(&self, s: &mut SampleState, values: &[f64], out: &mut [f64], n: usize) {
         let dim = self.tolerances.parameters.len();
         let vary = self.tolerances.mass_varies;
-        let mut first_k = Matrix6::zeros();
+        let statics = self.objective.needs_statics();
+        s.k = [[0.0; LANES]; 21];
         for lane in 0..n {
-            let o = &mut out[lane * OUTPUTS..(lane + 1) * OUTPUTS];
-            self.tolerances.apply(
-                &values[lane * dim..(lane + 1) * dim],
-                &self.problem.powertrain,
-                &self.problem.layout,
-                &mut s.pt,
-                &mut s.layout,
-            );
-            let cg = s.pt.cg;
-            let k = s.layout.stiffness_matrix(&cg);
-            pack_lane(&k, lane, &mut s.k);
-            if lane == 0 {
-                first_k = k;
+            let x = &values[lane * dim..(lane + 1) * dim];
+            if self.springs.is_some() {
+                self.tolerances
+                    .apply_rates(x, &self.problem.layout, &mut s.layout);
+            } else {
+                self.tolerances.apply(
+                    x,
+                    &self.problem.powertrain,
+                    &self.problem.layout,
+                    &mut s.pt,
+                    &mut s.layout,
+                );
             }
+            let cg = s.pt.cg;
             // Non-physical samples (a rate or the mass ≤ 0) fail as a whole: their
             // frequencies would be clipped to 0 Hz and distort the statistics.
             s.failed[lane] = !Tolerances::physical(&s.pt, &s.layout);
-            if vary {
-                let m = s.pt.mass_matrix();
-                match MassFactor6::new(&m).filter(|_| !s.failed[lane]) {
-                    Some(f) => s.mass_lanes.set_lane(lane, &f),
-                    None => {
-                        s.failed[lane] = true;
-                        s.mass_lanes.set_lane(lane, &self.factor);
+            for (off, m) in s.offsets.iter_mut().zip(&s.layout.mounts) {
+                off[lane] = m.position - cg;
+            }
+            // K itself only where something needs it: a projection, a cold solve, or
+            // the objective's static limits.
+            let need_k = statics || self.springs.is_none();
+            let k = if need_k {
+                s.layout.stiffness_matrix(&cg)
+            } else {
+                Matrix6::zeros()
+            };
+            match (&self.basis, &self.springs) {
+                (Some(_), Some(springs)) => {
+                    for (r, sp) in s.rates.iter_mut().zip(springs) {
+                        r[lane] = s.layout.mounts[sp.mount].rates[sp.axis];
                     }
                 }
-                s.masses[lane] = m;
+                (Some(b), None) => {
+                    let a = b.project(&k);
+                    for (dst, v) in s.k.iter_mut().zip(a) {
+                        dst[lane] = v;
+                    }
+                }
+                (None, _) => {
+                    pack_lane(&k, lane, &mut s.k);
+                    let m = s.pt.mass_matrix();
+                    match MassFactor6::new(&m).filter(|_| !s.failed[lane]) {
+                        Some(f) => s.mass_lanes.set_lane(lane, &f),
+                        None => {
+                            s.failed[lane] = true;
+                            s.mass_lanes.set_lane(lane, &self.factor);
+                        }
+                    }
+                    s.masses[lane] = m;
+                }
             }
             let (t, v) = &mut s.terms[lane];
             *t = Terms::default();
             *v = Violations::default();
+            // `k` is read only for static limits (`statics`), and formed then.
             self.objective.layout_terms(&s.layout, &cg, &k, t, v);
-            o[21] = self.max_static_deflection(&s.layout, &cg, &k);
         }
+        // Pad the unused lanes with lane 0's problem (results discarded).
         for lane in n..LANES {
-            pack_lane(&first_k, lane, &mut s.k);
+            for r in s.rates.iter_mut() {
+                r[lane] = r[0];
+            }
+            for a in s.k.iter_mut() {
+                a[lane] = a[0];
+            }
         }
-        solve_lanes(&s.mass_lanes, &s.k, &mut s.res);
+        if self.springs.is_some() {
+            accumulate_terms(&mut s.k, &s.rates, &self.spring_hh);
+        }
+        match &self.basis {
+            Some(b) => solve_lanes_in_basis(b, &s.k, &mut s.res),
+            None => solve_lanes(&s.mass_lanes, &s.k, &mut s.res),
+        }
         for lane in 0..n {
             let o = &mut out[lane * OUTPUTS..(lane + 1) * OUTPUTS];
             if s.failed[lane] {
@@ -354,9 +468,11 @@ impl ToleranceSweep {
                 continue;
             }
             let mut f = [0.0; 6];
+            let mut lam = [0.0; 6];
             let mut modes = Matrix6::zeros();
             for j in 0..6 {
-                f[j] = s.res.eigenvalues[j][lane].max(0.0).sqrt() / (2.0 * PI);
+                lam[j] = s.res.eigenvalues[j][lane];
+                f[j] = lam[j].max(0.0).sqrt() / (2.0 * PI);
                 for i in 0..6 {
                     modes[(i, j)] = s.res.modes[j][i][lane];
                 }
@@ -371,14 +487,38 @@ impl ToleranceSweep {
             self.objective.frequency_terms(&f, t, v);
             self.objective.finish(t, v);
             self.outputs(&f, &ke, t, o);
+            o[21] = self.modal_static_deflection(&modes, &lam, s.offsets.iter().map(|x| &x[lane]));
         }
+    }
+
+    /// Largest mount deflection under gravity from the modes, m:
+    /// `u = K⁻¹F = Φ Λ⁻¹ Φᵀ F` (`ΦᵀKΦ = Λ`, `ΦᵀMΦ = I`), mount `i` moves `u_t + θ × r_i`.
+    /// NaN if an eigenvalue is not positive (K singular), as the Cholesky path gives.
+    fn modal_static_deflection<'a>(
+        &self,
+        modes: &Matrix6<f64>,
+        lam: &[f64; 6],
+        offsets: impl Iterator<Item = &'a Vector3<f64>>,
+    ) -> f64 {
+        if lam.iter().any(|&l| l.is_nan() || l <= 0.0) {
+            return f64::NAN;
+        }
+        let mut u = Vector6::zeros();
+        for (phi, l) in modes.column_iter().zip(lam) {
+            u += phi * (phi.dot(&self.gravity) / l);
+        }
+        let ut = Vector3::new(u[0], u[1], u[2]);
+        let th = Vector3::new(u[3], u[4], u[5]);
+        offsets
+            .map(|r| (ut + th.cross(r)).norm())
+            .fold(0.0, f64::max)
     }
 
     /// KE fractions of `modes` (vehicle axes) for a sample's own mass matrix `m`, in the
     /// objective's frame at its nominal orientation.
     fn ke_sampled_mass(&self, m: &Matrix6<f64>, modes: &Matrix6<f64>) -> Matrix6<f64> {
         let t = &self.frame_t;
-        crate::ked::ked_percent(&(t * m * t.transpose()), &(t * modes)) * 0.01
+        crate::ked::ked_fractions(&(t * m * t.transpose()), &(t * modes))
     }
 
     /// Fill every output but the static deflection (index 21).
@@ -403,11 +543,14 @@ impl ToleranceSweep {
             order |= switched;
         }
         // The same set of dominant DOFs in another order: modes swapped places.
-        let mut a = dom;
-        let mut b = self.nominal_dominant;
-        a.sort_unstable();
-        b.sort_unstable();
-        out[28] = f64::from(u8::from(order && a == b));
+        let swapped = order && {
+            let mut a = dom;
+            let mut b = self.nominal_dominant;
+            a.sort_unstable();
+            b.sort_unstable();
+            a == b
+        };
+        out[28] = f64::from(u8::from(swapped));
     }
 
     /// Metadata for `meta.json`.
@@ -594,4 +737,85 @@ pub fn summary_table(r: &RobustReport) -> String {
         r.mode_order_switch_probability
     );
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robust::Sampler;
+
+    /// The thesis problem with `tolerance` appended as its `[tolerance]` section.
+    fn sweep_with(tolerance: &str) -> ToleranceSweep {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/thesis.toml");
+        let text = std::fs::read_to_string(path).unwrap() + "\n" + tolerance;
+        let p =
+            crate::problem::from_str(&text, crate::problem::Format::Toml, path.as_ref()).unwrap();
+        ToleranceSweep::new(&p).unwrap()
+    }
+
+    /// Every output of `evaluate_block` (basis or per-lane-mass path) equals the scalar
+    /// cold solve of `evaluate` (Cholesky form, static deflection by a K solve).
+    fn block_equals_scalar(sw: &ToleranceSweep, expect_springs: bool, expect_basis: bool) {
+        assert_eq!(sw.springs.is_some(), expect_springs);
+        assert_eq!(sw.basis.is_some(), expect_basis);
+        let spec = sw.spec(64, 7, crate::robust::Method::MonteCarlo);
+        let sampler = Sampler::new(&spec.sampling).unwrap();
+        let dim = sampler.dimension();
+        let mut scratch = sampler.scratch();
+        let mut state = sw.state();
+        let mut scalar_state = sw.state();
+        for block in 0..8 {
+            let n = if block == 7 { 5 } else { BLOCK }; // a short last block too
+            let mut values = vec![0.0; dim * n];
+            for i in 0..n {
+                let k = (block * BLOCK + i) as u64;
+                sampler.sample(k, &mut scratch, &mut values[i * dim..(i + 1) * dim]);
+            }
+            let mut out = vec![f64::NAN; OUTPUTS * n];
+            sw.evaluate_block(&mut state, &values, &mut out, n);
+            for i in 0..n {
+                let mut one = vec![f64::NAN; OUTPUTS];
+                sw.evaluate(&mut scalar_state, &values[i * dim..(i + 1) * dim], &mut one);
+                for (o, (&a, &b)) in out[i * OUTPUTS..(i + 1) * OUTPUTS]
+                    .iter()
+                    .zip(&one)
+                    .enumerate()
+                {
+                    assert!(
+                        (a - b).abs() <= 1e-9 * b.abs().max(1e-3),
+                        "sample {i} of block {block}, output {o}: block {a} vs scalar {b}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn rate_tolerances_use_spring_terms_in_the_modal_basis() {
+        let sw = sweep_with(
+            "[tolerance]\n[[tolerance.mount]]\nname = \"mid\"\nstiffness = { sigma_percent = 8 }\n\
+             [[tolerance.mount]]\nname = \"left_rear\"\nstiffness = { three_sigma_percent = 20 }\n\
+             [[tolerance.mount]]\nname = \"front\"\nstiffness_factor = { uniform_percent = 10 }\n",
+        );
+        block_equals_scalar(&sw, true, true);
+    }
+
+    #[test]
+    fn geometry_tolerances_project_k_into_the_modal_basis() {
+        let sw = sweep_with(
+            "[tolerance]\n[[tolerance.mount]]\nname = \"*\"\nstiffness = { sigma_percent = 5 }\n\
+             position = { sigma = 5 }\nangles = { uniform = 3 }\n",
+        );
+        block_equals_scalar(&sw, false, true);
+    }
+
+    #[test]
+    fn mass_tolerances_solve_each_lane_with_its_own_mass() {
+        let sw = sweep_with(
+            "[tolerance]\n[[tolerance.mount]]\nname = \"*\"\nstiffness = { sigma_percent = 5 }\n\
+             [tolerance.powertrain]\nmass = { sigma_percent = 3 }\ncg = { sigma = 4 }\n\
+             inertia = { sigma_percent = 5 }\n",
+        );
+        block_equals_scalar(&sw, false, false);
+    }
 }
