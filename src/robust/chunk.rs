@@ -46,6 +46,34 @@ struct OutputSums {
 }
 
 impl OutputSums {
+    /// Add one value; `counts` is this output's histogram row.
+    #[inline(always)]
+    fn push(&mut self, x: f64, counts: &mut [u64]) {
+        if !x.is_finite() {
+            self.non_finite += 1;
+            return;
+        }
+        self.count += 1;
+        let d = x - self.shift;
+        self.s1 += d;
+        self.s2 += d * d;
+        // x is finite and min/max never NaN: a plain compare (one minsd/maxsd).
+        self.min = if x < self.min { x } else { self.min };
+        self.max = if x > self.max { x } else { self.max };
+        self.below += u64::from(x < self.lower);
+        self.above += u64::from(x > self.upper);
+        if x < self.lo {
+            self.underflow += 1;
+        } else if x > self.hi {
+            self.overflow += 1;
+        } else {
+            // In [0, B] (lo ≤ x ≤ hi): the signed conversion is the cheap one.
+            let b = counts.len();
+            let i = ((x - self.lo) * self.scale) as i64 as usize;
+            counts[i.min(b - 1)] += 1;
+        }
+    }
+
     fn moments(&self) -> Moments {
         let n = self.count;
         if n == 0 {
@@ -111,35 +139,25 @@ impl ChunkStats {
     /// Add one sample's outputs (`row.len()` = number of outputs).
     #[inline]
     pub fn push_row(&mut self, row: &[f64]) {
-        debug_assert_eq!(row.len(), self.sums.len());
+        self.push_rows(row);
+    }
+
+    /// Add consecutive samples' outputs, row-major (`rows.len()` a multiple of the
+    /// number of outputs). Output by output, so each output's sums stay in registers
+    /// across the rows; each output still sees its values in sample order, so the result
+    /// is bit-identical to pushing the rows one by one.
+    pub fn push_rows(&mut self, rows: &[f64]) {
+        let n_out = self.sums.len();
+        debug_assert_eq!(rows.len() % n_out.max(1), 0);
         let b = self.bins;
-        for ((st, &x), counts) in self
-            .sums
-            .iter_mut()
-            .zip(row)
-            .zip(self.counts.chunks_exact_mut(b))
-        {
-            if !x.is_finite() {
-                st.non_finite += 1;
-                continue;
-            }
-            st.count += 1;
-            let d = x - st.shift;
-            st.s1 += d;
-            st.s2 += d * d;
-            // x is finite and min/max never NaN: a plain compare (one minsd/maxsd).
-            st.min = if x < st.min { x } else { st.min };
-            st.max = if x > st.max { x } else { st.max };
-            st.below += u64::from(x < st.lower);
-            st.above += u64::from(x > st.upper);
-            if x < st.lo {
-                st.underflow += 1;
-            } else if x > st.hi {
-                st.overflow += 1;
-            } else {
-                // In [0, B] (lo ≤ x ≤ hi): the signed conversion is the cheap one.
-                let i = ((x - st.lo) * st.scale) as i64 as usize;
-                counts[i.min(b - 1)] += 1;
+        for row in rows.chunks_exact(n_out) {
+            for ((st, &x), counts) in self
+                .sums
+                .iter_mut()
+                .zip(row)
+                .zip(self.counts.chunks_exact_mut(b))
+            {
+                st.push(x, counts);
             }
         }
     }

@@ -280,6 +280,7 @@ where
     let dim = sampler.dimension();
     let n_out = spec.outputs.len();
     // Evaluate the aligned blocks covering `r` and hand each sample in `r` to `sink`.
+    // `sink` gets consecutive samples' outputs, row-major.
     let run = |r: Range<u64>, state: &mut S, sink: &mut dyn FnMut(&[f64])| {
         if r.is_empty() {
             return;
@@ -296,11 +297,9 @@ where
             }
             out.fill(f64::NAN);
             eval_block(state, &params[..n * dim], &mut out[..n * n_out], n);
-            for (i, k) in (bs..be).enumerate() {
-                if r.contains(&k) {
-                    sink(&out[i * n_out..(i + 1) * n_out]);
-                }
-            }
+            // The block's samples inside `r` (a contiguous run).
+            let (lo, hi) = (bs.max(r.start) - bs, be.min(r.end) - bs);
+            sink(&out[lo as usize * n_out..hi as usize * n_out]);
             bs = be;
         }
     };
@@ -323,11 +322,13 @@ where
                 run(
                     chunk_bounds(c, chunk, &pilot),
                     &mut state,
-                    &mut |o: &[f64]| {
-                        for (i, &y) in o.iter().enumerate() {
-                            if y.is_finite() {
-                                mn[i] = mn[i].min(y);
-                                mx[i] = mx[i].max(y);
+                    &mut |rows: &[f64]| {
+                        for row in rows.chunks_exact(n_out) {
+                            for (i, &y) in row.iter().enumerate() {
+                                if y.is_finite() {
+                                    mn[i] = mn[i].min(y);
+                                    mx[i] = mx[i].max(y);
+                                }
                             }
                         }
                     },
@@ -391,7 +392,7 @@ where
                     run(
                         chunk_bounds(c, chunk, &range),
                         &mut state,
-                        &mut |o: &[f64]| acc.push_row(o),
+                        &mut |rows: &[f64]| acc.push_rows(rows),
                     );
                     acc
                 })
