@@ -377,6 +377,15 @@ impl Objective {
         t: &mut Terms,
         v: &mut Violations,
     ) {
+        self.shape_terms(modes, t, v);
+        self.frequency_terms(f, t, v);
+    }
+
+    /// Terms that depend on the mode shapes only: decoupling and targets. `modes` are the
+    /// six modes' powertrain coordinates (vehicle axes; any column scaling, the KE shares
+    /// are normalised per mode).
+    #[inline]
+    pub fn shape_terms(&self, modes: &Matrix6<f64>, t: &mut Terms, v: &mut Violations) {
         let ke = self.ke_fractions(modes, self.frame);
         self.decoupling_terms(&ke, t);
         for tg in &self.targets {
@@ -394,7 +403,6 @@ impl Objective {
             t.targets += tg.rho * short * short;
             v.target_percent = v.target_percent.max(short * 100.0);
         }
-        self.frequency_terms(f, t, v);
     }
 
     /// Terms that depend on the layout only: static limits and rate ratios.

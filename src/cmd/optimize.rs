@@ -157,6 +157,9 @@ pub fn optimize(
             r.after.cost
         );
     }
+    if let Some(v) = &outcome.vehicle {
+        println!("{}", mountopt::optimize::output::vehicle_table(v));
+    }
     println!(
         "{} evaluations in {:.2} s; outputs in {}",
         outcome.result.evaluations,

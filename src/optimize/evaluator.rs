@@ -9,7 +9,13 @@
 //! allocates nothing after its first call on a thread. A point's value depends only on
 //! the point and its fixed position in the batch, so results are reproducible whatever
 //! the thread count (the engine chunks batches deterministically).
+//!
+//! With `[optimize.vehicle] evaluate = "every"` ([`super::vehicle`]) each point instead
+//! takes the scalar rigid-base solve for its mode shapes (decoupling, targets) and the
+//! reduced vehicle's six powertrain frequencies for the band and separation terms; the
+//! rigid-base path above is unchanged (one branch per batch).
 
+use super::vehicle::VehicleStep;
 use crate::design::DesignSpace;
 use crate::eigen6::lanes::{pack_lane, solve_lanes, GenEigenLanes, KLanes, MassLanes, LANES};
 use crate::eigen6::MassFactor6;
@@ -18,10 +24,12 @@ use crate::modal::{ModalResult, ModalSolver};
 use crate::model::{MountLayout, Problem};
 use crate::objective::{Objective, Terms, Violations, NON_FINITE_COST};
 use crate::search::BatchObjective;
+use crate::vehicle::cb::ReducedVehicle;
 use nalgebra::{Matrix6, Vector3};
 use std::cell::RefCell;
 use std::f64::consts::PI;
 use std::path::Path;
+use std::sync::Arc;
 
 /// Everything needed to score a design vector.
 #[derive(Debug, Clone)]
@@ -36,6 +44,7 @@ pub struct DesignEvaluator {
     factor: MassFactor6,
     mass_lanes: MassLanes,
     cg: Vector3<f64>,
+    vehicle: Option<Arc<VehicleStep>>,
 }
 
 /// A design's full assessment (for reports; allocates).
@@ -51,6 +60,10 @@ pub struct Assessment {
     pub terms: Terms,
     /// Constraint violations.
     pub violations: Violations,
+    /// The reduced vehicle's six powertrain frequencies (Hz) that the band and separation
+    /// terms used (`[optimize.vehicle] evaluate = "every"` only; else the terms use
+    /// `modal`'s).
+    pub vehicle_frequencies_hz: Option<[f64; 6]>,
 }
 
 /// Blocks of at most this many designs use the scalar kernel.
@@ -77,6 +90,10 @@ impl DesignEvaluator {
         let factor = MassFactor6::new(&m).ok_or_else(|| {
             FieldError::new("powertrain.inertia", "mass matrix not positive definite")
         })?;
+        let vehicle = match &spec.vehicle {
+            Some(v) => Some(Arc::new(VehicleStep::new(problem, v)?)),
+            None => None,
+        };
         Ok(Self {
             problem: problem.clone(),
             space,
@@ -85,7 +102,18 @@ impl DesignEvaluator {
             mass_lanes: MassLanes::splat(&factor),
             factor,
             cg: problem.powertrain.cg,
+            vehicle,
         })
+    }
+
+    /// The full-vehicle step (`[optimize.vehicle]`), if any.
+    pub fn vehicle(&self) -> Option<&VehicleStep> {
+        self.vehicle.as_deref()
+    }
+
+    /// The reduced vehicle used inside the loop (`evaluate = "every"`), if any.
+    fn in_loop(&self) -> Option<&ReducedVehicle> {
+        self.vehicle.as_ref().and_then(|v| v.reduced())
     }
 
     /// The CG, m.
@@ -93,8 +121,29 @@ impl DesignEvaluator {
         &self.cg
     }
 
-    /// Full assessment of design `u` with the scalar modal solver.
+    /// Full assessment of design `u` with the scalar modal solver, on the objective the
+    /// search minimises (with `evaluate = "every"`, the reduced vehicle's frequencies).
     pub fn assess(&self, u: &[f64]) -> Assessment {
+        let mut a = self.assess_rigid(u);
+        if let Some(rv) = self.in_loop() {
+            let f = rv.powertrain_modes(&a.layout);
+            let k = a.layout.stiffness_matrix(&self.cg);
+            let (mut t, mut v) = (Terms::default(), Violations::default());
+            self.objective
+                .layout_terms(&a.layout, &self.cg, &k, &mut t, &mut v);
+            self.objective.shape_terms(&a.modal.modes, &mut t, &mut v);
+            self.objective.frequency_terms(&f, &mut t, &mut v);
+            self.objective.finish(&mut t, &mut v);
+            a.terms = t;
+            a.violations = v;
+            a.vehicle_frequencies_hz = Some(f);
+        }
+        a
+    }
+
+    /// Full assessment of design `u` on the rigid base (the 6-DOF model of `mountopt
+    /// analyze`), whatever `[optimize.vehicle]` says.
+    pub fn assess_rigid(&self, u: &[f64]) -> Assessment {
         let layout = self.space.decode(u);
         let k = layout.stiffness_matrix(&self.cg);
         let modal = self.solver.solve(&k);
@@ -108,12 +157,16 @@ impl DesignEvaluator {
             modal,
             terms,
             violations,
+            vehicle_frequencies_hz: None,
         }
     }
 
     /// Cost of one design with the scalar solver, decoding into `layout` (a clone of the
-    /// nominal layout). Allocation-free.
+    /// nominal layout). Allocation-free on the rigid base.
     pub fn cost_scalar(&self, u: &[f64], layout: &mut MountLayout) -> f64 {
+        if let Some(rv) = self.in_loop() {
+            return self.eval_vehicle(u, layout, rv);
+        }
         self.space.decode_into(u, layout);
         let k = layout.stiffness_matrix(&self.cg);
         let modal = self.solver.solve(&k);
@@ -135,6 +188,21 @@ impl DesignEvaluator {
         let g = self.factor.solve(&k);
         let f: [f64; 6] = g.eigenvalues.map(|l| l.max(0.0).sqrt() / (2.0 * PI)).into();
         self.objective.spectral_terms(&f, &g.modes, &mut t, &mut v);
+        self.objective.finish(&mut t, &mut v);
+        t.total
+    }
+
+    /// One design with the reduced vehicle's frequency terms (`evaluate = "every"`).
+    fn eval_vehicle(&self, u: &[f64], layout: &mut MountLayout, rv: &ReducedVehicle) -> f64 {
+        self.space.decode_into(u, layout);
+        let k = layout.stiffness_matrix(&self.cg);
+        let (mut t, mut v) = (Terms::default(), Violations::default());
+        self.objective
+            .layout_terms(layout, &self.cg, &k, &mut t, &mut v);
+        let g = self.factor.solve(&k);
+        self.objective.shape_terms(&g.modes, &mut t, &mut v);
+        let f = rv.powertrain_modes(layout);
+        self.objective.frequency_terms(&f, &mut t, &mut v);
         self.objective.finish(&mut t, &mut v);
         t.total
     }
@@ -201,6 +269,12 @@ impl BatchObjective for DesignEvaluator {
                 *slot = Some(self.space.nominal.clone());
             }
             let layout = slot.as_mut().expect("scratch layout");
+            if let Some(rv) = self.in_loop() {
+                for (p, o) in points.chunks_exact(n).zip(out.iter_mut()) {
+                    *o = self.eval_vehicle(p, layout, rv);
+                }
+                return;
+            }
             for (pc, oc) in points.chunks(n * LANES).zip(out.chunks_mut(LANES)) {
                 if oc.len() <= SCALAR_BELOW {
                     for (p, o) in pc.chunks_exact(n).zip(oc.iter_mut()) {

@@ -5,5 +5,6 @@ pub mod evaluator;
 pub mod output;
 pub mod robust;
 pub mod run;
+pub mod vehicle;
 
 pub use evaluator::{Assessment, DesignEvaluator};

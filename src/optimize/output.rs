@@ -6,12 +6,14 @@
 //! the CSV's column names); `summary.json` is SI like every JSON output.
 
 use super::evaluator::{Assessment, DesignEvaluator};
+use super::vehicle::{Candidate, Figures, VehicleOutcome};
 use crate::design::Param;
 use crate::frames::COORDINATE_NAMES;
 use crate::geometry::EulerSequence;
 use crate::ked::ked_percent;
 use crate::model::OrientationSource;
 use crate::problem::raw::{OrientationSpec, ProblemFile};
+use crate::problem::raw_optimize::VehicleEvaluate;
 use crate::search::HistoryRow;
 use crate::statics::solve_case;
 use nalgebra::Vector6;
@@ -213,4 +215,67 @@ pub fn variable_values(ev: &DesignEvaluator, u: &[f64]) -> Vec<(String, f64)> {
             (v.label.clone(), shown)
         })
         .collect()
+}
+
+fn figures_row(out: &mut String, lead: &str, f: &Figures) {
+    let name = match f.model {
+        "rigid_base" => "rigid base",
+        "full" => "vehicle",
+        _ => "reduced",
+    };
+    let _ = write!(out, "{lead:<24}{name:<12}");
+    for x in f.frequencies_hz {
+        let _ = write!(out, "{x:>8.3}");
+    }
+    let feasible = if f.violations.feasible { "yes" } else { "no" };
+    let _ = write!(out, "{:>14.6}  {feasible}", f.terms.total);
+    if let Some(e) = &f.error {
+        let _ = write!(out, "  ({e})");
+    }
+    out.push('\n');
+}
+
+fn candidate_rows(out: &mut String, lead: &str, c: &Candidate) {
+    figures_row(out, lead, &c.rigid_base);
+    if let Some(r) = &c.reduced {
+        figures_row(out, "", r);
+    }
+    figures_row(out, "", &c.vehicle);
+}
+
+/// The full-vehicle table printed after the before/after table: per design its six
+/// (powertrain) mode frequencies (Hz), objective J and feasibility on the rigid base, on
+/// the full stage-4 vehicle, and (with `"every"`) on the reduced vehicle; then which
+/// design was written to `best.toml` and why.
+pub fn vehicle_table(v: &VehicleOutcome) -> String {
+    let s = &v.settings;
+    let mut out = String::new();
+    let how = match s.evaluate {
+        VehicleEvaluate::Final => format!(
+            "evaluate = \"final\": {} candidate{} re-ranked on the full model",
+            v.candidates.len(),
+            if v.candidates.len() == 1 { "" } else { "s" }
+        ),
+        VehicleEvaluate::Every => {
+            "evaluate = \"every\": reduced model in the loop, the best checked on the full model"
+                .to_string()
+        }
+    };
+    let _ = writeln!(
+        out,
+        "Full vehicle (stage {}, {} frame; {how})",
+        s.stage, s.frame
+    );
+    let _ = write!(out, "{:<24}{:<12}", "design (search/vehicle)", "model");
+    for j in 1..=6 {
+        let _ = write!(out, "{:>8}", format!("f{j} Hz"));
+    }
+    let _ = writeln!(out, "{:>14}  feasible", "J");
+    candidate_rows(&mut out, "nominal", &v.nominal);
+    for c in &v.candidates {
+        let lead = format!("#{} ({}/{})", c.vehicle_rank, c.search_rank, c.vehicle_rank);
+        candidate_rows(&mut out, &lead, c);
+    }
+    let _ = writeln!(out, "best.toml: {}", v.chosen);
+    out
 }

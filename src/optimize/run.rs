@@ -6,10 +6,15 @@
 //! `checkpoint_seconds`), `run.json` (hash of the problem file and its catalogues, seed,
 //! budget: a resume must match it), and at the end `best.toml`, `summary.json`,
 //! `history.csv`, `mounts.csv`.
+//!
+//! With `[optimize.vehicle]` ([`super::vehicle`]) the run ends with the full-vehicle step:
+//! the design written as the best is then the vehicle-best candidate, and `summary.json`
+//! has a `vehicle` section with every candidate's rigid-base and vehicle figures.
 
 use super::evaluator::{Assessment, DesignEvaluator};
 use super::output;
 use super::robust::{RobustFigures, RobustObjective, RobustSettings};
+use super::vehicle::{after_search, VehicleOutcome};
 use crate::error::FieldError;
 use crate::io::write_atomic;
 use crate::problem::raw::ProblemFile;
@@ -163,7 +168,8 @@ pub struct Outcome {
     pub result: SearchResult,
     /// The nominal design.
     pub before: Assessment,
-    /// The best design, re-assessed with the scalar solver.
+    /// The best design, re-assessed with the scalar solver (with `[optimize.vehicle]`:
+    /// the vehicle-best candidate).
     pub after: Assessment,
     /// Wall time of this process's part of the run, s.
     pub wall_seconds: f64,
@@ -173,6 +179,8 @@ pub struct Outcome {
     pub resumed: bool,
     /// Robust figures of the nominal and the best design (robust optimization only).
     pub robust: Option<RobustOutcome>,
+    /// The full-vehicle step (`[optimize.vehicle]` only).
+    pub vehicle: Option<VehicleOutcome>,
 }
 
 /// The robust figures of a robust-optimization run.
@@ -293,6 +301,20 @@ pub fn optimize(
         before: r.figures(&before.u),
         after: r.figures(&after.u),
     });
+    let (vehicle, after) = match ev.vehicle() {
+        Some(step) => {
+            let (v, chosen) =
+                after_search(ev, step, &result, &before, &after, config.polish_distinct());
+            (Some(v), chosen)
+        }
+        None => (None, after),
+    };
+    // The vehicle step is part of the run's wall time.
+    let wall_seconds = if vehicle.is_some() {
+        start.elapsed().as_secs_f64()
+    } else {
+        wall_seconds
+    };
     Ok(Outcome {
         result,
         before,
@@ -301,6 +323,7 @@ pub fn optimize(
         config,
         resumed,
         robust,
+        vehicle,
     })
 }
 
@@ -347,6 +370,11 @@ pub struct Summary<'a> {
     /// nominal one of the best robust design.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub robust: Option<RobustOutcome>,
+    /// The full-vehicle step (`[optimize.vehicle]` only): settings, the nominal design and
+    /// the candidates with their rigid-base and vehicle figures (Hz, %, objective terms),
+    /// vehicle-best first (that is the design above and in `best.toml`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub vehicle: Option<&'a VehicleOutcome>,
 }
 
 /// Write `best.toml`, `summary.json`, `history.csv` and `mounts.csv` into `dir`.
@@ -361,6 +389,18 @@ pub fn write_outputs(ev: &DesignEvaluator, o: &Outcome, dir: &Path) -> Result<()
             ""
         }
     );
+    let note = match &o.vehicle {
+        Some(v) => format!(
+            "{note}; full vehicle (stage {}, {} frame, evaluate = \"{}\"): J = {:.6}",
+            v.settings.stage,
+            v.settings.frame,
+            v.settings.evaluate.name(),
+            v.candidates
+                .first()
+                .map_or(f64::NAN, |c| c.vehicle.terms.total)
+        ),
+        None => note,
+    };
     let best = output::best_problem_file(ev, &o.after, &note);
     let toml_text = toml::to_string(&best)
         .map_err(|e| OptimizeError::Input(format!("serialising best.toml: {e}")))?;
@@ -388,6 +428,7 @@ pub fn write_outputs(ev: &DesignEvaluator, o: &Outcome, dir: &Path) -> Result<()
         best_point: &o.after.u,
         phases: &o.result.phases,
         robust: o.robust,
+        vehicle: o.vehicle.as_ref(),
     };
     let files: [(&str, Vec<u8>); 4] = [
         ("best.toml", format!("{header}{toml_text}").into_bytes()),

@@ -259,6 +259,39 @@ pub struct RobustSpec {
     pub rho: Option<f64>,
 }
 
+/// When the full vehicle (the file's `[vehicle]` section) enters the optimization.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VehicleEvaluate {
+    /// Search on the rigid base, then re-rank the best few distinct candidates on the
+    /// full stage-4 vehicle model.
+    Final,
+    /// Every candidate's frequency terms from the reduced (Craig–Bampton) vehicle.
+    Every,
+}
+
+impl VehicleEvaluate {
+    /// The key's value as written in the file: `"final"` or `"every"`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            VehicleEvaluate::Final => "final",
+            VehicleEvaluate::Every => "every",
+        }
+    }
+}
+
+/// `[optimize.vehicle]`: the full-vehicle step of the optimization (needs `[vehicle]`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VehicleOptionSpec {
+    /// `"final"` or `"every"`.
+    pub evaluate: VehicleEvaluate,
+    /// `"final"` only: how many distinct best candidates of the search are re-ranked on
+    /// the vehicle (default 5).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub candidates: Option<usize>,
+}
+
 /// The whole `[optimize]` section.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
@@ -278,4 +311,7 @@ pub struct OptimizeSpec {
     /// Robust optimization over the `[tolerance]` distribution.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub robust: Option<RobustSpec>,
+    /// The full-vehicle step (with a `[vehicle]` section).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vehicle: Option<VehicleOptionSpec>,
 }

@@ -1,0 +1,426 @@
+//! The full-vehicle step of `mountopt optimize` (`[optimize.vehicle]`, with a `[vehicle]`
+//! section in the same file): the mounts tuned on a rigid base are judged on the complete
+//! vehicle of stage 4 (powertrain on its mounts on the frame, suspension, unsprung masses
+//! and tyres; [`crate::vehicle::coupled`]), in the `[vehicle]` section's `frame` variant.
+//!
+//! **The vehicle objective.** The same terms as on the rigid base ([`crate::objective`]),
+//! with the six *powertrain modes* of the vehicle (the modes with the largest share of
+//! kinetic energy in the powertrain's six DOFs, ascending in frequency) in place of the six
+//! rigid-body modes:
+//! - band and separation from their frequencies `f_j` (Hz);
+//! - decoupling and targets from the KED of their powertrain part: with `φ_p` the
+//!   powertrain rows (at the CG, vehicle axes) of mode j,
+//!   `E_kj = φ_kj (M_p φ_pj)_k / (φ_pjᵀ M_p φ_pj)`, i.e. shares of the *powertrain's*
+//!   kinetic energy in that mode (each column sums to 1), in the objective's frame;
+//! - static limits and rate ratios unchanged (rigid-base statics under gravity and torque
+//!   reaction: the frame's own static deflection is not part of the mount limits).
+//!
+//! **`evaluate = "final"`.** The search runs on the rigid base as without the option (the
+//! same evaluations, bit for bit). Afterwards the best `candidates` (default
+//! [`DEFAULT_CANDIDATES`]) mutually distinct points the search kept (the overall best and
+//! each phase's best, at least the search's `polish_distinct` apart in the L∞ norm of the
+//! normalised coordinates) are evaluated on the full stage-4 model (dense, all DOFs,
+//! [`crate::vehicle::coupled::run_stage`]) and re-ranked by their vehicle objective; the
+//! vehicle-best candidate is the design written to `best.toml`.
+//!
+//! **`evaluate = "every"`.** Every candidate of the search is scored with the band and
+//! separation terms of the reduced (Craig–Bampton) vehicle's powertrain frequencies
+//! ([`ReducedVehicle::powertrain_modes`]); decoupling and targets stay on the rigid-base
+//! shapes (the reduced evaluation gives frequencies only). The reduction is built once per
+//! run. The best design is then also evaluated on the full model, as a check of the
+//! reduction (the reduced and full powertrain frequencies agree to ~1e-4 on the shipped
+//! frame, `tests/vehicle_stages.rs`).
+//!
+//! Units: frequencies Hz, energy shares % (in reports), objective terms as in
+//! [`crate::objective`].
+
+use super::evaluator::{Assessment, DesignEvaluator};
+use super::output::variable_values;
+use crate::error::FieldError;
+use crate::model::{MountLayout, Problem};
+use crate::objective::{Objective, Terms, Violations, NON_FINITE_COST};
+use crate::problem::raw_optimize::{VehicleEvaluate, VehicleOptionSpec};
+use crate::problem::raw_vehicle::FrameVariant;
+use crate::search::SearchResult;
+use crate::vehicle::cb::ReducedVehicle;
+use crate::vehicle::coupled::{run_stage, variant_name};
+use crate::vehicle::spec::{VehicleError, VehicleModel};
+use nalgebra::Matrix6;
+use serde::Serialize;
+
+/// Default number of candidates re-ranked on the vehicle with `evaluate = "final"`.
+pub const DEFAULT_CANDIDATES: usize = 5;
+/// The vehicle stage the optimizer evaluates: the complete vehicle (frame, suspension,
+/// unsprung masses, tyres).
+pub const VEHICLE_STAGE: u8 = 4;
+
+/// Validated `[optimize.vehicle]` settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct VehicleSettings {
+    /// `"final"` or `"every"`.
+    pub evaluate: VehicleEvaluate,
+    /// Candidates re-ranked (`"final"`; 1 with `"every"`: the search's best).
+    pub candidates: usize,
+    /// Vehicle stage (always [`VEHICLE_STAGE`]).
+    pub stage: u8,
+    /// Frame variant of the `[vehicle]` section: `"flexible"` or `"rigid"`.
+    pub frame: &'static str,
+}
+
+/// The vehicle of an optimization run: the validated model, and the reduction when it is
+/// used inside the loop.
+#[derive(Debug, Clone)]
+pub struct VehicleStep {
+    /// Settings.
+    pub settings: VehicleSettings,
+    /// The validated `[vehicle]` section (SI).
+    pub model: VehicleModel,
+    variant: FrameVariant,
+    reduced: Option<ReducedVehicle>,
+}
+
+fn vehicle_field(e: VehicleError) -> FieldError {
+    FieldError::new("vehicle", e.to_string())
+}
+
+impl VehicleStep {
+    /// Validate `spec` against `problem` (which must have a `[vehicle]` section); builds
+    /// the reduced vehicle (once, ~0.1 s in release) for `evaluate = "every"`.
+    pub fn new(problem: &Problem, spec: &VehicleOptionSpec) -> Result<Self, FieldError> {
+        let f = "optimize.vehicle";
+        if problem.source.vehicle.is_none() {
+            return Err(FieldError::new(
+                f,
+                "the full-vehicle option needs a [vehicle] section (frame, attachments, suspension) in the same file",
+            ));
+        }
+        if problem
+            .source
+            .optimize
+            .as_ref()
+            .is_some_and(|o| o.robust.is_some())
+        {
+            return Err(FieldError::new(
+                f,
+                "cannot be combined with [optimize.robust]: remove one of the two",
+            ));
+        }
+        let candidates = match (spec.evaluate, spec.candidates) {
+            (VehicleEvaluate::Every, Some(_)) => {
+                return Err(FieldError::new(
+                    format!("{f}.candidates"),
+                    "only with evaluate = \"final\" (\"every\" scores every candidate on the vehicle already)",
+                ))
+            }
+            (VehicleEvaluate::Every, None) => 1,
+            (VehicleEvaluate::Final, c) => {
+                let c = c.unwrap_or(DEFAULT_CANDIDATES);
+                if c == 0 {
+                    return Err(FieldError::new(
+                        format!("{f}.candidates"),
+                        "expected at least 1 candidate, found 0",
+                    ));
+                }
+                c
+            }
+        };
+        let model = VehicleModel::from_problem(problem).map_err(vehicle_field)?;
+        let variant = model.variant;
+        let reduced = match spec.evaluate {
+            VehicleEvaluate::Every => Some(ReducedVehicle::new(problem).map_err(vehicle_field)?),
+            VehicleEvaluate::Final => None,
+        };
+        Ok(Self {
+            settings: VehicleSettings {
+                evaluate: spec.evaluate,
+                candidates,
+                stage: VEHICLE_STAGE,
+                frame: variant_name(variant),
+            },
+            model,
+            variant,
+            reduced,
+        })
+    }
+
+    /// The reduced vehicle (`evaluate = "every"` only).
+    pub fn reduced(&self) -> Option<&ReducedVehicle> {
+        self.reduced.as_ref()
+    }
+
+    /// The figures of `layout` (the problem's mounts, same order) on the full stage-4
+    /// model: powertrain modes and the vehicle objective (module docs). A failed solve is
+    /// reported in `error` with the cost [`NON_FINITE_COST`].
+    pub fn full(&self, problem: &Problem, objective: &Objective, layout: &MountLayout) -> Figures {
+        let mut p = problem.clone();
+        p.layout = layout.clone();
+        let cg = problem.powertrain.cg;
+        let k = layout.stiffness_matrix(&cg);
+        let (mut t, mut v) = (Terms::default(), Violations::default());
+        objective.layout_terms(layout, &cg, &k, &mut t, &mut v);
+        match run_stage(&p, &self.model, self.settings.stage, self.variant) {
+            Ok(r) => {
+                let sel = &r.selection;
+                let mut f = [0.0; 6];
+                let mut shapes = Matrix6::zeros();
+                let mut share = [0.0; 6];
+                let mut dominant = [""; 6];
+                for (c, m) in sel.modes.iter().enumerate().take(6) {
+                    f[c] = m.frequency_hz;
+                    share[c] = m.powertrain_energy_percent;
+                    dominant[c] = m.dominant;
+                    for i in 0..6 {
+                        shapes[(i, c)] = r.modes.shapes[(i, m.mode - 1)];
+                    }
+                }
+                objective.shape_terms(&shapes, &mut t, &mut v);
+                objective.frequency_terms(&f, &mut t, &mut v);
+                objective.finish(&mut t, &mut v);
+                Figures {
+                    model: "full",
+                    frequencies_hz: f,
+                    powertrain_energy_percent: Some(share),
+                    dominant: Some(dominant),
+                    margin_percent: sel.margin_percent,
+                    terms: t,
+                    violations: v,
+                    error: None,
+                }
+            }
+            Err(e) => {
+                t.total = NON_FINITE_COST;
+                v.feasible = false;
+                Figures {
+                    model: "full",
+                    frequencies_hz: [f64::NAN; 6],
+                    powertrain_energy_percent: None,
+                    dominant: None,
+                    margin_percent: None,
+                    terms: t,
+                    violations: v,
+                    error: Some(e.to_string()),
+                }
+            }
+        }
+    }
+}
+
+/// One design's figures on one model.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Figures {
+    /// `"rigid_base"` (the 6-DOF model), `"full"` (stage-4 vehicle, all DOFs) or
+    /// `"reduced"` (the Craig–Bampton vehicle).
+    pub model: &'static str,
+    /// The six (powertrain) mode frequencies, Hz, ascending.
+    pub frequencies_hz: [f64; 6],
+    /// Share of each mode's kinetic energy in the powertrain DOFs, % (full model only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub powertrain_energy_percent: Option<[f64; 6]>,
+    /// Dominant DOF of each mode (`"x"` … `"rz"`, full model only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dominant: Option<[&'static str; 6]>,
+    /// Smallest selected powertrain share minus the largest unselected one, percentage
+    /// points (full model only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub margin_percent: Option<f64>,
+    /// Objective terms on this model.
+    pub terms: Terms,
+    /// Constraint violations on this model.
+    pub violations: Violations,
+    /// Why the model could not be solved (cost then 1e12).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+}
+
+impl Figures {
+    /// The rigid-base figures of an assessment.
+    pub fn rigid_base(terms: Terms, violations: Violations, f: [f64; 6]) -> Self {
+        Figures {
+            model: "rigid_base",
+            frequencies_hz: f,
+            powertrain_energy_percent: None,
+            dominant: None,
+            margin_percent: None,
+            terms,
+            violations,
+            error: None,
+        }
+    }
+}
+
+/// A design judged on the rigid base and on the vehicle.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Candidate {
+    /// Rank by the search's own cost (1 = the search's best): the rigid-base objective
+    /// with `"final"`, the reduced-vehicle one with `"every"`.
+    pub search_rank: usize,
+    /// Rank by the full-vehicle objective (1 = written to `best.toml`).
+    pub vehicle_rank: usize,
+    /// Normalised coordinates.
+    pub point: Vec<f64>,
+    /// Design variables, file units, by label.
+    pub variables: Vec<(String, f64)>,
+    /// On the rigid base (the 6-DOF model of `mountopt analyze`).
+    pub rigid_base: Figures,
+    /// On the full stage-4 vehicle.
+    pub vehicle: Figures,
+    /// On the reduced vehicle, as the search saw it (`"every"` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reduced: Option<Figures>,
+}
+
+/// The full-vehicle part of a run's outcome (`summary.json`'s `vehicle`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VehicleOutcome {
+    /// Settings.
+    pub settings: VehicleSettings,
+    /// The nominal design.
+    pub nominal: Candidate,
+    /// The candidates in vehicle-rank order: the first is the design in `best.toml`.
+    pub candidates: Vec<Candidate>,
+    /// Which candidate was written to `best.toml`, and why.
+    pub chosen: String,
+}
+
+/// A candidate's rigid-base, reduced and full figures.
+fn judge(
+    ev: &DesignEvaluator,
+    step: &VehicleStep,
+    a: &Assessment,
+    search_rank: usize,
+) -> Candidate {
+    let rigid = ev.assess_rigid(&a.u);
+    let reduced = a.vehicle_frequencies_hz.map(|f| Figures {
+        model: "reduced",
+        frequencies_hz: f,
+        powertrain_energy_percent: None,
+        dominant: None,
+        margin_percent: None,
+        terms: a.terms,
+        violations: a.violations,
+        error: None,
+    });
+    Candidate {
+        search_rank,
+        vehicle_rank: 0,
+        point: a.u.clone(),
+        variables: variable_values(ev, &a.u),
+        rigid_base: Figures::rigid_base(
+            rigid.terms,
+            rigid.violations,
+            rigid.modal.frequencies_hz.into(),
+        ),
+        vehicle: step.full(&ev.problem, &ev.objective, &a.layout),
+        reduced,
+    }
+}
+
+/// The search's best distinct points, best first: the overall best, then each phase's
+/// best, skipping points within `distinct` (L∞, normalised coordinates) of one already
+/// taken, at most `count`.
+pub fn distinct_candidates(result: &SearchResult, count: usize, distinct: f64) -> Vec<Vec<f64>> {
+    let mut pool: Vec<(f64, &[f64])> = vec![(result.best_cost, &result.best_point[..])];
+    pool.extend(
+        result
+            .phases
+            .iter()
+            .map(|p| (p.best_cost, &p.best_point[..])),
+    );
+    // Stable: equal costs keep the engine's order (overall best first).
+    pool.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut out: Vec<Vec<f64>> = Vec::new();
+    for (_, p) in pool {
+        if out.len() == count {
+            break;
+        }
+        if p.is_empty() || !p.iter().all(|x| x.is_finite()) {
+            continue;
+        }
+        let far = out.iter().all(|q| {
+            q.iter()
+                .zip(p)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max)
+                >= distinct
+        });
+        if far {
+            out.push(p.to_vec());
+        }
+    }
+    out
+}
+
+/// The vehicle step after the search: judge the nominal design and the candidates
+/// (`"final"`: re-ranked on the full model; `"every"`: the search's best), and return
+/// them with the design for `best.toml` first. `best` is the search's best assessment.
+pub fn after_search(
+    ev: &DesignEvaluator,
+    step: &VehicleStep,
+    result: &SearchResult,
+    before: &Assessment,
+    best: &Assessment,
+    distinct: f64,
+) -> (VehicleOutcome, Assessment) {
+    let nominal = judge(ev, step, before, 0);
+    let mut assessed: Vec<Assessment> = match step.settings.evaluate {
+        VehicleEvaluate::Every => vec![best.clone()],
+        VehicleEvaluate::Final => {
+            let mut v: Vec<Assessment> =
+                distinct_candidates(result, step.settings.candidates, distinct)
+                    .iter()
+                    .map(|u| ev.assess(u))
+                    .collect();
+            if v.is_empty() {
+                v.push(best.clone());
+            }
+            // Rank by the scalar re-assessment that the report shows.
+            v.sort_by(|a, b| a.terms.total.total_cmp(&b.terms.total));
+            v
+        }
+    };
+    let mut cands: Vec<(Candidate, Assessment)> = assessed
+        .drain(..)
+        .enumerate()
+        .map(|(i, a)| (judge(ev, step, &a, i + 1), a))
+        .collect();
+    // Stable: a tie on the vehicle keeps the search's order.
+    cands.sort_by(|a, b| a.0.vehicle.terms.total.total_cmp(&b.0.vehicle.terms.total));
+    for (r, (c, _)) in cands.iter_mut().enumerate() {
+        c.vehicle_rank = r + 1;
+    }
+    let first = &cands[0].0;
+    let chosen = match step.settings.evaluate {
+        VehicleEvaluate::Final if first.search_rank == 1 => format!(
+            "candidate 1 of {}: the search's best on the rigid base (J {:.6}) is also the best on the stage-{} vehicle (J {:.6})",
+            cands.len(), first.rigid_base.terms.total, step.settings.stage, first.vehicle.terms.total
+        ),
+        VehicleEvaluate::Final => {
+            let top = cands.iter().find(|c| c.0.search_rank == 1).map(|c| &c.0);
+            format!(
+                "candidate {} of {} by the rigid-base objective: the lowest objective on the stage-{} vehicle (J {:.6}; rigid base J {:.6}); the search's best on the rigid base has vehicle J {:.6} (rigid base J {:.6})",
+                first.search_rank,
+                cands.len(),
+                step.settings.stage,
+                first.vehicle.terms.total,
+                first.rigid_base.terms.total,
+                top.map_or(f64::NAN, |c| c.vehicle.terms.total),
+                top.map_or(f64::NAN, |c| c.rigid_base.terms.total),
+            )
+        }
+        VehicleEvaluate::Every => format!(
+            "the search's best on the reduced stage-{} vehicle (J {:.6}; full model J {:.6}; rigid base J {:.6})",
+            step.settings.stage,
+            first.reduced.as_ref().map_or(f64::NAN, |r| r.terms.total),
+            first.vehicle.terms.total,
+            first.rigid_base.terms.total
+        ),
+    };
+    let best_assessment = cands[0].1.clone();
+    let outcome = VehicleOutcome {
+        settings: step.settings,
+        nominal,
+        candidates: cands.into_iter().map(|(c, _)| c).collect(),
+        chosen,
+    };
+    (outcome, best_assessment)
+}
