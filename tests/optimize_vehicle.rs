@@ -29,7 +29,8 @@ use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 const EXAMPLE: &str = include_str!("../problems/thesis-vehicle-optimize.toml");
-const OPTION: &str = "[optimize.vehicle]\nevaluate = \"every\"\n";
+const OPTION: &str = "[optimize.vehicle]\nevaluate = \"final\"\ncandidates = 5\n";
+const EVERY: &str = "[optimize.vehicle]\nevaluate = \"every\"\n";
 
 fn tmp() -> tempfile::TempDir {
     tempfile::tempdir().expect("temp dir")
@@ -189,12 +190,13 @@ fn final_reranks_candidates_on_the_vehicle_and_writes_the_vehicle_best() {
         assert!(chosen.contains(&format!("{j:.6}")), "{chosen}");
     }
     assert_eq!(v["chosen"].as_str(), chosen.strip_prefix("best.toml: "));
+    assert_eq!(v["warnings"], Value::Array(vec![]));
 }
 
 #[test]
 fn every_reports_the_reduced_vehicle_of_best_toml_same_for_one_and_two_threads() {
     let d = tmp();
-    let file = write(d.path(), "every.toml", EXAMPLE);
+    let file = write(d.path(), "every.toml", &with_option(EVERY));
     let mut got = Vec::new();
     for threads in ["1", "2"] {
         let out = d.path().join(format!("out{threads}"));
@@ -249,6 +251,20 @@ fn every_reports_the_reduced_vehicle_of_best_toml_same_for_one_and_two_threads()
             assert!(rel(f_full[j], f_red[j]) < 5e-3, "{f_full:?} vs {f_red:?}");
         }
     }
+    // A reduced/full gap over 0.5 % (nominal or best) is warned about, and only then.
+    let gap = |c: &Value| {
+        f64s(&c["reduced"]["frequencies_hz"])
+            .iter()
+            .zip(f64s(&c["vehicle"]["frequencies_hz"]))
+            .map(|(&a, b)| rel(a, b))
+            .fold(0.0, f64::max)
+    };
+    let expect = [&s["vehicle"]["nominal"], c]
+        .iter()
+        .filter(|c| gap(c) > 5e-3)
+        .count();
+    let warnings = s["vehicle"]["warnings"].as_array().expect("warnings");
+    assert_eq!(warnings.len(), expect, "{warnings:?}");
 }
 
 #[test]
@@ -284,13 +300,13 @@ fn without_the_option_the_search_is_unchanged_and_final_keeps_the_rigid_search()
     );
     // The run hash tells them apart (a checkpoint of one cannot resume the other).
     assert_ne!(hashes[1], hashes[2]);
-    let every = DesignEvaluator::new(&load(EXAMPLE), Path::new(".")).unwrap();
+    let every = DesignEvaluator::new(&load(&with_option(EVERY)), Path::new(".")).unwrap();
     assert_ne!(run_hash(&every), hashes[2]);
 }
 
 #[test]
 fn every_resumes_to_the_uninterrupted_result() {
-    let p = load(EXAMPLE);
+    let p = load(&with_option(EVERY));
     let ev = DesignEvaluator::new(&p, Path::new(".")).unwrap();
     assert!(ev.vehicle().and_then(|v| v.reduced()).is_some());
     let cfg = || search_config(&ev, Some(6), Some(100)).unwrap();

@@ -159,6 +159,9 @@ pub fn optimize(
     }
     if let Some(v) = &outcome.vehicle {
         println!("{}", mountopt::optimize::output::vehicle_table(v));
+        for w in &v.warnings {
+            eprintln!("warning: {w}");
+        }
     }
     println!(
         "{} evaluations in {:.2} s; outputs in {}",

@@ -276,6 +276,12 @@ pub fn vehicle_table(v: &VehicleOutcome) -> String {
         let lead = format!("#{} ({}/{})", c.vehicle_rank, c.search_rank, c.vehicle_rank);
         candidate_rows(&mut out, &lead, c);
     }
+    if s.evaluate == VehicleEvaluate::Every {
+        let _ = writeln!(
+            out,
+            "(reduced: decoupling and targets from the rigid-base shapes, as in the search; vehicle: from the powertrain part of the vehicle modes)"
+        );
+    }
     let _ = writeln!(out, "best.toml: {}", v.chosen);
     out
 }

@@ -280,7 +280,15 @@ pub struct VehicleOutcome {
     pub candidates: Vec<Candidate>,
     /// Which candidate was written to `best.toml`, and why.
     pub chosen: String,
+    /// Suspicious figures, one sentence each (e.g. the reduced and the full model
+    /// selecting different powertrain modes).
+    pub warnings: Vec<String>,
 }
+
+/// Largest relative difference between a design's reduced and full-model powertrain
+/// frequencies above which the run warns (the reduction itself is ~1e-4 on the shipped
+/// frame; a larger gap means the two models selected different modes).
+pub const REDUCED_FULL_TOLERANCE: f64 = 5e-3;
 
 /// A candidate's rigid-base, reduced and full figures.
 fn judge(
@@ -416,11 +424,84 @@ pub fn after_search(
         ),
     };
     let best_assessment = cands[0].1.clone();
+    let candidates: Vec<Candidate> = cands.into_iter().map(|(c, _)| c).collect();
+    let mut warnings = Vec::new();
+    for (name, c) in std::iter::once(("the nominal design".to_string(), &nominal)).chain(
+        candidates
+            .iter()
+            .map(|c| (format!("candidate #{}", c.vehicle_rank), c)),
+    ) {
+        let Some(r) = &c.reduced else { continue };
+        let gap = r
+            .frequencies_hz
+            .iter()
+            .zip(&c.vehicle.frequencies_hz)
+            .map(|(a, b)| (a - b).abs() / b.abs().max(1e-300))
+            .fold(0.0, f64::max);
+        if gap > REDUCED_FULL_TOLERANCE || gap.is_nan() {
+            warnings.push(format!(
+                "{name}: the reduced and the full vehicle model differ by {:.1} % in a powertrain frequency: they selected different modes (full-model margin between the 6th and 7th powertrain shares {:.3} points); the full-model figures are the ones to trust",
+                100.0 * gap,
+                c.vehicle.margin_percent.unwrap_or(f64::NAN)
+            ));
+        }
+    }
+    if let Some(e) = candidates.iter().find_map(|c| c.vehicle.error.as_ref()) {
+        warnings.push(format!(
+            "a candidate could not be solved on the full vehicle: {e}"
+        ));
+    }
     let outcome = VehicleOutcome {
         settings: step.settings,
         nominal,
-        candidates: cands.into_iter().map(|(c, _)| c).collect(),
+        candidates,
         chosen,
+        warnings,
     };
     (outcome, best_assessment)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::search::{PhaseEnd, PhaseInfo, PhaseKind};
+
+    fn phase(cost: f64, p: [f64; 2]) -> PhaseInfo {
+        PhaseInfo {
+            kind: PhaseKind::Polish { candidate: 0 },
+            evaluations: 1,
+            iterations: 1,
+            best_cost: cost,
+            best_point: p.to_vec(),
+            end: PhaseEnd::Converged,
+        }
+    }
+
+    #[test]
+    fn candidates_are_the_best_distinct_points_best_first() {
+        let result = SearchResult {
+            best_point: vec![0.5, 0.5],
+            best_cost: 1.0,
+            evaluations: 10,
+            iterations: 5,
+            interrupted: false,
+            phases: vec![
+                phase(3.0, [0.1, 0.9]),
+                phase(1.0, [0.5, 0.5]),   // the overall best again
+                phase(1.5, [0.52, 0.49]), // within 0.05 of it (L∞ 0.02)
+                phase(2.0, [0.5, 0.6]),   // 0.1 away in y
+                phase(f64::NAN, [f64::NAN, 0.0]),
+                phase(4.0, [0.0, 0.0]),
+            ],
+            history: vec![],
+        };
+        let c = distinct_candidates(&result, 3, 0.05);
+        assert_eq!(c, vec![vec![0.5, 0.5], vec![0.5, 0.6], vec![0.1, 0.9]]);
+        // All distinct finite points when the count allows it; NaN points never.
+        let all = distinct_candidates(&result, 10, 0.05);
+        assert_eq!(all.len(), 4);
+        assert!(all.iter().flatten().all(|x| x.is_finite()));
+        // With no distance requirement the near-duplicate is kept, duplicates are not.
+        assert_eq!(distinct_candidates(&result, 10, 1e-12).len(), 5);
+    }
 }
