@@ -46,6 +46,7 @@ use crate::vehicle::cb::ReducedVehicle;
 use crate::vehicle::coupled::{run_stage, variant_name};
 use crate::vehicle::spec::{VehicleError, VehicleModel};
 use nalgebra::Matrix6;
+use rayon::prelude::*;
 use serde::Serialize;
 
 /// Default number of candidates re-ranked on the vehicle with `evaluate = "final"`.
@@ -251,8 +252,8 @@ impl Figures {
 /// A design judged on the rigid base and on the vehicle.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Candidate {
-    /// Rank by the search's own cost (1 = the search's best): the rigid-base objective
-    /// with `"final"`, the reduced-vehicle one with `"every"`.
+    /// Rank by the search's own cost (1 = the search's best; 0 for the nominal design):
+    /// the rigid-base objective with `"final"`, the reduced-vehicle one with `"every"`.
     pub search_rank: usize,
     /// Rank by the full-vehicle objective (1 = written to `best.toml`).
     pub vehicle_rank: usize,
@@ -369,8 +370,7 @@ pub fn after_search(
     best: &Assessment,
     distinct: f64,
 ) -> (VehicleOutcome, Assessment) {
-    let nominal = judge(ev, step, before, 0);
-    let mut assessed: Vec<Assessment> = match step.settings.evaluate {
+    let assessed: Vec<Assessment> = match step.settings.evaluate {
         VehicleEvaluate::Every => vec![best.clone()],
         VehicleEvaluate::Final => {
             let mut v: Vec<Assessment> =
@@ -386,11 +386,18 @@ pub fn after_search(
             v
         }
     };
-    let mut cands: Vec<(Candidate, Assessment)> = assessed
-        .drain(..)
-        .enumerate()
-        .map(|(i, a)| (judge(ev, step, &a, i + 1), a))
-        .collect();
+    // The full-model solves are independent: run them side by side (each result depends
+    // only on its design, so the order and the figures do not depend on the threads).
+    let (nominal, mut cands) = rayon::join(
+        || judge(ev, step, before, 0),
+        || {
+            assessed
+                .into_par_iter()
+                .enumerate()
+                .map(|(i, a)| (judge(ev, step, &a, i + 1), a))
+                .collect::<Vec<(Candidate, Assessment)>>()
+        },
+    );
     // Stable: a tie on the vehicle keeps the search's order.
     cands.sort_by(|a, b| a.0.vehicle.terms.total.total_cmp(&b.0.vehicle.terms.total));
     for (r, (c, _)) in cands.iter_mut().enumerate() {
