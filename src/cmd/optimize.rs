@@ -157,6 +157,12 @@ pub fn optimize(
             r.after.cost
         );
     }
+    if let Some(v) = &outcome.vehicle {
+        println!("{}", mountopt::optimize::output::vehicle_table(v));
+        for w in &v.warnings {
+            eprintln!("warning: {w}");
+        }
+    }
     println!(
         "{} evaluations in {:.2} s; outputs in {}",
         outcome.result.evaluations,
