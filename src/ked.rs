@@ -44,12 +44,24 @@ pub fn ked_percent(m: &Matrix6<f64>, modes: &Matrix6<f64>) -> Matrix6<f64> {
 pub fn ked_fractions(m: &Matrix6<f64>, modes: &Matrix6<f64>) -> Matrix6<f64> {
     let mc = &m.data.0; // column-major: m[(i, k)] = mc[k][i]
     let phi = &modes.data.0;
+    // About the CG, M = blockdiag(M_tt, J) in any axes: then M φ needs half the products.
+    let coupled = (0..3).any(|i| (3..6).any(|k| mc[k][i] != 0.0 || mc[i][k] != 0.0));
     let mut e = [[0.0; 6]; 6];
     for j in 0..6 {
         let mut mp = [0.0; 6];
-        for k in 0..6 {
-            for i in 0..6 {
-                mp[i] += mc[k][i] * phi[j][k];
+        if coupled {
+            for k in 0..6 {
+                for i in 0..6 {
+                    mp[i] += mc[k][i] * phi[j][k];
+                }
+            }
+        } else {
+            for blk in [0, 3] {
+                for k in blk..blk + 3 {
+                    for i in blk..blk + 3 {
+                        mp[i] += mc[k][i] * phi[j][k];
+                    }
+                }
             }
         }
         let mut total = 0.0;
@@ -145,6 +157,31 @@ mod tests {
             let ke = KineticEnergy::new(&m, &modes, frame);
             for j in 0..6 {
                 assert_relative_eq!(ke.percent.column(j).sum(), 100.0, epsilon = 1e-10);
+            }
+        }
+    }
+
+    #[test]
+    fn block_diagonal_shortcut_equals_the_full_product() {
+        // A mass matrix about the CG (blockdiag) and one about another point (coupled):
+        // both paths against E_ij = φ_ij (Mφ_j)_i / φ_jᵀMφ_j by nalgebra products.
+        let mut m = Matrix6::zeros();
+        m.fixed_view_mut::<3, 3>(0, 0).fill_diagonal(150.0);
+        let j = nalgebra::Matrix3::new(40.0, 0.15, 0.7, 0.15, 13.0, 0.45, 0.7, 0.45, 8.0);
+        m.fixed_view_mut::<3, 3>(3, 3).copy_from(&j);
+        let modes = Matrix6::from_fn(|i, k| ((i * 7 + k * 3) % 11) as f64 - 4.5);
+        let mut coupled = m;
+        coupled[(0, 4)] = 12.0;
+        coupled[(4, 0)] = 12.0;
+        for mm in [m, coupled] {
+            let mp = mm * modes;
+            let e = ked_fractions(&mm, &modes);
+            for c in 0..6 {
+                let total: f64 = (0..6).map(|i| modes[(i, c)] * mp[(i, c)]).sum();
+                for i in 0..6 {
+                    let want = modes[(i, c)] * mp[(i, c)] / total;
+                    assert!((e[(i, c)] - want).abs() < 1e-13, "{i},{c}");
+                }
             }
         }
     }
