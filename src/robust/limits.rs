@@ -121,8 +121,14 @@ impl ViolationCounter {
         .into_iter()
         .flatten()
         .reduce(f64::min);
+        // An output constant to rounding (σ within 1e-12 of its magnitude, e.g. a
+        // frequency no toleranced parameter moves) has no meaningful sigma level: d/σ
+        // would be ~1e12 of pure round-off. Report it as undefined.
         let sigma_level = distance
-            .filter(|_| sigma.is_finite() && sigma > 0.0)
+            .filter(|d| {
+                let scale = m.mean.abs().max(d.abs());
+                sigma.is_finite() && sigma > 1e-12 * scale
+            })
             .map(|d| d / sigma);
         Capability {
             below: self.below,
@@ -139,6 +145,30 @@ impl ViolationCounter {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn round_off_spread_has_no_sigma_level() {
+        let limits = Limits {
+            lower: None,
+            upper: Some(10.0),
+        };
+        let c = ViolationCounter::new(limits).unwrap();
+        let mut m = Moments::new();
+        for i in 0..100 {
+            // 5 Hz with ulp-level scatter
+            m.push(5.0 + f64::from(i % 3) * 4.0 * f64::EPSILON);
+        }
+        assert!(m.std_dev() > 0.0);
+        let cap = c.capability(&m);
+        assert_eq!(cap.sigma_level, None);
+        assert_eq!(cap.cpk, None);
+        // a real spread keeps its sigma level
+        let mut m2 = Moments::new();
+        for i in 0..100 {
+            m2.push(5.0 + f64::from(i % 3) * 1e-3);
+        }
+        assert!(c.capability(&m2).sigma_level.unwrap() > 1000.0);
+    }
 
     #[test]
     fn counts_and_closed_form_capability() {
