@@ -1,6 +1,9 @@
 //! Throughput of the robustness engine: drawing one sample (Monte Carlo, Latin
 //! hypercube, with a correlated group) and the sweep's per-sample overhead with a
-//! trivial evaluator (sampling + accumulation of 12 outputs into 4096-bin histograms).
+//! trivial evaluator (sampling + accumulation of 12 outputs into 4096-bin histograms);
+//! and the yardstick, 10⁶ samples of `problems/thesis-robust.toml` (all 12 rates
+//! toleranced, 29 outputs) through the same path as `mountopt robust` (batched modal
+//! solves, rayon over the machine's threads; `RAYON_NUM_THREADS=1` for one core).
 //!
 //! Run: `cargo bench --bench robust`.
 
@@ -97,5 +100,44 @@ fn bench_sweep(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_sample, bench_sweep);
+fn bench_thesis_sweep(c: &mut Criterion) {
+    use mountopt::tolerance::sweep::{ToleranceSweep, BLOCK};
+    let p = mountopt::problem::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/problems/thesis-robust.toml"
+    )))
+    .unwrap();
+    let sw = ToleranceSweep::new(&p).unwrap();
+    let n = 1_000_000u64;
+    let spec = sw.spec(n, 0, Method::MonteCarlo);
+    let options = SweepOptions {
+        chunk_size: 4096,
+        ..SweepOptions::default()
+    };
+    let mut g = c.benchmark_group("robust_thesis");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(n));
+    g.bench_function(
+        format!(
+            "1e6_samples_12_rates_{}_threads",
+            rayon::current_num_threads()
+        ),
+        |b| {
+            b.iter(|| {
+                sweep_blocks(
+                    &spec,
+                    Shard::WHOLE,
+                    || sw.state(),
+                    |s, p, out, k| sw.evaluate_block(s, p, out, k),
+                    BLOCK,
+                    &options,
+                )
+                .unwrap()
+            })
+        },
+    );
+    g.finish();
+}
+
+criterion_group!(benches, bench_sample, bench_sweep, bench_thesis_sweep);
 criterion_main!(benches);
