@@ -2,11 +2,15 @@
 //! (seed, k) alone (and of N for Latin hypercube).
 //!
 //! # Streams
-//! Sample `k` reads its uniforms from `ChaCha8Rng::seed_from_u64(seed)` switched to stream
-//! `k` (`set_stream(k)`, word position 0): ChaCha's 64-bit stream id selects an independent
-//! keystream, so sample `k` never depends on thread count, chunking or shard split. Each
-//! sample draws exactly one uniform per parameter, in parameter order:
-//! `u = (w >> 11 + ½)·2⁻⁵³ ∈ (0, 1)` from a 64-bit word `w` (never 0 or 1, so inverse
+//! Uniforms come from `ChaCha8Rng::seed_from_u64(seed)`; ChaCha's 64-bit stream id
+//! selects an independent keystream. Samples go in pairs: samples `2m` and `2m + 1` share
+//! stream `m` (`set_stream(m)`, word position 0), interleaved: parameter `j` of sample `k`
+//! is the 64-bit word `2j + (k mod 2)` of stream `⌊k/2⌋`. So sample `k` is a function of
+//! (seed, k) alone and never depends on thread count, chunking or shard split; a
+//! parameter appended to the problem leaves the draws of the others unchanged; and one
+//! 256-byte keystream refill serves both samples of a pair (up to 16 parameters;
+//! [`Scratch`] keeps the pair's words). Each sample draws exactly one uniform per
+//! parameter: `u = (w >> 11 + ½)·2⁻⁵³ ∈ (0, 1)` from a word `w` (never 0 or 1, so inverse
 //! CDFs stay finite).
 //!
 //! # Marginals (inverse CDF)
@@ -346,6 +350,9 @@ struct CompiledGroup {
 pub struct Scratch {
     u: Vec<f64>,
     z: Vec<f64>,
+    /// The `2d` keystream words of the pair `pair` (see the module docs), if any.
+    words: Vec<u64>,
+    pair: Option<u64>,
 }
 
 /// Validated sampling specification; draws sample `k` into a parameter vector.
@@ -584,6 +591,8 @@ impl Sampler {
         Scratch {
             u: vec![0.0; self.dimension()],
             z: vec![0.0; self.dimension()],
+            words: vec![0; 2 * self.dimension()],
+            pair: None,
         }
     }
 
@@ -597,11 +606,40 @@ impl Sampler {
     /// the marginals and the copula. Panics if `k ≥ N` under LHS.
     pub fn uniforms(&self, k: u64, u: &mut [f64]) {
         let mut rng = self.base.clone();
-        rng.set_stream(k);
+        rng.set_stream(k / 2);
         rng.set_word_pos(0);
-        for x in u.iter_mut() {
-            *x = open01(rng.next_u64());
+        let odd = (k % 2) as usize;
+        for i in 0..2 * u.len() {
+            let w = rng.next_u64();
+            if i % 2 == odd {
+                u[i / 2] = open01(w);
+            }
         }
+        self.stratify(k, u);
+    }
+
+    /// [`Self::uniforms`] through the scratch's cached pair (same values; one keystream
+    /// generation per pair of consecutive samples).
+    fn uniforms_cached(&self, k: u64, scratch: &mut Scratch) {
+        let pair = k / 2;
+        if scratch.pair != Some(pair) {
+            let mut rng = self.base.clone();
+            rng.set_stream(pair);
+            rng.set_word_pos(0);
+            for w in scratch.words.iter_mut() {
+                *w = rng.next_u64();
+            }
+            scratch.pair = Some(pair);
+        }
+        let odd = (k % 2) as usize;
+        for (x, w) in scratch.u.iter_mut().zip(scratch.words.chunks_exact(2)) {
+            *x = open01(w[odd]);
+        }
+        self.stratify(k, &mut scratch.u);
+    }
+
+    /// Latin hypercube: map `u` into sample `k`'s strata (no-op for Monte Carlo).
+    fn stratify(&self, k: u64, u: &mut [f64]) {
         if !self.lhs.is_empty() {
             let n = self.spec.samples as f64;
             for (j, x) in u.iter_mut().enumerate() {
@@ -613,8 +651,8 @@ impl Sampler {
     /// Parameter values of sample `k` into `out` (length [`Sampler::dimension`]).
     /// Allocation-free; `scratch` from [`Sampler::scratch`].
     pub fn sample(&self, k: u64, scratch: &mut Scratch, out: &mut [f64]) {
-        let u = &mut scratch.u;
-        self.uniforms(k, u);
+        self.uniforms_cached(k, scratch);
+        let u = &scratch.u;
         for j in 0..out.len() {
             if !self.grouped[j] {
                 out[j] = self.nominal[j] + self.marginals[j].at_uniform(u[j]);
@@ -687,6 +725,57 @@ mod tests {
             );
         }
         assert!((normal_cdf(1.959_963_984_540_054) - 0.975).abs() < 1e-15);
+    }
+
+    #[test]
+    fn cached_refills_give_the_uncached_uniforms_in_any_order() {
+        for d in [1usize, 5, 12, 16, 17, 40] {
+            let spec = SamplingSpec {
+                seed: 3,
+                samples: 1000,
+                method: Method::MonteCarlo,
+                parameters: (0..d)
+                    .map(|i| param(&format!("p{i}"), Distribution::Normal { sigma: 1.0 }))
+                    .collect(),
+                correlations: vec![],
+            };
+            let s = Sampler::new(&spec).unwrap();
+            let mut scratch = s.scratch();
+            let mut direct = vec![0.0; d];
+            // forwards, backwards and jumping: every cache hit and miss pattern
+            let ks: Vec<u64> = (0..40)
+                .chain((0..40).rev())
+                .chain([7, 999, 3, 500, 501])
+                .collect();
+            let mut seen = std::collections::HashSet::new();
+            for k in ks {
+                s.uniforms(k, &mut direct);
+                s.uniforms_cached(k, &mut scratch);
+                assert_eq!(direct, scratch.u, "d {d} k {k}");
+                seen.insert(direct[0].to_bits());
+            }
+            assert_eq!(seen.len(), 43, "d {d}: samples must differ");
+        }
+        // An appended parameter leaves the draws of the others unchanged.
+        let make = |d: usize| {
+            Sampler::new(&SamplingSpec {
+                seed: 3,
+                samples: 100,
+                method: Method::MonteCarlo,
+                parameters: (0..d)
+                    .map(|i| param(&format!("p{i}"), Distribution::Normal { sigma: 1.0 }))
+                    .collect(),
+                correlations: vec![],
+            })
+            .unwrap()
+        };
+        let (a, b) = (make(12), make(13));
+        let (mut ua, mut ub) = (vec![0.0; 12], vec![0.0; 13]);
+        for k in 0..100 {
+            a.uniforms(k, &mut ua);
+            b.uniforms(k, &mut ub);
+            assert_eq!(ua[..], ub[..12], "k {k}");
+        }
     }
 
     #[test]
