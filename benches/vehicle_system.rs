@@ -66,8 +66,9 @@ fn bench(c: &mut Criterion) {
     for variant in [FrameVariant::Flexible, FrameVariant::Rigid] {
         let red = ReducedVehicle::with_options(&p, &v, variant, DEFAULT_INTERFACE_MODES).unwrap();
         eprintln!("reduced {variant:?}: {} DOF", red.size());
+        let mut ws = red.workspace();
         group.bench_function(format!("reduced_powertrain_modes_{variant:?}"), |b| {
-            b.iter(|| black_box(red.powertrain_modes(&p.layout)))
+            b.iter(|| black_box(red.powertrain_modes_with(&p.layout, &mut ws)))
         });
     }
     group.bench_function("reduce_once_flexible", |b| {
