@@ -371,6 +371,7 @@ fn mirror_lower(a: &mut [f64], n: usize) {
 /// The reflector `H = I − τ v vᵀ` with `H x = β e₀` (LAPACK `dlarfg`): writes
 /// `v = [1, x₁.. / (x₀ − β)]` into `v` and returns `(τ, β)`; `τ = 0`, `v = 0` if
 /// `x₁.. = 0` (no reflection; `v = 0` makes the fused update below a no-op).
+#[inline(always)]
 fn reflector(x: &[f64], v: &mut [f64]) -> (f64, f64) {
     let alpha = x[0];
     let xnorm2 = dot(&x[1..], &x[1..]);
@@ -395,6 +396,32 @@ fn reflector(x: &[f64], v: &mut [f64]) -> (f64, f64) {
 /// `ws.d`, `ws.e` hold `T` (`e[n−1] = 0`), `v_k` is in `a[k+1.., k]`, `τ_k` in `ws.tau`,
 /// and `ws.w` holds the leading six rows of `Q` (6 × n).
 fn tridiagonalize(ws: &mut ReducedWorkspace) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::sync::OnceLock;
+        static AVX2: OnceLock<bool> = OnceLock::new();
+        if *AVX2.get_or_init(|| is_x86_feature_detected!("avx2")) {
+            // SAFETY: AVX2 was detected on this CPU.
+            unsafe { tridiagonalize_avx2(ws) };
+            return;
+        }
+    }
+    tridiagonalize_impl(ws);
+}
+
+/// [`tridiagonalize_impl`] compiled for AVX2 (4-wide loops; no FMA, so the arithmetic
+/// and the results are the same as the portable build's).
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn tridiagonalize_avx2(ws: &mut ReducedWorkspace) {
+    tridiagonalize_impl(ws);
+}
+
+#[inline(always)]
+fn tridiagonalize_impl(ws: &mut ReducedWorkspace) {
     let n = ws.n;
     let a = &mut ws.a;
     ws.tau.fill(0.0);
@@ -508,6 +535,7 @@ fn add_congruence_lower(a: &mut [f64], n: usize, h: &[f64], k: &Matrix3<f64>, hk
 
 /// Dot product with four partial sums (vectorisable; the order is fixed, so the result
 /// is deterministic).
+#[inline(always)]
 fn dot(x: &[f64], y: &[f64]) -> f64 {
     let mut acc = [0.0; 4];
     let (xc, yc) = (x.chunks_exact(4), y.chunks_exact(4));
@@ -527,6 +555,7 @@ fn dot(x: &[f64], y: &[f64]) -> f64 {
 
 /// The leading six rows of `Q = H_0 ⋯ H_{n−3}` (6 × n, column-major), applying the
 /// reflectors stored by [`tridiagonalize_lower`] to `[I₆ 0]` from the right.
+#[inline(always)]
 fn leading_rows_of_q(a: &[f64], n: usize, tau: &[f64], w: &mut [f64]) {
     w.fill(0.0);
     for r in 0..6.min(n) {

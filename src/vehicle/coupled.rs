@@ -34,6 +34,7 @@ use crate::model::{MountLayout, Problem};
 use crate::problem::raw_vehicle::FrameVariant;
 use nalgebra::{DMatrix, Matrix3, Matrix6, Vector3};
 use serde::Serialize;
+use std::cell::RefCell;
 
 /// Frequency (Hz) below which a mode counts as a free rigid-body motion.
 pub const RIGID_BODY_HZ: f64 = 0.01;
@@ -357,10 +358,35 @@ pub struct StageResult {
     pub selection: Selection,
 }
 
+thread_local! {
+    /// The dense eigen workspace of the last [`solve_stage`] on this thread (its size):
+    /// repeated solves of one model reuse its factor, reduced matrix and faer scratch
+    /// instead of allocating and page-faulting ~6 n² f64 afresh (≈ 16 MB, several ms, at
+    /// n = 584). Kept until the thread ends or a solve of another size replaces it.
+    static STAGE_EIGEN: RefCell<Option<GeneralizedEigen>> = const { RefCell::new(None) };
+}
+
+/// `K φ = λ M φ` with the default options, in this thread's cached workspace.
+fn solve_dense(k: &DMatrix<f64>, m: &DMatrix<f64>) -> Result<Modes, super::eigen::EigenError> {
+    let n = k.nrows();
+    STAGE_EIGEN.with(|cell| {
+        let mut slot = cell.borrow_mut();
+        if slot.as_ref().is_none_or(|ws| ws.size() != n) {
+            *slot = Some(GeneralizedEigen::new(n));
+        }
+        match slot.as_mut() {
+            Some(ws) => ws.solve(k, m, &EigenOptions::default()),
+            None => GeneralizedEigen::new(n).solve(k, m, &EigenOptions::default()),
+        }
+    })
+}
+
 /// Solves an assembled stage; errors on a mode below [`RIGID_BODY_HZ`].
+///
+/// Sequential (faer `Par::Seq`), so it may run inside rayon loops; the dense workspace
+/// is cached per thread (see `STAGE_EIGEN`).
 pub fn solve_stage(sys: StageSystem, stage1: &Matrix6<f64>) -> Result<StageResult, VehicleError> {
-    let n = sys.k.nrows();
-    let modes = GeneralizedEigen::new(n).solve(&sys.k, &sys.m, &EigenOptions::default())?;
+    let modes = solve_dense(&sys.k, &sys.m)?;
     if let Some(&l0) = modes.eigenvalues.first() {
         let f0 = lambda_to_hz(l0);
         if f0 < RIGID_BODY_HZ {

@@ -180,6 +180,11 @@ pub struct GeneralizedEigen {
     mem: MemBuffer,
 }
 
+/// True if every entry is finite (a branch-free fold the compiler vectorises).
+fn all_finite(x: &[f64]) -> bool {
+    x.iter().fold(true, |ok, v| ok & v.is_finite())
+}
+
 fn par_of(parallel: bool) -> Par {
     if parallel {
         Par::rayon(0)
@@ -294,6 +299,10 @@ impl GeneralizedEigen {
     /// (largest μ) are unaffected, so it keeps the ~2× faster divide-and-conquer.
     fn evd(&mut self, par: Par, qr_only: bool) -> Result<(), EigenError> {
         let n = self.n;
+        if self.vectors.nrows() != n || self.vectors.ncols() != n {
+            // handed out as the previous solve's shapes
+            self.vectors = DMatrix::zeros(n, n);
+        }
         let stack = MemStack::new(&mut self.mem);
         let mut params: faer::Spec<SelfAdjointEvdParams, f64> = Default::default();
         if qr_only {
@@ -331,10 +340,11 @@ impl GeneralizedEigen {
                 m_cols: m.ncols(),
             });
         }
-        if k.iter().any(|x| !x.is_finite()) {
+        // over the contiguous storage (vectorisable), not nalgebra's element iterator
+        if !all_finite(k.as_slice()) {
             return Err(EigenError::NonFinite("K"));
         }
-        if m.iter().any(|x| !x.is_finite()) {
+        if !all_finite(m.as_slice()) {
             return Err(EigenError::NonFinite("M"));
         }
         let par = par_of(opts.parallel);
@@ -398,10 +408,19 @@ impl GeneralizedEigen {
             }
             picked.push((idx, lambda));
         }
-        let mut shapes = DMatrix::zeros(n, picked.len());
-        for (c, &(idx, _)) in picked.iter().enumerate() {
-            shapes.column_mut(c).copy_from(&self.vectors.column(idx));
+        // The picked columns are the last `picked.len()` ones, in reverse order: reverse
+        // them in place and hand the buffer out as the shapes (no n × n copy; a reused
+        // workspace reallocates it on its next solve).
+        let np = picked.len();
+        let mut shapes = std::mem::replace(&mut self.vectors, DMatrix::zeros(0, 0));
+        {
+            let data = shapes.as_mut_slice();
+            for c in 0..np / 2 {
+                let (lo, hi) = data.split_at_mut((n - 1 - c) * n);
+                lo[(n - np + c) * n..(n - np + c + 1) * n].swap_with_slice(&mut hi[..n]);
+            }
         }
+        let mut shapes = shapes.remove_columns(0, n - np);
         // φ = L⁻ᵀ y, then scale to φᵀ M φ = 1 (φᵀ M φ = μ after the solve).
         solve_upper_triangular_in_place(view(&self.factor).transpose(), view_mut(&mut shapes), par);
         for (c, &(idx, _)) in picked.iter().enumerate() {
@@ -441,7 +460,8 @@ impl GeneralizedEigen {
             }
             count += 1;
         }
-        let mut shapes = self.vectors.columns(0, count).into_owned();
+        let shapes = std::mem::replace(&mut self.vectors, DMatrix::zeros(0, 0));
+        let mut shapes = shapes.remove_columns(count, n - count);
         solve_upper_triangular_in_place(view(&self.factor).transpose(), view_mut(&mut shapes), par);
         Ok(Modes {
             eigenvalues: self.values[..count].to_vec(),
