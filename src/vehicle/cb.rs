@@ -13,18 +13,46 @@
 //!
 //! The mounts join the powertrain to the boundary DOFs exactly as in the full model (the
 //! bracket link `T(p − x_n)` acts on the attachment node's six DOFs, which are kept), so
-//! the only approximation is the modal truncation of the interior. Per layout: assemble
-//! `K = blockdiag(0₆, K_r) + Σ mounts`, `M = blockdiag(M_p, M_r) = L Lᵀ` (factored once),
-//! solve `L⁻¹ K L⁻ᵀ y = λ y` (dense symmetric, size `6 + n_b + n_modes`), pick the six
-//! modes of largest powertrain kinetic-energy share (as [`super::coupled`]).
+//! the only approximation is the modal truncation of the interior. Per layout, with
+//! `M = blockdiag(M_p, M_r) = L Lᵀ` factored once (`L = blockdiag(L_p, L_r)`), the modes
+//! solve `C y = λ y` (dense symmetric, size `n = 6 + n_b + n_modes`):
+//!
+//! ```text
+//! C = L⁻¹ K L⁻ᵀ = C_r + Σ_mounts H_i k_i H_iᵀ,   C_r = L⁻¹ blockdiag(0₆, K_r) L⁻ᵀ (once),
+//! H_i = L⁻¹ G_i,   G_iᵀ = [B(p_i − cg) | −T(p_i − x_n)]   (n × 3, on 6 + 6 DOFs),
+//! ```
+//!
+//! `k_i = R diag(ku, kv, kw) Rᵀ` the mount's global 3 × 3 stiffness, `G_iᵀ q` its
+//! relative displacement. Because `L` is block diagonal, the powertrain part of the mode
+//! `φ = L⁻ᵀ y` is `L_p⁻ᵀ y_p`, and its kinetic-energy share is
+//! `φ_pᵀ M_p φ_p = ‖y_p‖²` (y unit): only the leading six rows of the eigenvectors are
+//! needed. [`ReducedVehicle::powertrain_modes_with`] therefore (i) adds the mounts to a
+//! copy of `C_r` (lower triangle), (ii) tridiagonalises `C = Q T Qᵀ` by Householder
+//! reflections (LAPACK `dsytd2` order, the rank-2 update fused with the next
+//! matrix–vector product), keeping the six leading rows of `Q`, (iii) runs implicit QL
+//! with Wilkinson shifts on `T` (EISPACK `tql2`), applying the rotations to those six
+//! rows only, and (iv) stops as soon as the six largest converged shares are decided:
+//! all shares sum to 6, so the unconverged modes share at most `6 − Σ converged`
+//! (QL converges from the top, where the powertrain rows are, so it stops after about
+//! eight of 38 eigenvalues here). The six modes of largest powertrain share are listed
+//! ascending, as in [`super::coupled`]. [`ReducedVehicle::modes`] keeps the plain dense
+//! path (assemble `K`, two products, faer's eigensolver with all vectors) as the
+//! reference.
+//!
+//! Accuracy (the mass-Cholesky form): eigenvalues carry an absolute round-off
+//! `≈ ε λ_max`, so the low ones a relative `≈ ε λ_max / λ_min`: ≈ 2e-13 for the flexible
+//! frame (λ_max ≈ 2.4e8), ≈ 2e-6 for the rigid one at E × 10⁴ (λ_max ≈ 2.4e12); the fast
+//! and the reference path agree within that (unit test).
 //!
 //! Measured on `problems/vehicle.toml` (tests/vehicle_stages.rs, benches/vehicle_system.rs):
 //! with 8 interface modes (38 DOF) the six powertrain frequencies are within 4.2e-5
-//! (flexible frame) and 4.6e-7 (rigid) of the full 584-DOF model (4 modes: 8.4e-3, too
-//! coarse); one evaluation takes ~0.11 ms (faer dense symmetric eigen of 38 × 38 with
-//! vectors), building the reduction ~90 ms. For the optimizer: build once per frame
-//! with [`ReducedVehicle::new`], call [`ReducedVehicle::powertrain_modes`] per candidate
-//! (`&self`, so one instance serves a rayon loop).
+//! (flexible frame) and 2.2e-7 (rigid, at the round-off level above) of the full 584-DOF
+//! model (4 modes: 8.4e-3, too coarse); one evaluation takes BENCH_FIGURE (was ~0.11 ms
+//! with the dense path), building the reduction ~90 ms. For the optimizer: build once
+//! per frame with [`ReducedVehicle::new`]; per candidate call
+//! [`ReducedVehicle::powertrain_modes_with`] with one [`ReducedWorkspace`] per thread
+//! (allocation-free; `&self`, so one instance serves a rayon loop), or
+//! [`ReducedVehicle::powertrain_modes`], which allocates its workspace per call.
 
 use super::coupled::stage_frame;
 use super::eigen::{lambda_to_hz, solve_generalized, EigenOptions};
@@ -237,7 +265,12 @@ impl ReducedVehicle {
         // C = C_r + Σ_mounts H k Hᵀ (lower triangle), H = L⁻¹ G.
         ws.a.copy_from_slice(self.c_r.as_slice());
         for (mt, (x, dofs)) in layout.mounts.iter().zip(&self.attach) {
-            self.mount_columns(&(mt.position - self.cg), &(mt.position - x), dofs, &mut ws.h);
+            self.mount_columns(
+                &(mt.position - self.cg),
+                &(mt.position - x),
+                dofs,
+                &mut ws.h,
+            );
             add_congruence_lower(&mut ws.a, n, &ws.h, &mt.global_stiffness(), &mut ws.hk);
         }
         mirror_lower(&mut ws.a, n);
@@ -355,9 +388,6 @@ impl ReducedWorkspace {
         }
     }
 }
-
-#[cfg(test)]
-thread_local! { static STEPS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) }; static ITERS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) }; }
 
 /// Copies the lower triangle of the n × n column-major `a` onto its upper triangle.
 fn mirror_lower(a: &mut [f64], n: usize) {
@@ -624,8 +654,6 @@ fn tridiagonal_ql(
                 break;
             }
             iter += 1;
-            #[cfg(test)]
-            ITERS.with(|c| c.set(c.get() + 1));
             if iter > 60 {
                 return Err(NoConvergence);
             }
@@ -637,8 +665,6 @@ fn tridiagonal_ql(
             let mut underflow = false;
             while i > l {
                 i -= 1;
-                #[cfg(test)]
-                STEPS.with(|c| c.set(c.get() + 1));
                 let f = s * e[i];
                 let b = c * e[i];
                 r = (f * f + g * g).sqrt();
@@ -742,8 +768,8 @@ mod tests {
         let (p, v) = load();
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         for variant in [FrameVariant::Flexible, FrameVariant::Rigid] {
-            let red = ReducedVehicle::with_options(&p, &v, variant, DEFAULT_INTERFACE_MODES)
-                .unwrap();
+            let red =
+                ReducedVehicle::with_options(&p, &v, variant, DEFAULT_INTERFACE_MODES).unwrap();
             let mut ws = red.workspace();
             let mut worst: f64 = 0.0;
             for i in 0..40 {
@@ -783,7 +809,10 @@ mod tests {
         let mut ws = ReducedWorkspace::new(n);
         ws.a.copy_from_slice(a.as_slice());
         tridiagonalize(&mut ws);
-        assert_eq!(tridiagonal_ql(&mut ws.d, &mut ws.e, &mut ws.w, &mut ws.share, false), Ok(n));
+        assert_eq!(
+            tridiagonal_ql(&mut ws.d, &mut ws.e, &mut ws.w, &mut ws.share, false),
+            Ok(n)
+        );
         let fa = faer::MatRef::from_column_major_slice(a.as_slice(), n, n);
         let evd = fa.self_adjoint_eigen(faer::Side::Lower).unwrap();
         let (s, u) = (evd.S().column_vector(), evd.U());
@@ -795,62 +824,15 @@ mod tests {
             let i = (0..n)
                 .min_by(|&x, &y| (s[x] - ws.d[j]).abs().total_cmp(&(s[y] - ws.d[j]).abs()))
                 .unwrap();
-            assert!((s[i] - ws.d[j]).abs() < 1e-13 * 8.0, "{} vs {}", s[i], ws.d[j]);
+            assert!(
+                (s[i] - ws.d[j]).abs() < 1e-13 * 8.0,
+                "{} vs {}",
+                s[i],
+                ws.d[j]
+            );
             let reference: f64 = (0..6).map(|r| u[(r, i)].powi(2)).sum();
             assert!((share - reference).abs() < 1e-12, "{share} vs {reference}");
         }
         assert!((total - 6.0).abs() < 1e-12);
-    }
-}
-#[cfg(test)]
-mod explore {
-    use super::*;
-    fn cpu() -> f64 {
-        let s = std::fs::read_to_string("/proc/thread-self/schedstat").unwrap();
-        s.split_whitespace().next().unwrap().parse::<f64>().unwrap() * 1e-9
-    }
-    #[test]
-    fn explore_timing() {
-        let p = crate::problem::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/vehicle.toml")).unwrap();
-        let v = VehicleModel::from_problem(&p).unwrap();
-        let red = ReducedVehicle::with_options(&p, &v, FrameVariant::Flexible, DEFAULT_INTERFACE_MODES).unwrap();
-        let n = red.n;
-        let mut ws = red.workspace();
-        let reps = 30000;
-        let t0 = cpu();
-        for _ in 0..reps {
-            ws.a.copy_from_slice(red.c_r.as_slice());
-            for (mt, (x, dofs)) in p.layout.mounts.iter().zip(&red.attach) {
-                red.mount_columns(&(mt.position - red.cg), &(mt.position - x), dofs, &mut ws.h);
-                add_congruence_lower(&mut ws.a, n, &ws.h, &mt.global_stiffness(), &mut ws.hk);
-            }
-            mirror_lower(&mut ws.a, n);
-        }
-        let t1 = cpu();
-        let a0 = ws.a.clone();
-        for _ in 0..reps {
-            ws.a.copy_from_slice(&a0);
-            tridiagonalize(&mut ws);
-        }
-        let t2 = cpu();
-        let (d0, e0, w0) = (ws.d.clone(), ws.e.clone(), ws.w.clone());
-        for _ in 0..reps {
-            ws.d.copy_from_slice(&d0); ws.e.copy_from_slice(&e0); ws.w.copy_from_slice(&w0);
-            tridiagonal_ql(&mut ws.d, &mut ws.e, &mut ws.w, &mut ws.share, false).unwrap();
-        }
-        let t3 = cpu();
-        for _ in 0..reps {
-            ws.d.copy_from_slice(&d0); ws.e.copy_from_slice(&e0); ws.w.copy_from_slice(&w0);
-            tridiagonal_ql(&mut ws.d, &mut ws.e, &mut ws.w, &mut ws.share, true).unwrap();
-        }
-        let t35 = cpu();
-        eprintln!("ql early {:.2}", (t35 - t3) / reps as f64 * 1e6);
-        let t3 = cpu();
-        for _ in 0..reps {
-            std::hint::black_box(red.powertrain_modes_with(&p.layout, &mut ws));
-        }
-        let t4 = cpu();
-        let us = |a: f64, b: f64| (b - a) / reps as f64 * 1e6;
-        eprintln!("CPU: assemble {:.2} tridiag {:.2} ql {:.2} total {:.2} us", us(t0,t1), us(t1,t2), us(t2,t3), us(t3,t4));
     }
 }
