@@ -1,7 +1,8 @@
 //! Full-vehicle benches on `problems/vehicle.toml`: the stage-4 modal solve (assembly +
 //! all modes), one transmissibility sweep of 10,000 frequencies (modal superposition;
 //! also with a mount loss factor, which couples the modes), and one Craig–Bampton
-//! reduced-model evaluation of a layout.
+//! reduced-model evaluation of a layout (`powertrain_modes_with` in a reused workspace,
+//! the optimizer's hot path; and once with the allocating convenience form).
 //!
 //! Run: `cargo bench --bench vehicle_system`.
 
@@ -70,6 +71,11 @@ fn bench(c: &mut Criterion) {
         group.bench_function(format!("reduced_powertrain_modes_{variant:?}"), |b| {
             b.iter(|| black_box(red.powertrain_modes_with(&p.layout, &mut ws)))
         });
+        if variant == FrameVariant::Flexible {
+            group.bench_function("reduced_powertrain_modes_allocating_Flexible", |b| {
+                b.iter(|| black_box(red.powertrain_modes(&p.layout)))
+            });
+        }
     }
     group.bench_function("reduce_once_flexible", |b| {
         b.iter(|| {
