@@ -47,8 +47,10 @@
 //! Measured on `problems/vehicle.toml` (tests/vehicle_stages.rs, benches/vehicle_system.rs):
 //! with 8 interface modes (38 DOF) the six powertrain frequencies are within 4.2e-5
 //! (flexible frame) and 2.2e-7 (rigid, at the round-off level above) of the full 584-DOF
-//! model (4 modes: 8.4e-3, too coarse); one evaluation takes BENCH_FIGURE (was ~0.11 ms
-//! with the dense path), building the reduction ~90 ms. For the optimizer: build once
+//! model (4 modes: 8.4e-3, too coarse); one evaluation takes ≈ 30–36 µs (criterion
+//! medians on two shared, loaded cores; ≈ 110–140 µs with the dense path), of which
+//! the tridiagonalisation and the QL sweeps take about 13 and 11 µs; building the
+//! reduction ≈ 55–90 ms. For the optimizer: build once
 //! per frame with [`ReducedVehicle::new`]; per candidate call
 //! [`ReducedVehicle::powertrain_modes_with`] with one [`ReducedWorkspace`] per thread
 //! (allocation-free; `&self`, so one instance serves a rayon loop), or
