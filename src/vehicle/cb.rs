@@ -347,6 +347,7 @@ impl ReducedVehicle {
 
 /// Caller-owned scratch of [`ReducedVehicle::powertrain_modes_with`]: one per thread
 /// (the model itself is shared by `&`). Sized by [`ReducedVehicle::workspace`].
+#[derive(Debug, Clone)]
 pub struct ReducedWorkspace {
     n: usize,
     /// `C` (n × n, column-major, lower triangle), then the Householder vectors.
