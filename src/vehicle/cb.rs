@@ -350,7 +350,8 @@ impl ReducedVehicle {
 #[derive(Debug, Clone)]
 pub struct ReducedWorkspace {
     n: usize,
-    /// `C` (n × n, column-major, lower triangle), then the Householder vectors.
+    /// `C` (n × n, column-major: assembled on the lower triangle, then mirrored), then
+    /// the Householder vectors.
     a: Vec<f64>,
     /// `H` and `H k` of one mount (n × 3 each).
     h: Vec<f64>,
