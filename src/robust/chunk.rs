@@ -48,7 +48,7 @@ struct OutputSums {
 impl OutputSums {
     /// Add one value; `counts` is this output's histogram row.
     #[inline(always)]
-    fn push(&mut self, x: f64, counts: &mut [u64]) {
+    fn push(&mut self, x: f64, counts: &mut [u32]) {
         if !x.is_finite() {
             self.non_finite += 1;
             return;
@@ -90,13 +90,17 @@ impl OutputSums {
     }
 }
 
+/// Most samples one [`ChunkStats`] may take (its bin counts are `u32`).
+pub const MAX_CHUNK: u64 = u32::MAX as u64;
+
 /// Running statistics of one chunk for all outputs.
 #[derive(Debug, Clone)]
 pub struct ChunkStats {
     bins: usize,
     sums: Vec<OutputSums>,
-    /// `counts[o·bins + b]`.
-    counts: Vec<u64>,
+    /// `counts[o·bins + b]`; `u32` halves the chunk's footprint in cache (a chunk holds at
+    /// most [`MAX_CHUNK`] samples).
+    counts: Vec<u32>,
 }
 
 impl ChunkStats {
@@ -134,6 +138,23 @@ impl ChunkStats {
             sums,
             counts: vec![0; template.len() * bins],
         }
+    }
+
+    /// Empty again (same edges and limits), reusing the memory.
+    pub fn reset(&mut self) {
+        for st in &mut self.sums {
+            st.s1 = 0.0;
+            st.s2 = 0.0;
+            st.min = f64::INFINITY;
+            st.max = f64::NEG_INFINITY;
+            st.count = 0;
+            st.non_finite = 0;
+            st.below = 0;
+            st.above = 0;
+            st.underflow = 0;
+            st.overflow = 0;
+        }
+        self.counts.fill(0);
     }
 
     /// Add one sample's outputs (`row.len()` = number of outputs).
@@ -182,7 +203,7 @@ impl ChunkStats {
             t.histogram.underflow += st.underflow;
             t.histogram.overflow += st.overflow;
             for (c, &k) in t.histogram.counts.iter_mut().zip(counts) {
-                *c += k;
+                *c += u64::from(k);
             }
         }
     }
@@ -234,8 +255,9 @@ mod tests {
             }
         }
         let mut total = template();
+        let mut c = ChunkStats::new(&total);
         for chunk in rows.chunks(777) {
-            let mut c = ChunkStats::new(&total);
+            c.reset(); // reused across chunks, as the sweep does
             for r in chunk {
                 c.push_row(r);
             }

@@ -30,7 +30,7 @@
 //! units) and writes the outputs (spec order, output units). `outputs` is pre-filled with
 //! NaN; a NaN or infinite output counts as a failed sample (`non_finite`).
 
-use super::chunk::ChunkStats;
+use super::chunk::{ChunkStats, MAX_CHUNK};
 use super::error::{Result, RobustError};
 use super::histogram::{Histogram, DEFAULT_BINS};
 use super::limits::Limits;
@@ -275,7 +275,7 @@ where
     let sampler = Sampler::new(&spec.sampling)?;
     validate_outputs(spec)?;
     let b = block.max(1) as u64;
-    let chunk = options.chunk_size.max(1).div_ceil(b) * b;
+    let chunk = options.chunk_size.clamp(1, MAX_CHUNK / 2).div_ceil(b) * b;
     let n_total = spec.sampling.samples;
     let dim = sampler.dimension();
     let n_out = spec.outputs.len();
@@ -378,26 +378,31 @@ where
         let first = range.start / chunk;
         let last = range.end.div_ceil(chunk);
         let wave = (rayon::current_num_threads() * 4).max(1) as u64;
+        let mut pool: Vec<ChunkStats> = Vec::new();
         let mut c0 = first;
         while c0 < last {
             if options.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
                 break;
             }
             let c1 = (c0 + wave).min(last);
-            let results: Vec<ChunkStats> = (c0..c1)
-                .into_par_iter()
-                .map(|c| {
-                    let mut acc = ChunkStats::new(&template);
+            // One ChunkStats per chunk of the wave, reused from wave to wave (reset, not
+            // reallocated: fresh pages cost more than zeroing).
+            let n_wave = (c1 - c0) as usize;
+            pool.resize_with(n_wave.max(pool.len()), || ChunkStats::new(&template));
+            pool[..n_wave]
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(i, acc)| {
+                    let c = c0 + i as u64;
+                    acc.reset();
                     let mut state = init();
                     run(
                         chunk_bounds(c, chunk, &range),
                         &mut state,
                         &mut |rows: &[f64]| acc.push_rows(rows),
                     );
-                    acc
-                })
-                .collect();
-            for acc in &results {
+                });
+            for acc in &pool[..n_wave] {
                 acc.fold_into(&mut total);
             }
             done_end = chunk_bounds(c1 - 1, chunk, &range).end;
