@@ -24,7 +24,7 @@ use crate::modal::{ModalResult, ModalSolver};
 use crate::model::{MountLayout, Problem};
 use crate::objective::{Objective, Terms, Violations, NON_FINITE_COST};
 use crate::search::BatchObjective;
-use crate::vehicle::cb::ReducedVehicle;
+use crate::vehicle::cb::{ReducedVehicle, ReducedWorkspace};
 use nalgebra::{Matrix6, Vector3};
 use std::cell::RefCell;
 use std::f64::consts::PI;
@@ -126,7 +126,7 @@ impl DesignEvaluator {
     pub fn assess(&self, u: &[f64]) -> Assessment {
         let mut a = self.assess_rigid(u);
         if let Some(rv) = self.in_loop() {
-            let f = rv.powertrain_modes(&a.layout);
+            let f = reduced_frequencies(rv, &a.layout);
             let k = a.layout.stiffness_matrix(&self.cg);
             let (mut t, mut v) = (Terms::default(), Violations::default());
             self.objective
@@ -193,6 +193,7 @@ impl DesignEvaluator {
     }
 
     /// One design with the reduced vehicle's frequency terms (`evaluate = "every"`).
+    /// Allocation-free after a thread's first call (see [`reduced_frequencies`]).
     fn eval_vehicle(&self, u: &[f64], layout: &mut MountLayout, rv: &ReducedVehicle) -> f64 {
         self.space.decode_into(u, layout);
         let k = layout.stiffness_matrix(&self.cg);
@@ -201,7 +202,7 @@ impl DesignEvaluator {
             .layout_terms(layout, &self.cg, &k, &mut t, &mut v);
         let g = self.factor.solve(&k);
         self.objective.shape_terms(&g.modes, &mut t, &mut v);
-        let f = rv.powertrain_modes(layout);
+        let f = reduced_frequencies(rv, layout);
         self.objective.frequency_terms(&f, &mut t, &mut v);
         self.objective.finish(&mut t, &mut v);
         t.total
@@ -286,4 +287,15 @@ impl BatchObjective for DesignEvaluator {
             }
         });
     }
+}
+
+/// The reduced vehicle's six powertrain frequencies (Hz) of `layout`, solved in this
+/// thread's workspace (created on a thread's first call and resized by the solver if a
+/// different vehicle needs it), so the search loop allocates nothing per design.
+fn reduced_frequencies(rv: &ReducedVehicle, layout: &MountLayout) -> [f64; 6] {
+    thread_local! {
+        static WORKSPACE: std::cell::RefCell<ReducedWorkspace> =
+            std::cell::RefCell::new(ReducedWorkspace::new(0));
+    }
+    WORKSPACE.with(|ws| rv.powertrain_modes_with(layout, &mut ws.borrow_mut()))
 }

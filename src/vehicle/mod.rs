@@ -16,7 +16,7 @@
 //! - [`transmissibility`]: harmonic response (thesis ch. 7) by modal superposition.
 //! - [`cb`]: Craig–Bampton reduced frame + suspension for fast layout evaluation
 //!   ([`cb::ReducedVehicle::new`] once per frame, then
-//!   [`cb::ReducedVehicle::powertrain_modes`] per layout, ~0.11 ms).
+//!   [`cb::ReducedVehicle::powertrain_modes_with`] per layout, ~30 µs, allocation-free).
 //! - [`report`]: `mountopt vehicle` orchestration, text tables, CSV, JSON, SVG plot.
 //!
 //! # Coupling a 6-DOF rigid body (the powertrain) to a frame
