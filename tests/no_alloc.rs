@@ -1,5 +1,6 @@
-//! The evaluation hot path (assemble K, modal solve, KED) allocates nothing: checked with
-//! a counting global allocator around repeated evaluations.
+//! The evaluation hot paths allocate nothing, checked with a counting global allocator
+//! around repeated evaluations: one design (assemble K, modal solve, KED), a block of a
+//! tolerance sweep, and one layout on the reduced full-vehicle model.
 
 use mountopt::analysis::evaluate;
 use mountopt::modal::ModalSolver;
@@ -31,36 +32,96 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+/// Allocations made by `f` on this thread. Also checks that the counter sees a
+/// deliberate allocation, so a zero means something.
+fn allocations(f: impl FnOnce()) -> usize {
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    COUNTING.with(|c| c.set(true));
+    f();
+    COUNTING.with(|c| c.set(false));
+    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    COUNTING.with(|c| c.set(true));
+    let probe = std::hint::black_box(vec![1u8; 16]);
+    COUNTING.with(|c| c.set(false));
+    assert_eq!(
+        ALLOCATIONS.load(Ordering::SeqCst) - after,
+        1,
+        "counter blind"
+    );
+    drop(probe);
+    after - before
+}
+
+fn load(name: &str) -> mountopt::model::Problem {
+    mountopt::problem::load(
+        &Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("problems")
+            .join(name),
+    )
+    .unwrap()
+}
+
 #[test]
 fn evaluate_does_not_allocate() {
-    let p = mountopt::problem::load(
-        &Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/thesis.toml"),
-    )
-    .unwrap();
+    let p = load("thesis.toml");
     let solver = ModalSolver::new(&p.mass_matrix()).unwrap();
     let cg = p.powertrain.cg;
     let mut layout = p.layout.clone();
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
-    COUNTING.with(|c| c.set(true));
     let mut acc = 0.0;
-    for i in 0..100 {
-        layout.mounts[0].rates.x = 1.5e5 + i as f64;
-        let (modal, ked) = evaluate(&solver, &layout, &cg);
-        acc += modal.frequencies_hz[0] + ked[(0, 0)];
-    }
-    COUNTING.with(|c| c.set(false));
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let n = allocations(|| {
+        for i in 0..100 {
+            layout.mounts[0].rates.x = 1.5e5 + i as f64;
+            let (modal, ked) = evaluate(&solver, &layout, &cg);
+            acc += modal.frequencies_hz[0] + ked[(0, 0)];
+        }
+    });
     assert!(acc.is_finite());
-    // The counter works: a deliberate allocation is seen.
-    COUNTING.with(|c| c.set(true));
-    let v = std::hint::black_box(vec![1u8; 16]);
-    COUNTING.with(|c| c.set(false));
-    assert_eq!(ALLOCATIONS.load(Ordering::SeqCst) - after, 1);
-    drop(v);
-    assert_eq!(
-        after - before,
-        0,
-        "the hot path allocated {} times",
-        after - before
-    );
+    assert_eq!(n, 0, "the hot path allocated {n} times");
+}
+
+#[test]
+fn tolerance_sweep_block_does_not_allocate() {
+    use mountopt::tolerance::sweep::{ToleranceSweep, BLOCK, OUTPUTS};
+    let sw = ToleranceSweep::new(&load("thesis-robust.toml")).unwrap();
+    let spec = sw.spec(64, 1, mountopt::robust::Method::MonteCarlo);
+    let sampler = mountopt::robust::Sampler::new(&spec.sampling).unwrap();
+    let dim = sampler.dimension();
+    let (mut scratch, mut state) = (sampler.scratch(), sw.state());
+    let mut values = vec![0.0; dim * BLOCK];
+    let mut out = vec![f64::NAN; OUTPUTS * BLOCK];
+    let n = allocations(|| {
+        for b in 0..8u64 {
+            for i in 0..BLOCK {
+                let k = b * BLOCK as u64 + i as u64;
+                sampler.sample(k, &mut scratch, &mut values[i * dim..(i + 1) * dim]);
+            }
+            sw.evaluate_block(&mut state, &values, &mut out, BLOCK);
+        }
+    });
+    assert!(out.iter().all(|x| x.is_finite()));
+    assert_eq!(n, 0, "sampling + evaluate_block allocated {n} times");
+}
+
+/// `powertrain_modes_with` in a workspace allocates nothing, and gives what the
+/// convenience form (own workspace per call) gives.
+#[test]
+fn reduced_vehicle_evaluation_does_not_allocate() {
+    use mountopt::vehicle::cb::ReducedVehicle;
+    let p = load("vehicle.toml");
+    let red = ReducedVehicle::new(&p).unwrap();
+    let mut ws = red.workspace();
+    let mut layout = p.layout.clone();
+    let reference = red.powertrain_modes(&layout);
+    let mut first = [0.0; 6];
+    let mut acc = 0.0;
+    let n = allocations(|| {
+        first = red.powertrain_modes_with(&layout, &mut ws);
+        for i in 0..50 {
+            layout.mounts[0].rates.x *= 1.0 + 1e-3 * i as f64;
+            acc += red.powertrain_modes_with(&layout, &mut ws)[0];
+        }
+    });
+    assert!(acc.is_finite());
+    assert_eq!(first, reference);
+    assert_eq!(n, 0, "powertrain_modes_with allocated {n} times");
 }

@@ -1,7 +1,8 @@
 //! The full-vehicle stages on `problems/vehicle.toml` (issue 5): stage 1 against
 //! `mountopt analyze`, the rigid frame's stage 2 against stage 1, kinetic-energy and mass
 //! bookkeeping, the Craig–Bampton reduced model against the full model, and the modal
-//! superposition of the transmissibility against a direct complex solve.
+//! superposition of the transmissibility against a direct complex solve. (That the
+//! reduced evaluation allocates nothing is checked in `tests/no_alloc.rs`.)
 //! Each test computes only the stages it needs (debug builds, 2 CI cores).
 
 use mountopt::model::Problem;
@@ -13,31 +14,7 @@ use mountopt::vehicle::coupled::{
 use mountopt::vehicle::frame::example_ladder_frame;
 use mountopt::vehicle::spec::VehicleModel;
 use mountopt::vehicle::transmissibility::{direct_response, powertrain_force, HarmonicModel};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::path::Path;
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-/// Counts allocations on threads that opted in (the harness's own threads allocate
-/// freely), for the allocation-free check of the reduced-model hot path.
-struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-}
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.with(|c| c.get()) {
-            ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        }
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-#[global_allocator]
-static GLOBAL: Counting = Counting;
 
 fn load() -> (Problem, VehicleModel) {
     let p = mountopt::problem::load(Path::new(concat!(
@@ -201,37 +178,6 @@ fn reduced_model_matches_full_stage4() {
             );
         }
     }
-}
-
-/// `powertrain_modes_with` in a workspace allocates nothing, and gives what the
-/// convenience form (own workspace per call) gives.
-#[test]
-fn reduced_evaluation_does_not_allocate() {
-    let (p, v) = load();
-    let red = ReducedVehicle::with_options(&p, &v, FrameVariant::Flexible, DEFAULT_INTERFACE_MODES)
-        .unwrap();
-    let mut ws = red.workspace();
-    let mut layout = p.layout.clone();
-    let reference = red.powertrain_modes(&layout);
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
-    COUNTING.with(|c| c.set(true));
-    let first = red.powertrain_modes_with(&layout, &mut ws);
-    let mut acc = 0.0;
-    for i in 0..50 {
-        layout.mounts[0].rates.x *= 1.0 + 1e-3 * i as f64;
-        acc += red.powertrain_modes_with(&layout, &mut ws)[0];
-    }
-    COUNTING.with(|c| c.set(false));
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
-    assert!(acc.is_finite());
-    assert_eq!(first, reference);
-    // the counter works: a deliberate allocation is seen
-    COUNTING.with(|c| c.set(true));
-    let probe = std::hint::black_box(vec![1u8; 16]);
-    COUNTING.with(|c| c.set(false));
-    assert_eq!(ALLOCATIONS.load(Ordering::SeqCst) - after, 1);
-    drop(probe);
-    assert_eq!(after - before, 0, "powertrain_modes_with allocated");
 }
 
 #[test]
