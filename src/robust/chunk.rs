@@ -1,7 +1,7 @@
 //! Per-chunk accumulation of every output of a sweep, laid out for the hot loop.
 //!
-//! One [`ChunkStats`] collects a chunk of samples (all outputs, structure of arrays),
-//! then is folded into the run's [`OutputAccumulator`]s in chunk order. Per value it
+//! One [`ChunkStats`] collects a chunk of samples (one small record of sums per output,
+//! and the outputs' bin counts in one array), then is folded into the run's [`OutputAccumulator`]s in chunk order. Per value it
 //! costs a few additions and one multiplication, where pushing into each output's
 //! accumulator cost a Welford division and a histogram division:
 //!
@@ -24,7 +24,7 @@
 use super::output::OutputAccumulator;
 use super::stats::Moments;
 
-/// One output's running sums in a chunk (see the module docs).
+/// One output in a chunk: its fixed edges and limits, and the running sums.
 #[derive(Debug, Clone, Copy)]
 struct OutputSums {
     lo: f64,
@@ -33,6 +33,12 @@ struct OutputSums {
     lower: f64,
     upper: f64,
     shift: f64,
+    run: Running,
+}
+
+/// The running part of [`OutputSums`] (see the module docs).
+#[derive(Debug, Clone, Copy)]
+struct Running {
     s1: f64,
     s2: f64,
     min: f64,
@@ -45,27 +51,43 @@ struct OutputSums {
     overflow: u64,
 }
 
+impl Running {
+    const EMPTY: Running = Running {
+        s1: 0.0,
+        s2: 0.0,
+        min: f64::INFINITY,
+        max: f64::NEG_INFINITY,
+        count: 0,
+        non_finite: 0,
+        below: 0,
+        above: 0,
+        underflow: 0,
+        overflow: 0,
+    };
+}
+
 impl OutputSums {
     /// Add one value; `counts` is this output's histogram row.
     #[inline(always)]
     fn push(&mut self, x: f64, counts: &mut [u32]) {
+        let r = &mut self.run;
         if !x.is_finite() {
-            self.non_finite += 1;
+            r.non_finite += 1;
             return;
         }
-        self.count += 1;
+        r.count += 1;
         let d = x - self.shift;
-        self.s1 += d;
-        self.s2 += d * d;
+        r.s1 += d;
+        r.s2 += d * d;
         // x is finite and min/max never NaN: a plain compare (one minsd/maxsd).
-        self.min = if x < self.min { x } else { self.min };
-        self.max = if x > self.max { x } else { self.max };
-        self.below += u64::from(x < self.lower);
-        self.above += u64::from(x > self.upper);
+        r.min = if x < r.min { x } else { r.min };
+        r.max = if x > r.max { x } else { r.max };
+        r.below += u64::from(x < self.lower);
+        r.above += u64::from(x > self.upper);
         if x < self.lo {
-            self.underflow += 1;
+            r.underflow += 1;
         } else if x > self.hi {
-            self.overflow += 1;
+            r.overflow += 1;
         } else {
             // In [0, B] (lo ≤ x ≤ hi): the signed conversion is the cheap one.
             let b = counts.len();
@@ -75,17 +97,17 @@ impl OutputSums {
     }
 
     fn moments(&self) -> Moments {
-        let n = self.count;
-        if n == 0 {
+        let r = &self.run;
+        if r.count == 0 {
             return Moments::new();
         }
-        let nf = n as f64;
+        let nf = r.count as f64;
         Moments {
-            count: n,
-            mean: self.shift + self.s1 / nf,
-            m2: (self.s2 - self.s1 * self.s1 / nf).max(0.0),
-            min: self.min,
-            max: self.max,
+            count: r.count,
+            mean: self.shift + r.s1 / nf,
+            m2: (r.s2 - r.s1 * r.s1 / nf).max(0.0),
+            min: r.min,
+            max: r.max,
         }
     }
 }
@@ -121,16 +143,7 @@ impl ChunkStats {
                 lower: t.violations.limits.lower.unwrap_or(f64::NEG_INFINITY),
                 upper: t.violations.limits.upper.unwrap_or(f64::INFINITY),
                 shift: 0.5 * (t.histogram.lo + t.histogram.hi),
-                s1: 0.0,
-                s2: 0.0,
-                min: f64::INFINITY,
-                max: f64::NEG_INFINITY,
-                count: 0,
-                non_finite: 0,
-                below: 0,
-                above: 0,
-                underflow: 0,
-                overflow: 0,
+                run: Running::EMPTY,
             })
             .collect();
         Self {
@@ -143,30 +156,14 @@ impl ChunkStats {
     /// Empty again (same edges and limits), reusing the memory.
     pub fn reset(&mut self) {
         for st in &mut self.sums {
-            st.s1 = 0.0;
-            st.s2 = 0.0;
-            st.min = f64::INFINITY;
-            st.max = f64::NEG_INFINITY;
-            st.count = 0;
-            st.non_finite = 0;
-            st.below = 0;
-            st.above = 0;
-            st.underflow = 0;
-            st.overflow = 0;
+            st.run = Running::EMPTY;
         }
         self.counts.fill(0);
     }
 
-    /// Add one sample's outputs (`row.len()` = number of outputs).
-    #[inline]
-    pub fn push_row(&mut self, row: &[f64]) {
-        self.push_rows(row);
-    }
-
     /// Add consecutive samples' outputs, row-major (`rows.len()` a multiple of the
-    /// number of outputs). Output by output, so each output's sums stay in registers
-    /// across the rows; each output still sees its values in sample order, so the result
-    /// is bit-identical to pushing the rows one by one.
+    /// number of outputs), in sample order. (Going output by output instead, to keep
+    /// each output's sums in registers, measured more instructions, not fewer.)
     pub fn push_rows(&mut self, rows: &[f64]) {
         let n_out = self.sums.len();
         debug_assert_eq!(rows.len() % n_out.max(1), 0);
@@ -197,11 +194,11 @@ impl ChunkStats {
             .zip(self.counts.chunks_exact(self.bins))
         {
             t.moments.merge(&st.moments());
-            t.non_finite += st.non_finite;
-            t.violations.below += st.below;
-            t.violations.above += st.above;
-            t.histogram.underflow += st.underflow;
-            t.histogram.overflow += st.overflow;
+            t.non_finite += st.run.non_finite;
+            t.violations.below += st.run.below;
+            t.violations.above += st.run.above;
+            t.histogram.underflow += st.run.underflow;
+            t.histogram.overflow += st.run.overflow;
             for (c, &k) in t.histogram.counts.iter_mut().zip(counts) {
                 *c += u64::from(k);
             }
@@ -258,9 +255,7 @@ mod tests {
         let mut c = ChunkStats::new(&total);
         for chunk in rows.chunks(777) {
             c.reset(); // reused across chunks, as the sweep does
-            for r in chunk {
-                c.push_row(r);
-            }
+            c.push_rows(&chunk.concat());
             c.fold_into(&mut total);
         }
         for (d, t) in direct.iter().zip(&total) {
