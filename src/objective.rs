@@ -387,10 +387,23 @@ impl Objective {
     #[inline]
     pub fn shape_terms(&self, modes: &Matrix6<f64>, t: &mut Terms, v: &mut Violations) {
         let ke = self.ke_fractions(modes, self.frame);
-        self.decoupling_terms(&ke, t);
+        self.shape_terms_from(&ke, modes, t, v);
+    }
+
+    /// [`Self::shape_terms`] with the KE fractions of `modes` in the objective's frame
+    /// already at hand (`ke`; a tolerance sweep forms them with each sample's mass).
+    #[inline]
+    pub fn shape_terms_from(
+        &self,
+        ke: &Matrix6<f64>,
+        modes: &Matrix6<f64>,
+        t: &mut Terms,
+        v: &mut Violations,
+    ) {
+        self.decoupling_terms(ke, t);
         for tg in &self.targets {
             let e = if tg.frame == self.frame {
-                ke
+                *ke
             } else {
                 self.ke_fractions(modes, tg.frame)
             };

@@ -344,7 +344,8 @@ impl ToleranceSweep {
         } else {
             self.objective.ke_fractions(&g.modes, self.objective.frame)
         };
-        self.objective.decoupling_terms(&ke, &mut t);
+        self.objective
+            .shape_terms_from(&ke, &g.modes, &mut t, &mut v);
         self.objective.frequency_terms(&f, &mut t, &mut v);
         self.objective.finish(&mut t, &mut v);
         self.outputs(&f, &ke, &t, out);
@@ -483,7 +484,7 @@ impl ToleranceSweep {
                 self.objective.ke_fractions(&modes, self.objective.frame)
             };
             let (t, v) = &mut s.terms[lane];
-            self.objective.decoupling_terms(&ke, t);
+            self.objective.shape_terms_from(&ke, &modes, t, v);
             self.objective.frequency_terms(&f, t, v);
             self.objective.finish(t, v);
             self.outputs(&f, &ke, t, o);
@@ -788,6 +789,53 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The sweep's `objective` output is the optimizer's objective of the same sampled
+    /// design (all terms, here with a KE target that is not met, so `targets` counts).
+    #[test]
+    fn objective_output_is_the_objective_of_the_sampled_design() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/problems/thesis-robust-opt.toml"
+        );
+        let text = std::fs::read_to_string(path).unwrap()
+            + "\n[[optimize.objective.target]]\ndof = \"rx\"\nframe = \"tra\"\nmin_percent = 99\nrho = 10\n";
+        let p =
+            crate::problem::from_str(&text, crate::problem::Format::Toml, path.as_ref()).unwrap();
+        let sw = ToleranceSweep::new(&p).unwrap();
+        let spec = sw.spec(16, 3, crate::robust::Method::MonteCarlo);
+        let sampler = Sampler::new(&spec.sampling).unwrap();
+        let dim = sampler.dimension();
+        let mut scratch = sampler.scratch();
+        let mut values = vec![0.0; dim * BLOCK];
+        for i in 0..BLOCK {
+            sampler.sample(i as u64, &mut scratch, &mut values[i * dim..(i + 1) * dim]);
+        }
+        let mut out = vec![f64::NAN; OUTPUTS * BLOCK];
+        sw.evaluate_block(&mut sw.state(), &values, &mut out, BLOCK);
+        let (mut pt, mut layout) = (p.powertrain.clone(), p.layout.clone());
+        let mut with_targets = 0;
+        for i in 0..BLOCK {
+            let x = &values[i * dim..(i + 1) * dim];
+            sw.tolerances
+                .apply(x, &p.powertrain, &p.layout, &mut pt, &mut layout);
+            let k = layout.stiffness_matrix(&pt.cg);
+            let g = MassFactor6::new(&pt.mass_matrix()).unwrap().solve(&k);
+            let f: [f64; 6] = g.frequencies_hz().into();
+            let (t, _) = sw.objective.evaluate(&f, &g.modes, &layout, &pt.cg, &k);
+            let j = out[i * OUTPUTS + 17];
+            assert!(
+                (j - t.total).abs() <= 1e-9 * t.total.abs().max(1e-9),
+                "{j} vs {}",
+                t.total
+            );
+            with_targets += usize::from(t.targets > 0.0);
+        }
+        assert!(
+            with_targets > 0,
+            "the target never counts: the test is void"
+        );
     }
 
     #[test]
