@@ -1,5 +1,7 @@
-//! Full-vehicle benches on `problems/vehicle.toml`: the stage-4 modal solve (assembly +
-//! all modes), one transmissibility sweep of 10,000 frequencies (modal superposition;
+//! Full-vehicle benches on `problems/vehicle.toml`: the stage-4 modal solve as the CLI
+//! and the optimizer run it (assembly + every mode below the 500 Hz modal limit, by
+//! shift-invert Lanczos with a Sturm check), the dense solve of all 584 modes for
+//! comparison, the assembly alone, one transmissibility sweep of 10,000 frequencies (modal superposition;
 //! also with a mount loss factor, which couples the modes), and one Craig–Bampton
 //! reduced-model evaluation of a layout (`powertrain_modes_with` in a reused workspace,
 //! the optimizer's hot path; and once with the allocating convenience form).
@@ -9,7 +11,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use mountopt::problem::raw_vehicle::FrameVariant;
 use mountopt::vehicle::cb::{ReducedVehicle, DEFAULT_INTERFACE_MODES};
-use mountopt::vehicle::coupled::{assemble_stage, solve_stage, stage1_shapes};
+use mountopt::vehicle::coupled::{assemble_stage, solve_stage, solve_stage_below, stage1_shapes};
 use mountopt::vehicle::spec::VehicleModel;
 use mountopt::vehicle::transmissibility::{powertrain_force, HarmonicModel};
 use std::hint::black_box;
@@ -30,6 +32,18 @@ fn bench(c: &mut Criterion) {
             let sys = assemble_stage(&p, &v, 4, FrameVariant::Flexible).unwrap();
             black_box(solve_stage(sys, &s1).unwrap().selection.modes[0].frequency_hz)
         })
+    });
+    // what `mountopt vehicle` and the optimizer run: the modes up to the modal limit
+    // (500 Hz here: 5 × the sweep's 100 Hz top) by shift-invert Lanczos
+    let limit = v.modal_limit_hz();
+    group.bench_function("stage4_flexible_assemble_and_modes_below_limit", |b| {
+        b.iter(|| {
+            let sys = assemble_stage(&p, &v, 4, FrameVariant::Flexible).unwrap();
+            black_box(solve_stage_below(sys, &s1, limit).unwrap().selection.modes[0].frequency_hz)
+        })
+    });
+    group.bench_function("stage4_flexible_assemble_only", |b| {
+        b.iter(|| black_box(assemble_stage(&p, &v, 4, FrameVariant::Flexible).unwrap().k[(0, 0)]))
     });
     let r = solve_stage(
         assemble_stage(&p, &v, 4, FrameVariant::Flexible).unwrap(),

@@ -9,7 +9,8 @@ use mountopt::model::Problem;
 use mountopt::problem::raw_vehicle::FrameVariant;
 use mountopt::vehicle::cb::{ReducedVehicle, DEFAULT_INTERFACE_MODES};
 use mountopt::vehicle::coupled::{
-    assemble_stage, energy_partition, powertrain_shares, run_stage, solve_stage, stage1_shapes,
+    assemble_stage, energy_partition, powertrain_shares, run_stage, solve_stage, solve_stage_below,
+    stage1_shapes,
 };
 use mountopt::vehicle::frame::example_ladder_frame;
 use mountopt::vehicle::spec::VehicleModel;
@@ -141,6 +142,60 @@ fn file_frame_is_the_issue_frame() {
     for (x, y) in a.elements.iter().zip(&b.elements) {
         assert_eq!(x.nodes, y.nodes);
         assert!((x.beam.section.iz - y.beam.section.iz).abs() < 1e-18);
+    }
+}
+
+/// The Lanczos stage solve (modes up to the modal limit, what the CLI and the optimizer
+/// use) against the dense solve of all modes: the same modes below the limit, the same
+/// six powertrain modes, shares, margins and MACs.
+#[test]
+fn stage_solve_below_the_limit_matches_all_modes() {
+    let (p, v) = load();
+    let s1 = stage1_shapes(&p, &v).unwrap();
+    let limit = v.modal_limit_hz();
+    for variant in [FrameVariant::Flexible, FrameVariant::Rigid] {
+        for stage in 2..=4 {
+            let all = solve_stage(assemble_stage(&p, &v, stage, variant).unwrap(), &s1).unwrap();
+            let below =
+                solve_stage_below(assemble_stage(&p, &v, stage, variant).unwrap(), &s1, limit)
+                    .unwrap();
+            assert!(below.modes.len() < all.modes.len(), "a partial spectrum");
+            let f_all = all.modes.frequencies_hz();
+            let f_below = below.modes.frequencies_hz();
+            let n_all = f_all.iter().filter(|&&f| f < limit).count();
+            assert!(f_below.len() >= n_all, "every mode below {limit} Hz");
+            // the floating stiff (rigid) frame: both solvers carry the round-off of the
+            // assembled K in the frame's rigid-body null space, ≈ 1e-6 (eigen docs)
+            let tol = match variant {
+                FrameVariant::Flexible => 1e-9,
+                FrameVariant::Rigid => 1e-5,
+            };
+            let mut worst: f64 = 0.0;
+            for (a, b) in f_below.iter().zip(&f_all) {
+                worst = worst.max((a - b).abs() / b);
+            }
+            for (a, b) in below.selection.modes.iter().zip(&all.selection.modes) {
+                assert_eq!(a.mode, b.mode);
+                assert_eq!(a.dominant, b.dominant);
+                assert_eq!(a.stage1_mode, b.stage1_mode);
+                worst = worst.max((a.frequency_hz - b.frequency_hz).abs() / b.frequency_hz);
+                assert!(
+                    (a.powertrain_energy_percent - b.powertrain_energy_percent).abs() < tol * 100.0
+                );
+                assert!((a.mac - b.mac).abs() < tol);
+            }
+            let (ma, mb) = (below.selection.margin_percent, all.selection.margin_percent);
+            assert!(
+                (ma.unwrap() - mb.unwrap()).abs() < tol * 100.0,
+                "{ma:?} {mb:?}"
+            );
+            eprintln!(
+                "stage {stage} {variant:?}: {} of {} modes, largest relative frequency difference {worst:.1e}",
+                below.modes.len(),
+                all.modes.len()
+            );
+            assert!(worst < tol, "stage {stage} {variant:?}: {worst:e}");
+        }
     }
 }
 

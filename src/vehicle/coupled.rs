@@ -15,8 +15,10 @@
 //!
 //! **Solve**: [`super::eigen`] in the inverted formulation `M φ = μ (K − σM) φ` (accurate
 //! low modes whatever the stiffness contrast: the rigid variant's stage 2 reproduces
-//! stage 1 to ≈1e-8). All modes are computed (dense); those up to the listing limit
-//! are reported.
+//! stage 1 to ≈1e-8). [`solve_stage_below`] (what `mountopt vehicle` and the optimizer
+//! use) computes the modes up to [`VehicleModel::modal_limit_hz`] by shift-invert
+//! Lanczos with a Sturm check ([`super::lanczos`]), [`solve_stage`] all modes densely;
+//! those up to the listing limit are reported.
 //!
 //! **Powertrain modes**: the share of mode j's kinetic energy in the powertrain DOFs is
 //! `e_j = 100 · φ_pjᵀ M_p φ_pj / φ_jᵀ M φ_j` (%); the six modes with the largest `e_j`
@@ -28,6 +30,7 @@ use super::eigen::{lambda_to_hz, EigenOptions, GeneralizedEigen, Modes};
 use super::frame::{
     add_point_spring, Dof, FrameModel, FrameSpec, GroundSpring, PointLink, Support, WheelStation,
 };
+use super::lanczos::{self, modes_below as lanczos_modes_below};
 use super::spec::{VehicleError, VehicleModel};
 use crate::frames::COORDINATE_NAMES;
 use crate::model::{MountLayout, Problem};
@@ -381,12 +384,75 @@ fn solve_dense(k: &DMatrix<f64>, m: &DMatrix<f64>) -> Result<Modes, super::eigen
     })
 }
 
-/// Solves an assembled stage; errors on a mode below [`RIGID_BODY_HZ`].
+/// Solves an assembled stage for **all** its modes (dense); errors on a mode below
+/// [`RIGID_BODY_HZ`].
 ///
 /// Sequential (faer `Par::Seq`), so it may run inside rayon loops; the dense workspace
-/// is cached per thread (see `STAGE_EIGEN`).
+/// is cached per thread (see `STAGE_EIGEN`). [`solve_stage_below`] is the fast form
+/// for the modes up to a frequency limit.
 pub fn solve_stage(sys: StageSystem, stage1: &Matrix6<f64>) -> Result<StageResult, VehicleError> {
     let modes = solve_dense(&sys.k, &sys.m)?;
+    finish_stage(sys, modes, stage1)
+}
+
+/// Stages with at most this many DOFs are always solved densely (stage 1: 6).
+const DENSE_UP_TO_DOF: usize = 64;
+
+/// Solves an assembled stage for every mode below `limit_hz` (Hz) and the six
+/// powertrain modes, by shift-invert Lanczos ([`super::lanczos`]) on the sparse `K`,
+/// `M`; errors on a mode below [`RIGID_BODY_HZ`].
+///
+/// The powertrain modes are chosen from the computed modes only when that is provably
+/// the same choice as from all modes: the shares of all modes sum to 600 % (`M` has no
+/// powertrain–frame coupling, so `Σ_j φ_pjᵀ M_p φ_pj = tr(M_p (M⁻¹)_pp) = 6`), so every
+/// mode not computed has at most `600 − Σ computed` %; if that is below the 7th
+/// largest computed share, the six and their margin are exact. Otherwise the limit is
+/// raised fourfold (up to three times), and if Lanczos cannot certify the set (a
+/// repeated eigenvalue, an indefinite `K`) the stage falls back to
+/// [`solve_stage`]. [`Modes::complete_below`] tells which modes the result holds.
+pub fn solve_stage_below(
+    sys: StageSystem,
+    stage1: &Matrix6<f64>,
+    limit_hz: f64,
+) -> Result<StageResult, VehicleError> {
+    if sys.k.nrows() <= DENSE_UP_TO_DOF {
+        return solve_stage(sys, stage1);
+    }
+    let mut limit = limit_hz;
+    for _ in 0..4 {
+        let Some(modes) = lanczos_modes_below(&sys.k, &sys.m, limit, lanczos::DEFAULT_TOLERANCE)?
+        else {
+            break;
+        };
+        if selection_is_decided(&modes, &sys.m_powertrain) {
+            return finish_stage(sys, modes, stage1);
+        }
+        limit *= 4.0;
+    }
+    solve_stage(sys, stage1)
+}
+
+/// True if the six largest powertrain shares among `modes` are the six largest of the
+/// full spectrum and the 7th largest is among `modes` too (see [`solve_stage_below`]).
+fn selection_is_decided(modes: &Modes, mp: &Matrix6<f64>) -> bool {
+    if modes.complete_below == f64::INFINITY {
+        return true;
+    }
+    let mut shares = powertrain_shares(&modes.shapes, mp);
+    if shares.len() < 7 {
+        return false;
+    }
+    let rest = 600.0 - shares.iter().sum::<f64>();
+    shares.sort_by(|a, b| b.total_cmp(a));
+    shares[6] > rest + 1e-9
+}
+
+/// The rigid-body check and the powertrain selection of a solved stage.
+fn finish_stage(
+    sys: StageSystem,
+    modes: Modes,
+    stage1: &Matrix6<f64>,
+) -> Result<StageResult, VehicleError> {
     if let Some(&l0) = modes.eigenvalues.first() {
         let f0 = lambda_to_hz(l0);
         if f0 < RIGID_BODY_HZ {
@@ -417,7 +483,8 @@ pub fn stage1_shapes(
     Ok(Matrix6::from_fn(|i, j| modes.shapes[(i, j)]))
 }
 
-/// Assembles and solves one stage.
+/// Assembles and solves one stage: the modes up to [`VehicleModel::modal_limit_hz`]
+/// and the six powertrain modes ([`solve_stage_below`]).
 pub fn run_stage(
     problem: &Problem,
     vehicle: &VehicleModel,
@@ -425,7 +492,11 @@ pub fn run_stage(
     variant: FrameVariant,
 ) -> Result<StageResult, VehicleError> {
     let s1 = stage1_shapes(problem, vehicle)?;
-    solve_stage(assemble_stage(problem, vehicle, stage, variant)?, &s1)
+    solve_stage_below(
+        assemble_stage(problem, vehicle, stage, variant)?,
+        &s1,
+        vehicle.modal_limit_hz(),
+    )
 }
 
 /// The static response `K u = F` of a unit-free force vector helper: the powertrain

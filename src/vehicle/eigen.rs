@@ -127,6 +127,15 @@ pub enum EigenError {
     /// The symmetric eigensolver did not converge.
     #[error("symmetric eigensolver did not converge")]
     NoConvergence,
+    /// A computation needs every mode up to a frequency that the given modes do not
+    /// cover ([`Modes::complete_below`]).
+    #[error("the modes are complete up to {have_hz} Hz only; {need_hz} Hz are needed")]
+    IncompleteModes {
+        /// Frequency up to which the modes are complete, Hz.
+        have_hz: f64,
+        /// Frequency needed, Hz.
+        need_hz: f64,
+    },
 }
 
 /// Modes of `K φ = λ M φ`, ascending.
@@ -140,6 +149,10 @@ pub struct Modes {
     pub formulation: Formulation,
     /// Shift actually used (rad²/s²; 0 for none or for mass Cholesky).
     pub shift: f64,
+    /// Every eigenvalue below this (rad²/s²) is in the list: `f64::INFINITY` for the
+    /// full spectrum, the cut of a frequency limit or the first dropped eigenvalue of a
+    /// mode-count cap otherwise.
+    pub complete_below: f64,
 }
 
 impl Modes {
@@ -163,6 +176,11 @@ impl Modes {
 /// `f = sign(λ) √|λ| / 2π` (Hz) from `λ` (rad²/s²).
 pub fn lambda_to_hz(lambda: f64) -> f64 {
     lambda.signum() * lambda.abs().sqrt() / (2.0 * std::f64::consts::PI)
+}
+
+/// `λ = (2π f)²` (rad²/s²) from `f` (Hz).
+pub fn hz_to_lambda(f: f64) -> f64 {
+    (2.0 * std::f64::consts::PI * f).powi(2)
 }
 
 /// Reusable workspace for dense generalized eigen solves of one size `n`.
@@ -394,15 +412,21 @@ impl GeneralizedEigen {
         let cap = opts.max_modes.unwrap_or(n);
         let mut picked = std::mem::take(&mut self.picked);
         picked.clear();
+        let mut complete_below = f64::INFINITY;
         for idx in (0..n).rev() {
             let mu = self.values[idx];
             // massless directions: μ at roundoff level means infinite frequency.
-            if mu.is_nan() || mu <= 1e-14 * mu_max || picked.len() >= cap {
+            if mu.is_nan() || mu <= 1e-14 * mu_max {
                 break;
             }
             let lambda = 1.0 / mu + shift;
+            if picked.len() >= cap {
+                complete_below = lambda;
+                break;
+            }
             if let Some(fmax) = opts.max_frequency_hz {
                 if lambda_to_hz(lambda) > fmax {
+                    complete_below = hz_to_lambda(fmax);
                     break;
                 }
             }
@@ -434,6 +458,7 @@ impl GeneralizedEigen {
             shapes,
             formulation: Formulation::Inverted,
             shift,
+            complete_below,
         })
     }
 
@@ -452,9 +477,15 @@ impl GeneralizedEigen {
         self.evd(par, true)?;
         let cap = opts.max_modes.unwrap_or(n);
         let mut count = 0;
-        while count < n.min(cap) {
+        let mut complete_below = f64::INFINITY;
+        while count < n {
+            if count >= cap {
+                complete_below = self.values[count];
+                break;
+            }
             if let Some(fmax) = opts.max_frequency_hz {
                 if lambda_to_hz(self.values[count]) > fmax {
+                    complete_below = hz_to_lambda(fmax);
                     break;
                 }
             }
@@ -468,6 +499,7 @@ impl GeneralizedEigen {
             shapes,
             formulation: Formulation::MassCholesky,
             shift: 0.0,
+            complete_below,
         })
     }
 }

@@ -11,7 +11,7 @@
 //! weighted match of each mode with a stage-1 mode.
 
 use super::coupled::{
-    assemble_stage, solve_stage, stage1_shapes, variant_name, PowertrainMode, StageResult,
+    assemble_stage, solve_stage_below, stage1_shapes, variant_name, PowertrainMode, StageResult,
 };
 use super::eigen::lambda_to_hz;
 use super::spec::{VehicleError, VehicleModel};
@@ -155,7 +155,11 @@ pub fn evaluate(
     for v in variants {
         let list: &[u8] = if all_stages { &[1, 2, 3, 4] } else { &[4] };
         for &s in list {
-            let r = solve_stage(assemble_stage(problem, vehicle, s, v)?, &s1)?;
+            let r = solve_stage_below(
+                assemble_stage(problem, vehicle, s, v)?,
+                &s1,
+                vehicle.modal_limit_hz(),
+            )?;
             let mut rep = stage_report(&r, vehicle.modes_up_to_hz);
             rep.frame = variant_name(v);
             stages.push(rep);

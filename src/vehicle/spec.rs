@@ -197,6 +197,14 @@ fn material(m: &MaterialSpec) -> Material {
 }
 
 impl VehicleModel {
+    /// The modes a stage solve must hold (Hz): up to the listing limit and up to the
+    /// transmissibility's modal cutoff ([`super::transmissibility::CUTOFF_FACTOR`] × the
+    /// sweep's top frequency), whichever is higher.
+    pub fn modal_limit_hz(&self) -> f64 {
+        self.modes_up_to_hz
+            .max(super::transmissibility::CUTOFF_FACTOR * self.transmissibility.to_hz)
+    }
+
     /// Validates `problem.source.vehicle` (SI conversion, names, values; the frame is
     /// meshed once to surface its errors).
     pub fn from_problem(problem: &Problem) -> Result<VehicleModel, VehicleError> {

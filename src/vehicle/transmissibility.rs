@@ -109,8 +109,9 @@ fn output_rows(sys: &StageSystem, v: &DVector<f64>, out: &mut [f64]) {
 
 impl HarmonicModel {
     /// Prepares the sweep for `force` (N, system DOFs) on `sys` with its `modes`
-    /// (all modes, M-normalised), keeping modes up to `cutoff_hz`; `zeta` modal damping,
-    /// `eta` mount loss factor.
+    /// (M-normalised; complete at least up to `cutoff_hz`, else
+    /// [`super::eigen::EigenError::IncompleteModes`]), keeping modes up to `cutoff_hz`;
+    /// `zeta` modal damping, `eta` mount loss factor.
     pub fn new(
         sys: &StageSystem,
         modes: &Modes,
@@ -122,6 +123,12 @@ impl HarmonicModel {
         let nm = sys.mounts.len();
         let w = 9 * nm;
         let lam_cut = (2.0 * std::f64::consts::PI * cutoff_hz).powi(2);
+        if modes.complete_below < lam_cut {
+            return Err(super::eigen::EigenError::IncompleteModes {
+                have_hz: super::eigen::lambda_to_hz(modes.complete_below),
+                need_hz: cutoff_hz,
+            });
+        }
         let (mut lambda, mut visc, mut rows) = (vec![], vec![], vec![]);
         let chol = sys
             .k
