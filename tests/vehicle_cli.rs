@@ -115,4 +115,61 @@ fn bad_input_exits_2_with_a_clear_message() {
         &t.replace("restrained = [\"x\", \"z\"]\n", ""),
         "free rigid-body mode",
     );
+    // a Timoshenko frame needs shear areas; an explicit section without them is refused
+    let explicit = t
+        .replace(
+            "beam_theory = \"euler_bernoulli\"",
+            "beam_theory = \"timoshenko\"",
+        )
+        .replace(
+            "kind = \"rectangular_hollow\"\nheight = 100\nwidth = 50\nwall = 4\n",
+            "kind = \"explicit\"\narea = 1136\niy = 4.4e5\niz = 1.49e6\nj = 1.1e6\n",
+        );
+    bad(&explicit, "shear_area_y");
+}
+
+/// `beam_theory = "timoshenko"` end to end: shear flexibility and rotary inertia lower
+/// the frame-dominated modes a little (a 100 mm deep box on 0.1 m elements) and leave
+/// the powertrain modes, which sit on much softer mounts, nearly where they were.
+#[test]
+fn timoshenko_frame_runs_and_softens_frame_modes() {
+    let t = example().replace("max_element_length = 100", "max_element_length = 200");
+    let modes = |text: &str| {
+        let (code, stdout, stderr) = run(text, &["--json"]);
+        assert_eq!(code, 0, "{stderr}");
+        let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+        let s = &v["stages"][0];
+        let all: Vec<f64> = s["modes_hz"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        let pt: Vec<f64> = s["powertrain_modes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|m| m["frequency_hz"].as_f64().unwrap())
+            .collect();
+        (all, pt)
+    };
+    let (eb_all, eb_pt) = modes(&t);
+    let (ti_all, ti_pt) = modes(&t.replace(
+        "beam_theory = \"euler_bernoulli\"",
+        "beam_theory = \"timoshenko\"",
+    ));
+    assert_eq!(eb_all.len(), ti_all.len());
+    let mut lowered = 0;
+    for (a, b) in ti_all.iter().zip(&eb_all) {
+        // shear flexibility lowers K (K_T ≤ K_EB at the nodes); the consistent masses
+        // differ too, so "every mode lower or equal" is what this frame shows, checked
+        assert!(*a <= b * (1.0 + 1e-9), "{a} > {b}");
+        if *a < b * (1.0 - 1e-4) {
+            lowered += 1;
+        }
+    }
+    assert!(lowered > 0, "shear deformation changes some frame mode");
+    for (a, b) in ti_pt.iter().zip(&eb_pt) {
+        assert!((a - b).abs() < 0.02 * b, "powertrain mode {a} vs {b}");
+    }
 }

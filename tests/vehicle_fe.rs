@@ -5,7 +5,7 @@
 //! the stiff-frame (E × 10⁴) accuracy of the inverted eigen formulation against the
 //! rigid-frame limit.
 
-use mountopt::vehicle::beam::TorsionalMass;
+use mountopt::vehicle::beam::{BeamTheory, TorsionalMass};
 use mountopt::vehicle::eigen::{solve_generalized, EigenOptions, Formulation, Modes};
 use mountopt::vehicle::frame::*;
 use mountopt::vehicle::section::Section;
@@ -36,6 +36,7 @@ fn beam_spec(dir: Vector3<f64>, up: Vector3<f64>, l: f64, nel: usize, fixed: boo
             material: Material::steel(),
             up: [up.x, up.y, up.z],
             torsional_mass: TorsionalMass::PolarMoment,
+            theory: BeamTheory::EulerBernoulli,
         }],
         max_element_length: l / nel as f64,
         point_masses: vec![],
@@ -209,36 +210,48 @@ fn free_free_beam_has_six_rigid_modes_and_closed_form_bending() {
     println!("free-free bending: worst relative error {worst:.3e} ({nel} elements)");
 }
 
+/// Tip load on a cantilever in every direction and both bending planes, through the
+/// frame assembly: `δ = P L³ / (3 E I)` (Euler–Bernoulli) and `+ P L / (G A_s)`
+/// (Timoshenko, with the box's shear areas); both elements are nodally exact for end
+/// loads.
 #[test]
 fn static_tip_deflection_is_pl3_over_3ei() {
     let p = BOX.properties().unwrap();
-    let e = Material::steel().youngs_modulus;
+    let steel = Material::steel();
+    let (e, g) = (steel.youngs_modulus, steel.shear_modulus());
     let (l, load) = (1.2, 1000.0);
-    for (dir, up) in DIRECTIONS {
-        let (dir, up) = (Vector3::from(dir), Vector3::from(up));
-        let r = rotation_of(dir, up);
-        let model = beam_spec(dir, up, l, 7, true).build().unwrap();
-        let (k, _) = model.assemble();
-        let chol = k
-            .clone()
-            .cholesky()
-            .expect("held cantilever K is positive definite");
-        let tip = model.node("tip").unwrap();
-        for (axis, i) in [(1usize, p.iz), (2, p.iy)] {
-            let force = r.row(axis).transpose() * load; // along local y or z
-            let mut f = DVector::zeros(model.n_dofs());
-            for c in 0..3 {
-                f[model.dofs.node_dof(tip, Dof::ALL[c]).unwrap()] = force[c];
+    for theory in [BeamTheory::EulerBernoulli, BeamTheory::Timoshenko] {
+        for (dir, up) in DIRECTIONS {
+            let (dir, up) = (Vector3::from(dir), Vector3::from(up));
+            let r = rotation_of(dir, up);
+            let mut spec = beam_spec(dir, up, l, 7, true);
+            spec.members[0].theory = theory;
+            let model = spec.build().unwrap();
+            let (k, _) = model.assemble();
+            let chol = k
+                .clone()
+                .cholesky()
+                .expect("held cantilever K is positive definite");
+            let tip = model.node("tip").unwrap();
+            for (axis, i, a_s) in [(1usize, p.iz, p.shear_area_y), (2, p.iy, p.shear_area_z)] {
+                let force = r.row(axis).transpose() * load; // along local y or z
+                let mut f = DVector::zeros(model.n_dofs());
+                for c in 0..3 {
+                    f[model.dofs.node_dof(tip, Dof::ALL[c]).unwrap()] = force[c];
+                }
+                let u = chol.solve(&f);
+                let ut = Vector3::from_fn(|c, _| u[model.dofs.node_dof(tip, Dof::ALL[c]).unwrap()]);
+                let along = (r * ut)[axis];
+                let shear = match theory {
+                    BeamTheory::EulerBernoulli => 0.0,
+                    BeamTheory::Timoshenko => load * l / (g * a_s),
+                };
+                let exact = load * l.powi(3) / (3.0 * e * i) + shear;
+                assert!(
+                    (along - exact).abs() < 1e-9 * exact,
+                    "{theory:?} {dir:?} axis {axis}: {along} vs {exact}"
+                );
             }
-            let u = chol.solve(&f);
-            let ut = Vector3::from_fn(|c, _| u[model.dofs.node_dof(tip, Dof::ALL[c]).unwrap()]);
-            let along = (r * ut)[axis];
-            let exact = load * l.powi(3) / (3.0 * e * i);
-            // cubic Hermite elements are nodally exact for end loads
-            assert!(
-                (along - exact).abs() < 1e-9 * exact,
-                "{dir:?} axis {axis}: {along} vs {exact}"
-            );
         }
     }
 }

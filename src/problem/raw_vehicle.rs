@@ -43,6 +43,17 @@ pub enum TorsionalMassSpec {
     TorsionConstant,
 }
 
+/// Beam theory of the frame members.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BeamTheorySpec {
+    /// Euler–Bernoulli (default).
+    #[default]
+    EulerBernoulli,
+    /// Timoshenko: shear deformation and rotary inertia.
+    Timoshenko,
+}
+
 /// `[vehicle.material]` (or a member's `material`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -171,6 +182,9 @@ pub struct VehicleSpec {
     /// Torsional mass convention (default `polar_moment`, ρ·Ip).
     #[serde(default)]
     pub torsional_mass: TorsionalMassSpec,
+    /// Beam theory of every member (default `euler_bernoulli`).
+    #[serde(default)]
+    pub beam_theory: BeamTheorySpec,
     /// Default material of the members.
     pub material: MaterialSpec,
     /// Default section of the members.

@@ -33,7 +33,7 @@ use nalgebra::{DMatrix, Matrix3, SMatrix, Vector3};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use super::beam::{local_frame, BeamElement, BeamError, TorsionalMass};
+use super::beam::{local_frame, BeamElement, BeamError, BeamTheory, TorsionalMass};
 use super::section::{Section, SectionError, SectionProperties};
 
 /// Isotropic linear-elastic material (SI).
@@ -142,6 +142,9 @@ pub struct Member {
     /// Torsional mass convention (default ρ·Ip).
     #[serde(default)]
     pub torsional_mass: TorsionalMass,
+    /// Beam theory (default Euler–Bernoulli).
+    #[serde(default)]
+    pub theory: BeamTheory,
 }
 
 /// Extra mass at a node (kg; rotary inertia kg·m² about global axes at the node).
@@ -522,6 +525,19 @@ impl FrameSpec {
                         member: mem.name.clone(),
                         source,
                     })?;
+            if mem.theory == BeamTheory::Timoshenko {
+                for (what, a) in [
+                    ("shear_area_y", section.shear_area_y),
+                    ("shear_area_z", section.shear_area_z),
+                ] {
+                    if !a.is_finite() {
+                        return Err(FrameError::Section {
+                            member: mem.name.clone(),
+                            source: SectionError::MissingShearArea(what),
+                        });
+                    }
+                }
+            }
             mem.material.check(&mem.name)?;
             let up = Vector3::from(mem.up);
             // validate orientation once on the whole member
@@ -557,6 +573,7 @@ impl FrameSpec {
                         g: mem.material.shear_modulus(),
                         rho: mem.material.density,
                         torsion: mem.torsional_mass,
+                        theory: mem.theory,
                     },
                 });
             }
@@ -1093,6 +1110,7 @@ pub fn example_ladder_frame() -> FrameSpec {
         material: Material::steel(),
         up: [0.0, 1.0, 0.0],
         torsional_mass: TorsionalMass::PolarMoment,
+        theory: BeamTheory::EulerBernoulli,
     };
     let mut members = Vec::new();
     for side in ['L', 'R'] {

@@ -39,7 +39,7 @@
 //!     members: vec![Member {
 //!         name: "rail".into(), start: "a".into(), end: "b".into(),
 //!         section: EXAMPLE_SECTION, material: Material::steel(),
-//!         up: [0.0, 1.0, 0.0], torsional_mass: Default::default(),
+//!         up: [0.0, 1.0, 0.0], torsional_mass: Default::default(), theory: Default::default(),
 //!     }],
 //!     max_element_length: 0.25,
 //!     point_masses: vec![], ground_springs: vec![], wheels: vec![],

@@ -17,6 +17,12 @@
 //! - C-channel and I-section (open): `J = Σ b_k t_k³ / 3` over the walls' mid-line lengths
 //!   (flanges `b − t_w/2` for the C and `b` for the I, web `h − t_f`), no fillets.
 //!
+//! Effective shear areas (Timoshenko beams; thin-walled approximations, e.g. Pilkey,
+//! *Formulas for Stress, Strain, and Structural Matrices*, §2.5): the walls parallel to
+//! the shear force carry it, box `2t(h − t)` along the depth and `2t(b − t)` across,
+//! channel and I web `t_w (h − t_f)` along the depth and the two flanges as rectangles
+//! `(5/6)·2 b t_f` across; explicit sections give `shear_area_y`, `shear_area_z`.
+//!
 //! Areas and second moments are exact for the sharp-cornered shapes. The shear centre of
 //! the channel is taken at its centroid (the Euler–Bernoulli element has no offset shear
 //! centre), which neglects bending–torsion coupling of the channel.
@@ -37,6 +43,9 @@ pub enum SectionError {
         /// Its value.
         value: f64,
     },
+    /// A Timoshenko member's explicit section gives no shear areas.
+    #[error("section has no {0} (m²), which a Timoshenko beam needs")]
+    MissingShearArea(&'static str),
     /// A wall is too thick for the outer dimension it sits in.
     #[error(
         "section wall {wall} m ({what}) leaves no hollow inside the outer dimension {outer} m"
@@ -100,6 +109,12 @@ pub enum Section {
         /// Polar second moment (m⁴); `None` means `iy + iz`.
         #[serde(default)]
         ip: Option<f64>,
+        /// Effective shear area for shear along local y (m²; needed by Timoshenko).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        shear_area_y: Option<f64>,
+        /// Effective shear area for shear along local z (m²; needed by Timoshenko).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        shear_area_z: Option<f64>,
     },
 }
 
@@ -116,6 +131,12 @@ pub struct SectionProperties {
     pub j: f64,
     /// Polar second moment about the centroid (m⁴).
     pub ip: f64,
+    /// Effective shear area for shear along local y (m²): the Timoshenko x–y plane
+    /// (with `iz`). `f64::INFINITY` if not known (an explicit section without it:
+    /// shear-rigid, and a Timoshenko member then fails validation).
+    pub shear_area_y: f64,
+    /// Effective shear area for shear along local z (m²): the x–z plane (with `iy`).
+    pub shear_area_z: f64,
 }
 
 fn positive(what: &'static str, value: f64) -> Result<(), SectionError> {
@@ -177,11 +198,15 @@ impl Section {
                 iz,
                 j,
                 ip,
+                shear_area_y,
+                shear_area_z,
             } => Section::Explicit {
                 area: area * l * l,
                 iy: iy * l4,
                 iz: iz * l4,
                 j: j * l4,
+                shear_area_y: shear_area_y.map(|v| v * l * l),
+                shear_area_z: shear_area_z.map(|v| v * l * l),
                 ip: ip.map(|v| v * l4),
             },
         }
@@ -214,6 +239,9 @@ impl Section {
                     iz,
                     j,
                     ip: iy + iz,
+                    // the walls parallel to the shear, mid-line lengths
+                    shear_area_y: 2.0 * t * (h - t),
+                    shear_area_z: 2.0 * t * (b - t),
                 })
             }
             Section::Channel {
@@ -250,6 +278,9 @@ impl Section {
                     iz,
                     j,
                     ip: iy + iz,
+                    // web between the flange mid-lines; two flanges as rectangles (5/6)
+                    shear_area_y: tw * (h - tf),
+                    shear_area_z: 5.0 / 6.0 * 2.0 * b * tf,
                 })
             }
             Section::ISection {
@@ -281,6 +312,8 @@ impl Section {
                     iz,
                     j,
                     ip: iy + iz,
+                    shear_area_y: tw * (h - tf),
+                    shear_area_z: 5.0 / 6.0 * 2.0 * b * tf,
                 })
             }
             Section::Explicit {
@@ -289,6 +322,8 @@ impl Section {
                 iz,
                 j,
                 ip,
+                shear_area_y,
+                shear_area_z,
             } => {
                 positive("area", area)?;
                 positive("iy", iy)?;
@@ -296,12 +331,18 @@ impl Section {
                 positive("j", j)?;
                 let ip = ip.unwrap_or(iy + iz);
                 positive("ip", ip)?;
+                let shear = |what, v: Option<f64>| match v {
+                    Some(v) => positive(what, v).map(|_| v),
+                    None => Ok(f64::INFINITY),
+                };
                 Ok(SectionProperties {
                     area,
                     iy,
                     iz,
                     j,
                     ip,
+                    shear_area_y: shear("shear_area_y", shear_area_y)?,
+                    shear_area_z: shear("shear_area_z", shear_area_z)?,
                 })
             }
         }
@@ -401,6 +442,8 @@ mod tests {
             iz: 1.0,
             j: 1.0,
             ip: None,
+            shear_area_y: None,
+            shear_area_z: None,
         }
         .properties()
         .unwrap_err();

@@ -10,11 +10,11 @@
 //! A mount's frame side is a rigid bracket from its attachment node `n` to the mount's
 //! elastic centre `p`: `u_p = u_n + θ_n × (p − x_n)` (exact small-rotation rigid link).
 
-use super::beam::TorsionalMass;
+use super::beam::{BeamTheory, TorsionalMass};
 use super::frame::{Dof, FrameError, FrameSpec, Material, Member, Node};
 use crate::model::Problem;
 use crate::problem::raw_vehicle::{
-    AxisName, FrameVariant, MaterialSpec, TorsionalMassSpec, VehicleSpec,
+    AxisName, BeamTheorySpec, FrameVariant, MaterialSpec, TorsionalMassSpec, VehicleSpec,
 };
 use nalgebra::Vector3;
 use thiserror::Error;
@@ -229,6 +229,10 @@ impl VehicleModel {
             TorsionalMassSpec::PolarMoment => TorsionalMass::PolarMoment,
             TorsionalMassSpec::TorsionConstant => TorsionalMass::TorsionConstant,
         };
+        let theory = match spec.beam_theory {
+            BeamTheorySpec::EulerBernoulli => BeamTheory::EulerBernoulli,
+            BeamTheorySpec::Timoshenko => BeamTheory::Timoshenko,
+        };
         let rigid_factor = spec.rigid_factor.unwrap_or(1e4);
         positive("vehicle.rigid_factor".into(), rigid_factor)?;
         let frame = FrameSpec {
@@ -251,6 +255,7 @@ impl VehicleModel {
                     material: material(mb.material.as_ref().unwrap_or(&spec.material)),
                     up: mb.up.unwrap_or([up_axis.x, up_axis.y, up_axis.z]),
                     torsional_mass,
+                    theory,
                 })
                 .collect(),
             max_element_length: spec.max_element_length * l,
@@ -426,6 +431,8 @@ mod tests {
             iz: 2.0e6,
             j: 3.0e6,
             ip: None,
+            shear_area_y: Some(500.0),
+            shear_area_z: None,
         }
         .scaled(mm);
         let Section::Explicit {
@@ -434,6 +441,8 @@ mod tests {
             iz,
             j,
             ip,
+            shear_area_y,
+            shear_area_z,
         } = s
         else {
             panic!("kind changed")
@@ -441,6 +450,7 @@ mod tests {
         assert!((area - 1.136e-3).abs() < 1e-15);
         assert!((iy - 1.0e-6).abs() < 1e-18 && (iz - 2.0e-6).abs() < 1e-18);
         assert!((j - 3.0e-6).abs() < 1e-18 && ip.is_none());
+        assert!((shear_area_y.unwrap() - 5e-4).abs() < 1e-18 && shear_area_z.is_none());
         let m = material(&MaterialSpec {
             youngs_modulus_gpa: 200.0,
             poisson_ratio: 0.3,
