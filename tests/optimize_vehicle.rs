@@ -6,10 +6,10 @@
 //!   against independent runs of `mountopt vehicle` and `mountopt analyze` on `best.toml`,
 //!   and the vehicle objective's terms are recomputed by hand from `mountopt vehicle`'s
 //!   powertrain modes;
-//! - `"every"`: the reported reduced-vehicle frequencies of the best design equal an
+//! - `"every"`: the reported reduced-vehicle frequencies of the written design equal an
 //!   independent [`ReducedVehicle`] evaluation of `best.toml`, and agree with the full
-//!   model within 0.5 %; bit-identical for one and two threads; an interrupted search
-//!   resumes to the uninterrupted result;
+//!   model within 0.5 %; the candidates are ranked by the full model; bit-identical for
+//!   one and two threads; an interrupted search resumes to the uninterrupted result;
 //! - without the option the search is bit for bit the one of the same problem without a
 //!   `[vehicle]` section, and `"final"` does not change the search;
 //! - bad option values exit 2 naming the key.
@@ -259,10 +259,17 @@ fn every_reports_the_reduced_vehicle_of_best_toml_same_for_one_and_two_threads()
             .map(|(&a, b)| rel(a, b))
             .fold(0.0, f64::max)
     };
-    let expect = [&s["vehicle"]["nominal"], c]
-        .iter()
+    let cands = s["vehicle"]["candidates"].as_array().expect("candidates");
+    let expect = std::iter::once(&s["vehicle"]["nominal"])
+        .chain(cands)
         .filter(|c| gap(c) > 5e-3)
         .count();
+    // The candidates are ranked by the full model, as with "final".
+    let jv: Vec<f64> = cands
+        .iter()
+        .map(|c| num(&c["vehicle"]["terms"]["total"]))
+        .collect();
+    assert!(jv.windows(2).all(|w| w[0] <= w[1]), "{jv:?}");
     let warnings = s["vehicle"]["warnings"].as_array().expect("warnings");
     assert_eq!(warnings.len(), expect, "{warnings:?}");
 }
@@ -409,9 +416,9 @@ fn bad_vehicle_options_exit_2_naming_the_key() {
         "",
     );
     expect_bad(
-        &with_option("[optimize.vehicle]\nevaluate = \"every\"\ncandidates = 3\n"),
+        &with_option("[optimize.vehicle]\nevaluate = \"every\"\ncandidates = 0\n"),
         "optimize.vehicle.candidates",
-        "final",
+        "at least 1",
     );
     // The option without a [vehicle] section.
     expect_bad(

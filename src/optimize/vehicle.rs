@@ -19,17 +19,24 @@
 //! same evaluations, bit for bit). Afterwards the best `candidates` (default
 //! [`DEFAULT_CANDIDATES`]) mutually distinct points the search kept (the overall best and
 //! each phase's best, at least the search's `polish_distinct` apart in the L∞ norm of the
-//! normalised coordinates) are evaluated on the full stage-4 model (dense, all DOFs,
-//! [`crate::vehicle::coupled::run_stage`]) and re-ranked by their vehicle objective; the
-//! vehicle-best candidate is the design written to `best.toml`.
+//! normalised coordinates) are evaluated on the full stage-4 model (every mode up to the
+//! modal limit, [`crate::vehicle::coupled::run_stage`], ≈ 5 ms per design) and re-ranked
+//! by their vehicle objective; the vehicle-best candidate is the design written to
+//! `best.toml`.
 //!
 //! **`evaluate = "every"`.** Every candidate of the search is scored with the band and
 //! separation terms of the reduced (Craig–Bampton) vehicle's powertrain frequencies
 //! ([`ReducedVehicle::powertrain_modes`]); decoupling and targets stay on the rigid-base
 //! shapes (the reduced evaluation gives frequencies only). The reduction is built once per
-//! run. The best design is then also evaluated on the full model, as a check of the
-//! reduction (the reduced and full powertrain frequencies agree to ~1e-4 on the shipped
-//! frame, `tests/vehicle_stages.rs`).
+//! run. Afterwards, as with `"final"`, the best `candidates` distinct points are judged
+//! on the full model and the full-vehicle best is written to `best.toml`. The reduced
+//! and full frequencies of one set of modes agree to ~5e-5 on the shipped frame
+//! (`tests/vehicle_stages.rs`), but on a vehicle whose body modes carry nearly as much
+//! powertrain energy as the 6th powertrain mode, the two models can pick different
+//! modes for the six (the selection is by energy share, and the 6th/7th margin is then
+//! ~0), and a search left to itself drifts to exactly such designs; judging the final
+//! candidates on the full model keeps that from deciding `best.toml`, and the run warns
+//! whenever the two models disagree by more than [`REDUCED_FULL_TOLERANCE`].
 //!
 //! Units: frequencies Hz, energy shares % (in reports), objective terms as in
 //! [`crate::objective`].
@@ -60,7 +67,7 @@ pub const VEHICLE_STAGE: u8 = 4;
 pub struct VehicleSettings {
     /// `"final"` or `"every"`.
     pub evaluate: VehicleEvaluate,
-    /// Candidates re-ranked (`"final"`; 1 with `"every"`: the search's best).
+    /// Candidates judged on the full model and re-ranked by it (both modes).
     pub candidates: usize,
     /// Vehicle stage (always [`VEHICLE_STAGE`]).
     pub stage: u8,
@@ -106,25 +113,13 @@ impl VehicleStep {
                 "cannot be combined with [optimize.robust]: remove one of the two",
             ));
         }
-        let candidates = match (spec.evaluate, spec.candidates) {
-            (VehicleEvaluate::Every, Some(_)) => {
-                return Err(FieldError::new(
-                    format!("{f}.candidates"),
-                    "only with evaluate = \"final\" (\"every\" scores every candidate on the vehicle already)",
-                ))
-            }
-            (VehicleEvaluate::Every, None) => 1,
-            (VehicleEvaluate::Final, c) => {
-                let c = c.unwrap_or(DEFAULT_CANDIDATES);
-                if c == 0 {
-                    return Err(FieldError::new(
-                        format!("{f}.candidates"),
-                        "expected at least 1 candidate, found 0",
-                    ));
-                }
-                c
-            }
-        };
+        let candidates = spec.candidates.unwrap_or(DEFAULT_CANDIDATES);
+        if candidates == 0 {
+            return Err(FieldError::new(
+                format!("{f}.candidates"),
+                "expected at least 1 candidate, found 0",
+            ));
+        }
         let model = VehicleModel::from_problem(problem).map_err(vehicle_field)?;
         let variant = model.variant;
         let reduced = match spec.evaluate {
@@ -359,9 +354,10 @@ pub fn distinct_candidates(result: &SearchResult, count: usize, distinct: f64) -
     out
 }
 
-/// The vehicle step after the search: judge the nominal design and the candidates
-/// (`"final"`: re-ranked on the full model; `"every"`: the search's best), and return
-/// them with the design for `best.toml` first. `best` is the search's best assessment.
+/// The vehicle step after the search: judge the nominal design and the search's best
+/// distinct candidates on the full model, re-rank them by the full-vehicle objective,
+/// and return them with the design for `best.toml` first. `best` is the search's best
+/// assessment (the only candidate if the search kept no other).
 pub fn after_search(
     ev: &DesignEvaluator,
     step: &VehicleStep,
@@ -370,22 +366,18 @@ pub fn after_search(
     best: &Assessment,
     distinct: f64,
 ) -> (VehicleOutcome, Assessment) {
-    let assessed: Vec<Assessment> = match step.settings.evaluate {
-        VehicleEvaluate::Every => vec![best.clone()],
-        VehicleEvaluate::Final => {
-            let mut v: Vec<Assessment> =
-                distinct_candidates(result, step.settings.candidates, distinct)
-                    .iter()
-                    .map(|u| ev.assess(u))
-                    .collect();
-            if v.is_empty() {
-                v.push(best.clone());
-            }
-            // Rank by the scalar re-assessment that the report shows.
-            v.sort_by(|a, b| a.terms.total.total_cmp(&b.terms.total));
-            v
-        }
-    };
+    // The search's best distinct points, ranked by the search's own cost (the scalar
+    // re-assessment the report shows: rigid-base J with "final", reduced-vehicle J with
+    // "every").
+    let mut assessed: Vec<Assessment> =
+        distinct_candidates(result, step.settings.candidates, distinct)
+            .iter()
+            .map(|u| ev.assess(u))
+            .collect();
+    if assessed.is_empty() {
+        assessed.push(best.clone());
+    }
+    assessed.sort_by(|a, b| a.terms.total.total_cmp(&b.terms.total));
     // The full-model solves are independent: run them side by side (each result depends
     // only on its design, so the order and the figures do not depend on the threads).
     let (nominal, mut cands) = rayon::join(
@@ -422,13 +414,29 @@ pub fn after_search(
                 top.map_or(f64::NAN, |c| c.rigid_base.terms.total),
             )
         }
-        VehicleEvaluate::Every => format!(
-            "the search's best on the reduced stage-{} vehicle (J {:.6}; full model J {:.6}; rigid base J {:.6})",
+        VehicleEvaluate::Every if first.search_rank == 1 => format!(
+            "candidate 1 of {}: the search's best on the reduced stage-{} vehicle (J {:.6}) is also the best on the full model (J {:.6}; rigid base J {:.6})",
+            cands.len(),
             step.settings.stage,
             first.reduced.as_ref().map_or(f64::NAN, |r| r.terms.total),
             first.vehicle.terms.total,
             first.rigid_base.terms.total
         ),
+        VehicleEvaluate::Every => {
+            let top = cands.iter().find(|c| c.0.search_rank == 1).map(|c| &c.0);
+            let reduced = |c: &Candidate| c.reduced.as_ref().map_or(f64::NAN, |r| r.terms.total);
+            format!(
+                "candidate {} of {} by the reduced-vehicle objective: the lowest objective on the full stage-{} vehicle (J {:.6}; reduced J {:.6}; rigid base J {:.6}); the search's best on the reduced vehicle has full-model J {:.6} (reduced J {:.6})",
+                first.search_rank,
+                cands.len(),
+                step.settings.stage,
+                first.vehicle.terms.total,
+                reduced(first),
+                first.rigid_base.terms.total,
+                top.map_or(f64::NAN, |c| c.vehicle.terms.total),
+                top.map_or(f64::NAN, reduced),
+            )
+        }
     };
     let best_assessment = cands[0].1.clone();
     let candidates: Vec<Candidate> = cands.into_iter().map(|(c, _)| c).collect();
