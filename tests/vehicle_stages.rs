@@ -9,8 +9,8 @@ use mountopt::model::Problem;
 use mountopt::problem::raw_vehicle::FrameVariant;
 use mountopt::vehicle::cb::{ReducedVehicle, DEFAULT_INTERFACE_MODES};
 use mountopt::vehicle::coupled::{
-    assemble_stage, energy_partition, powertrain_shares, run_stage, solve_stage, solve_stage_below,
-    stage1_shapes,
+    assemble_stage, energy_partition, mount_strain_energy_percent, powertrain_shares, run_stage,
+    solve_stage, solve_stage_below, stage1_shapes,
 };
 use mountopt::vehicle::frame::example_ladder_frame;
 use mountopt::vehicle::spec::VehicleModel;
@@ -142,6 +142,46 @@ fn file_frame_is_the_issue_frame() {
     for (x, y) in a.elements.iter().zip(&b.elements) {
         assert_eq!(x.nodes, y.nodes);
         assert!((x.beam.section.iz - y.beam.section.iz).abs() < 1e-18);
+    }
+}
+
+/// Strain energy in the mounts: all of it in stage 1 (the frame side is ground), and in
+/// stage 4 the mount-link sum equals `φᵀ K_mounts φ / λ` from the assembled mount
+/// stiffness (an independent path), between 0 and 100 %.
+#[test]
+fn mount_strain_energy_bookkeeping() {
+    let (p, mut v) = load();
+    v.frame.max_element_length = 0.4;
+    let s1 = run_stage(&p, &v, 1, FrameVariant::Flexible).unwrap();
+    for m in &s1.selection.modes {
+        assert!(
+            (m.mount_strain_energy_percent - 100.0).abs() < 1e-9,
+            "{m:?}"
+        );
+    }
+    let r = run_stage(&p, &v, 4, FrameVariant::Flexible).unwrap();
+    let mut seen_low = false;
+    for j in 0..r.modes.len().min(30) {
+        let se = mount_strain_energy_percent(&r.system, &r.modes, j);
+        let phi = r.modes.shapes.column(j);
+        let direct =
+            100.0 * (phi.transpose() * &r.system.k_mounts * phi)[0] / r.modes.eigenvalues[j];
+        assert!(
+            (se - direct).abs() < 1e-8 * 100.0,
+            "mode {j}: {se} vs {direct}"
+        );
+        assert!((-1e-9..=100.0 + 1e-9).contains(&se), "mode {j}: {se}");
+        seen_low |= se < 10.0;
+    }
+    assert!(
+        seen_low,
+        "some stage-4 modes hardly load the mounts (suspension, frame)"
+    );
+    for m in &r.selection.modes {
+        assert_eq!(
+            m.mount_strain_energy_percent,
+            mount_strain_energy_percent(&r.system, &r.modes, m.mode - 1)
+        );
     }
 }
 

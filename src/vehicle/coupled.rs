@@ -226,6 +226,10 @@ pub struct PowertrainMode {
     pub stage1_mode: usize,
     /// MAC against that stage-1 mode (mass-weighted with M_p), 0..1.
     pub mac: f64,
+    /// Share of the mode's strain energy in the mounts, % (100 in stage 1): high for a
+    /// mode in which the mounts work (an isolator mode), low for a vehicle mode in which
+    /// the powertrain rides along on the frame.
+    pub mount_strain_energy_percent: f64,
 }
 
 /// The six powertrain modes of a stage.
@@ -248,13 +252,39 @@ pub fn powertrain_shares(shapes: &DMatrix<f64>, mp: &Matrix6<f64>) -> Vec<f64> {
         .collect()
 }
 
-/// Selects the six powertrain modes from M-normalised `modes`; `stage1` are the M_p-
-/// normalised stage-1 shapes (columns) for the MAC.
+/// Share (%) of the strain energy of mode `j` (M-normalised, `φᵀ K φ = λ`) in the mounts:
+/// `100 Σ_i Δ_iᵀ k_i Δ_i / λ` with `Δ_i` the mount's relative displacement
+/// (engine side − frame side).
+pub fn mount_strain_energy_percent(sys: &StageSystem, modes: &Modes, j: usize) -> f64 {
+    let phi = modes.shapes.column(j);
+    let side = |link: &PointLink| {
+        let mut q = nalgebra::Vector6::zeros();
+        for (c, d) in link.dofs.iter().enumerate() {
+            if let Some(g) = d {
+                q[c] = phi[*g];
+            }
+        }
+        link.t * q
+    };
+    let e: f64 = sys
+        .mounts
+        .iter()
+        .map(|l| {
+            let d = side(&l.engine) - side(&l.frame);
+            (d.transpose() * l.stiffness * d)[0]
+        })
+        .sum();
+    100.0 * e / modes.eigenvalues[j]
+}
+
+/// Selects the six powertrain modes of `sys` from its M-normalised `modes`; `stage1` are
+/// the M_p-normalised stage-1 shapes (columns) for the MAC.
 pub fn select_powertrain_modes(
+    sys: &StageSystem,
     modes: &Modes,
-    mp: &Matrix6<f64>,
     stage1: &Matrix6<f64>,
 ) -> Selection {
+    let mp = &sys.m_powertrain;
     let shares = powertrain_shares(&modes.shapes, mp);
     let mut order: Vec<usize> = (0..shares.len()).collect();
     order.sort_by(|&a, &b| shares[b].total_cmp(&shares[a]));
@@ -289,6 +319,7 @@ pub fn select_powertrain_modes(
                 ked_percent: ked,
                 stage1_mode: best + 1,
                 mac,
+                mount_strain_energy_percent: mount_strain_energy_percent(sys, modes, j),
             }
         })
         .collect();
@@ -464,7 +495,7 @@ fn finish_stage(
             });
         }
     }
-    let selection = select_powertrain_modes(&modes, &sys.m_powertrain, stage1);
+    let selection = select_powertrain_modes(&sys, &modes, stage1);
     Ok(StageResult {
         system: sys,
         modes,

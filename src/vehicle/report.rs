@@ -38,6 +38,8 @@ pub struct StageReport {
     pub modes_hz: Vec<f64>,
     /// Powertrain share of each of those modes, %.
     pub modes_powertrain_percent: Vec<f64>,
+    /// Share of each of those modes' strain energy in the mounts, %.
+    pub modes_mount_strain_percent: Vec<f64>,
     /// Degrees of freedom of the stage model.
     pub dofs: usize,
 }
@@ -94,6 +96,9 @@ fn stage_report(r: &StageResult, limit_hz: f64) -> StageReport {
         margin_percent: r.selection.margin_percent,
         modes_hz: f[..keep].to_vec(),
         modes_powertrain_percent: shares,
+        modes_mount_strain_percent: (0..keep)
+            .map(|j| super::coupled::mount_strain_energy_percent(&r.system, &r.modes, j))
+            .collect(),
         dofs: r.system.k.nrows(),
     }
 }
@@ -224,6 +229,16 @@ pub fn text(rep: &VehicleReport) -> String {
             let _ = write!(s, "{v:>22}");
         }
         let _ = writeln!(s);
+        let _ = write!(s, "{:<8}", "mount SE");
+        for x in &st {
+            let v: Vec<String> = x
+                .powertrain_modes
+                .iter()
+                .map(|m| format!("{:.0}", m.mount_strain_energy_percent))
+                .collect();
+            let _ = write!(s, "  [{}]", v.join(" "));
+        }
+        let _ = writeln!(s);
         let _ = write!(s, "{:<8}", "MAC");
         for x in &st {
             let v: Vec<String> = x
@@ -264,13 +279,13 @@ pub fn text(rep: &VehicleReport) -> String {
 /// `stages.csv`: one row per (frame, stage, powertrain mode).
 pub fn stages_csv(rep: &VehicleReport) -> String {
     let mut s = String::from(
-        "frame,stage,rank,mode,frequency_hz,powertrain_energy_percent,dominant,stage1_mode,mac,margin_percent\n",
+        "frame,stage,rank,mode,frequency_hz,powertrain_energy_percent,dominant,stage1_mode,mac,mount_strain_energy_percent,margin_percent\n",
     );
     for x in &rep.stages {
         for (i, m) in x.powertrain_modes.iter().enumerate() {
             let _ = writeln!(
                 s,
-                "{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{},{}",
                 x.frame,
                 x.stage,
                 i + 1,
@@ -280,6 +295,7 @@ pub fn stages_csv(rep: &VehicleReport) -> String {
                 m.dominant,
                 m.stage1_mode,
                 m.mac,
+                m.mount_strain_energy_percent,
                 x.margin_percent.map_or(String::new(), |v| v.to_string())
             );
         }
@@ -289,15 +305,18 @@ pub fn stages_csv(rep: &VehicleReport) -> String {
 
 /// `modes.csv`: every mode up to the limit, per frame and stage.
 pub fn modes_csv(rep: &VehicleReport) -> String {
-    let mut s = String::from("frame,stage,mode,frequency_hz,powertrain_energy_percent\n");
+    let mut s = String::from(
+        "frame,stage,mode,frequency_hz,powertrain_energy_percent,mount_strain_energy_percent\n",
+    );
     for x in &rep.stages {
-        for (i, (f, e)) in x
+        for (i, ((f, e), se)) in x
             .modes_hz
             .iter()
             .zip(&x.modes_powertrain_percent)
+            .zip(&x.modes_mount_strain_percent)
             .enumerate()
         {
-            let _ = writeln!(s, "{},{},{},{f},{e}", x.frame, x.stage, i + 1);
+            let _ = writeln!(s, "{},{},{},{f},{e},{se}", x.frame, x.stage, i + 1);
         }
     }
     s
