@@ -15,7 +15,7 @@
 //!
 //! Defaults `w_j = 1`, `ρ_f = ρ_s = 10`, `f_lo = 5 Hz`, Δ = 1 Hz. Constraint violations
 //! (band, separation, targets, statics, ratios) are also reported as amounts, with a
-//! feasible flag. [`Objective::cost`] is always finite.
+//! feasible flag. [`Objective::evaluate`]'s total is always finite.
 
 use crate::design::RatioLimit;
 use crate::error::FieldError;

@@ -3,7 +3,7 @@
 //!
 //! Batched path ([`BatchObjective::eval_batch`]): designs are decoded and their stiffness
 //! matrices assembled one by one into a structure-of-arrays block of
-//! [`LANES`](crate::eigen6::lanes::LANES) problems, the block's generalised eigenproblems
+//! [`crate::eigen6::lanes::LANES`] problems, the block's generalised eigenproblems
 //! are solved together by the SIMD Jacobi kernel of [`crate::eigen6`], then each lane's
 //! objective terms are added. Scratch memory is per thread and reused, so the hot path
 //! allocates nothing after its first call on a thread. A point's value depends only on

@@ -10,7 +10,7 @@
 //! independent of thread count, chunking and shard split; a sweep can be cut into shards
 //! ([`shard`], `I/N`, 0-based), each writing a [`Partial`] JSON file ([`partial`]), and the
 //! checked merge of all shards reproduces the single-process result (counts and
-//! histograms exactly, moments to rounding). [`sweep`] is the parallel driver.
+//! histograms exactly, moments to rounding). [`fn@sweep`] is the parallel driver.
 //!
 //! ```
 //! use mountopt::robust::*;

@@ -427,7 +427,7 @@ pub struct ProgressInfo {
     pub iterations: u64,
     /// Best cost so far.
     pub best_cost: f64,
-    /// `evaluations / budget`, in [0,1].
+    /// `evaluations / budget`, in `[0, 1]`.
     pub done_fraction: f64,
 }
 

@@ -109,7 +109,7 @@ impl BatchObjective for Rastrigin {
 /// `clamp(a, 0, 1)` lies on faces of the box.
 #[derive(Clone, Debug)]
 pub struct BoundaryQuadratic {
-    /// Anchor `a` (box units, may lie outside [0,1]).
+    /// Anchor `a` (box units, may lie outside `[0, 1]`).
     pub anchor: Vec<f64>,
 }
 

@@ -41,6 +41,11 @@
 //! example frame at E × 10⁴); [`super::reduction::RigidBodySplit`] removes it.
 //!
 //! Eigenvectors are mass-normalised (`Φᵀ M Φ = I`) and sorted by ascending λ.
+//!
+//! This dense solver computes the whole spectrum (≈ 57 ms at n = 584). The vehicle
+//! stages need only the modes below a frequency limit and use [`super::lanczos`]
+//! (shift-invert Lanczos on the sparse matrices, ≈ 5 ms), which falls back to this one
+//! when it cannot certify its result; [`Modes::complete_below`] says which is which.
 //! Units: whatever `K` and `M` are in; for SI, λ in rad²/s² and f = √λ / 2π in Hz.
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
