@@ -62,7 +62,7 @@ use super::frame::{add_point_spring, rigid_link, Dof, PointLink};
 use super::spec::{VehicleError, VehicleModel};
 use crate::model::{MountLayout, Problem};
 use crate::problem::raw_vehicle::FrameVariant;
-use nalgebra::{DMatrix, Matrix3, Matrix6, Vector3};
+use nalgebra::{DMatrix, Matrix6, Vector3};
 
 /// Default number of fixed-interface modes kept.
 pub const DEFAULT_INTERFACE_MODES: usize = 8;
@@ -79,9 +79,18 @@ pub struct ReducedVehicle {
     k_r: DMatrix<f64>,
     /// `L⁻¹` of the full reduced mass `blockdiag(M_p, M_r) = L Lᵀ` (block diagonal).
     l_inv: DMatrix<f64>,
-    /// `C_r = L⁻¹ blockdiag(0₆, K_r) L⁻ᵀ`, the layout-independent part of `C`.
-    c_r: DMatrix<f64>,
+    /// `C_r = L⁻¹ blockdiag(0₆, K_r) L⁻ᵀ`, the layout-independent part of `C`: both
+    /// triangles (exactly symmetric), column-major with leading dimension `ld`, zero
+    /// padding rows and columns.
+    c_r: Vec<f64>,
     n: usize,
+    /// `n` rounded up to a multiple of 4 (whole 4-lane chunks in the inner loops).
+    ld: usize,
+}
+
+/// `n` rounded up to a multiple of 4.
+fn padded(n: usize) -> usize {
+    n.div_ceil(4) * 4
 }
 
 impl ReducedVehicle {
@@ -136,16 +145,20 @@ impl ReducedVehicle {
         )?;
         let nk = fixed.len();
         let nr = nb + nk;
+        // reduced coordinates [η; u_b]: the interface modes first, so that column g of
+        // the lower-triangular L⁻¹ of a boundary DOF (nonzero from row g down) is short
+        // and a mount's update touches only the powertrain rows and those from its
+        // node's first DOF down (see `add_mount`)
         let mut t = DMatrix::zeros(ns, nr);
         for (c, &g) in boundary.iter().enumerate() {
-            t[(g, c)] = 1.0;
+            t[(g, nk + c)] = 1.0;
         }
         for (r, &g) in interior.iter().enumerate() {
             for c in 0..nb {
-                t[(g, c)] = psi[(r, c)];
+                t[(g, nk + c)] = psi[(r, c)];
             }
             for c in 0..nk {
-                t[(g, nb + c)] = fixed.shapes[(r, c)];
+                t[(g, c)] = fixed.shapes[(r, c)];
             }
         }
         debug_assert_eq!(ni + nb, ns);
@@ -173,13 +186,21 @@ impl ReducedVehicle {
                 let mut dofs = [None; 6];
                 for (c, d) in Dof::ALL.iter().enumerate() {
                     if let Some(g) = frame.node_dof(node, *d)? {
-                        dofs[c] = boundary.iter().position(|&b| b == g).map(|p| 6 + p);
+                        dofs[c] = boundary.iter().position(|&b| b == g).map(|p| 6 + nk + p);
                     }
                 }
                 Ok((x, dofs))
             })
             .collect::<Result<Vec<_>, VehicleError>>()?;
-        let c_r = &l_inv * &kr_full * l_inv.transpose();
+        let c = &l_inv * &kr_full * l_inv.transpose();
+        let ld = padded(n);
+        let mut c_r = vec![0.0; ld * ld];
+        for j in 0..n {
+            for i in 0..n {
+                // the lower triangle on both sides: exactly symmetric
+                c_r[j * ld + i] = c[(i.max(j), i.min(j))];
+            }
+        }
         Ok(ReducedVehicle {
             cg: problem.powertrain.cg,
             mp,
@@ -188,6 +209,7 @@ impl ReducedVehicle {
             l_inv,
             c_r,
             n,
+            ld,
         })
     }
 
@@ -264,18 +286,11 @@ impl ReducedVehicle {
         if ws.n != n {
             *ws = ReducedWorkspace::new(n);
         }
-        // C = C_r + Σ_mounts H k Hᵀ (lower triangle), H = L⁻¹ G.
-        ws.a.copy_from_slice(self.c_r.as_slice());
+        // C = C_r + Σ_mounts F Fᵀ (both triangles), F = L⁻¹ G R diag(√k).
+        ws.a.copy_from_slice(&self.c_r);
         for (mt, (x, dofs)) in layout.mounts.iter().zip(&self.attach) {
-            self.mount_columns(
-                &(mt.position - self.cg),
-                &(mt.position - x),
-                dofs,
-                &mut ws.h,
-            );
-            add_congruence_lower(&mut ws.a, n, &ws.h, &mt.global_stiffness(), &mut ws.hk);
+            self.add_mount(mt, x, dofs, &mut ws.f, &mut ws.a);
         }
-        mirror_lower(&mut ws.a, n);
         tridiagonalize(ws);
         // share of mode j: ‖y_p‖² (see the module docs), y_p = column j of W.
         let Ok(nc) = tridiagonal_ql(&mut ws.d, &mut ws.e, &mut ws.w, &mut ws.share, true) else {
@@ -306,40 +321,80 @@ impl ReducedVehicle {
         lam.map(lambda_to_hz)
     }
 
-    /// `H = L⁻¹ G` (n × 3, column-major) of one mount: `G` maps the system DOFs to the
-    /// mount's relative displacement, `Δ = B(r) q_p − T(d) q_n` with `r = p − cg`,
-    /// `d = p − x_n`, so `Gᵀ = [B(r) | −T(d)]` on the powertrain and attachment DOFs.
-    /// Column `c` of `L⁻¹` is zero above row `c` (lower triangular).
-    fn mount_columns(
+    /// Adds one mount to `C` (`a`, both triangles, leading dimension `ld`):
+    /// `C += H k Hᵀ = Σ_a σ_a f_a f_aᵀ` with `k = Σ_a k_a r_a r_aᵀ` (rates `k_a` along
+    /// the local axes `r_a`), `f_a = √|k_a| L⁻¹ G r_a`, `σ_a = sign k_a` (rates are
+    /// non-negative in a validated problem). `G` maps the system DOFs to the mount's
+    /// relative displacement, `Δ = B(ρ) q_p − T(d) q_n` with `ρ = p − cg`, `d = p − x_n`,
+    /// so `Gᵀ = [B(ρ) | −T(d)]` on the powertrain and attachment DOFs. The products
+    /// `f_a[i] (σ_a f_a[j])` are the same for `(i, j)` and `(j, i)`, so `C` stays exactly
+    /// symmetric. `L⁻¹ = blockdiag(L_p⁻¹, L_r⁻¹)` is lower triangular, so `f_a` is zero
+    /// outside rows `0..6` and `g₀..n` (`g₀` the node's first reduced DOF; the interface
+    /// modes come before the boundary DOFs): only those rows and columns are updated,
+    /// the rows in whole 4-lane chunks (the extra rows carry `f = 0` and add nothing).
+    fn add_mount(
         &self,
-        r: &Vector3<f64>,
-        d: &Vector3<f64>,
+        mt: &crate::model::Mount,
+        x: &Vector3<f64>,
         dofs: &[Option<usize>; 6],
-        h: &mut [f64],
+        f: &mut [f64],
+        a: &mut [f64],
     ) {
-        let n = self.n;
-        h.fill(0.0);
-        let b = rigid_link(r);
-        let t = rigid_link(d);
+        let (n, ld) = (self.n, self.ld);
+        let b = rigid_link(&(mt.position - self.cg));
+        let t = rigid_link(&(mt.position - x));
+        let g0 = dofs.iter().flatten().min().copied().unwrap_or(n);
         let li = self.l_inv.as_slice();
-        let mut add = |col: usize, g: [f64; 3]| {
-            let l = &li[col * n + col..col * n + n];
-            for a in 0..3 {
-                if g[a] == 0.0 {
-                    continue;
-                }
-                let ha = &mut h[a * n + col..a * n + n];
-                for (hi, li) in ha.iter_mut().zip(l) {
-                    *hi += li * g[a];
+        f.fill(0.0);
+        let mut sign = [1.0f64; 3];
+        for (ax, fa) in f.chunks_exact_mut(ld).enumerate() {
+            let r = mt.axes.column(ax);
+            let k = mt.rates[ax];
+            sign[ax] = if k < 0.0 { -1.0 } else { 1.0 };
+            let sk = k.abs().sqrt();
+            // powertrain: rᵀ B(ρ) on L_p⁻¹'s columns (rows c..6)
+            for c in 0..6 {
+                let g = sk * (r[0] * b[(0, c)] + r[1] * b[(1, c)] + r[2] * b[(2, c)]);
+                if g != 0.0 {
+                    for (fi, li) in fa[c..6].iter_mut().zip(&li[c * n + c..c * n + 6]) {
+                        *fi += li * g;
+                    }
                 }
             }
-        };
-        for c in 0..6 {
-            add(c, [b[(0, c)], b[(1, c)], b[(2, c)]]);
+            // attachment node: −rᵀ T(d) on L_r⁻¹'s columns (rows col..n)
+            for (c, dof) in dofs.iter().enumerate() {
+                if let Some(col) = *dof {
+                    let g = -sk * (r[0] * t[(0, c)] + r[1] * t[(1, c)] + r[2] * t[(2, c)]);
+                    if g != 0.0 {
+                        let l = &li[col * n + col..col * n + n];
+                        for (fi, li) in fa[col..n].iter_mut().zip(l) {
+                            *fi += li * g;
+                        }
+                    }
+                }
+            }
         }
-        for (c, dof) in dofs.iter().enumerate() {
-            if let Some(g) = *dof {
-                add(g, [-t[(0, c)], -t[(1, c)], -t[(2, c)]]);
+        // row ranges in whole chunks covering 0..6 and g₀..n
+        let s2 = g0 & !3;
+        let segs: [(usize, usize); 2] = if s2 <= 8 || ld < 8 {
+            [(0, ld), (0, 0)]
+        } else {
+            [(0, 8), (s2, ld)]
+        };
+        let (f0, rest) = f.split_at(ld);
+        let (f1, f2) = rest.split_at(ld);
+        for j in (0..6.min(n)).chain(g0..n) {
+            let (h0, h1, h2) = (sign[0] * f0[j], sign[1] * f1[j], sign[2] * f2[j]);
+            let col = &mut a[j * ld..j * ld + ld];
+            for &(lo, hi) in &segs {
+                for (((x, a0), a1), a2) in col[lo..hi]
+                    .iter_mut()
+                    .zip(&f0[lo..hi])
+                    .zip(&f1[lo..hi])
+                    .zip(&f2[lo..hi])
+                {
+                    *x += a0 * h0 + a1 * h1 + a2 * h2;
+                }
             }
         }
     }
@@ -350,54 +405,51 @@ impl ReducedVehicle {
 #[derive(Debug, Clone)]
 pub struct ReducedWorkspace {
     n: usize,
-    /// `C` (n × n, column-major: assembled on the lower triangle, then mirrored), then
-    /// the Householder vectors.
+    /// Leading dimension of `a` (n rounded up to a multiple of 4).
+    ld: usize,
+    /// `C` (ld × ld, column-major, both triangles, zero padding), then the Householder
+    /// vectors (v_k in column k).
     a: Vec<f64>,
-    /// `H` and `H k` of one mount (n × 3 each).
-    h: Vec<f64>,
-    hk: Vec<f64>,
-    /// Tridiagonal: diagonal, subdiagonal; Householder scalars; symv result.
+    /// `f_a` of one mount (3 columns of length ld).
+    f: Vec<f64>,
+    /// Tridiagonal: diagonal, subdiagonal; Householder scalars.
     d: Vec<f64>,
     e: Vec<f64>,
     tau: Vec<f64>,
+    /// Current Householder vector, `p = τ A₂₂ v`, `u` of the rank-2 update, next
+    /// Householder vector: length ld, indexed by row of `a`, zero outside the active rows.
+    v: Vec<f64>,
     p: Vec<f64>,
+    u: Vec<f64>,
+    vn: Vec<f64>,
+    /// Leading six rows of `Q` (6 × ld, row-major).
+    wr: Vec<f64>,
     /// Leading six rows of the eigenvectors (6 × n, column-major).
     w: Vec<f64>,
     share: Vec<f64>,
     order: Vec<usize>,
-    /// Current and next Householder vector, `w` of the rank-2 update.
-    v: Vec<f64>,
-    vn: Vec<f64>,
-    u: Vec<f64>,
 }
 
 impl ReducedWorkspace {
     /// Workspace for a reduced model of `n` DOFs ([`ReducedVehicle::size`]).
     pub fn new(n: usize) -> Self {
+        let ld = padded(n);
         ReducedWorkspace {
             n,
-            a: vec![0.0; n * n],
-            h: vec![0.0; 3 * n],
-            hk: vec![0.0; 3 * n],
+            ld,
+            a: vec![0.0; ld * ld],
+            f: vec![0.0; 3 * ld],
             d: vec![0.0; n],
             e: vec![0.0; n],
             tau: vec![0.0; n],
-            p: vec![0.0; n],
+            v: vec![0.0; ld],
+            p: vec![0.0; ld],
+            u: vec![0.0; ld],
+            vn: vec![0.0; ld],
+            wr: vec![0.0; 6 * ld],
             w: vec![0.0; 6 * n],
             share: vec![0.0; n],
             order: Vec::with_capacity(n),
-            v: vec![0.0; n],
-            vn: vec![0.0; n],
-            u: vec![0.0; n],
-        }
-    }
-}
-
-/// Copies the lower triangle of the n × n column-major `a` onto its upper triangle.
-fn mirror_lower(a: &mut [f64], n: usize) {
-    for j in 0..n {
-        for i in j + 1..n {
-            a[i * n + j] = a[j * n + i];
         }
     }
 }
@@ -422,13 +474,22 @@ fn reflector(x: &[f64], v: &mut [f64]) -> (f64, f64) {
     ((beta - alpha) / beta, beta)
 }
 
-/// Householder tridiagonalisation of the symmetric `ws.a` (full storage, n × n,
-/// column-major): `A = Q T Qᵀ`, `Q = H_0 ⋯ H_{n−3}`, `H_k = I − τ_k v_k v_kᵀ` acting on
-/// indices `k+1 ..` (LAPACK `dsytd2` lower, unblocked), with the rank-2 update of step
-/// k and the matrix–vector product `A₂₂ v_{k+1}` of step k+1 fused into one pass over
-/// the trailing matrix (full columns: long, vectorisable loops at this size). On return
-/// `ws.d`, `ws.e` hold `T` (`e[n−1] = 0`), `v_k` is in `a[k+1.., k]`, `τ_k` in `ws.tau`,
-/// and `ws.w` holds the leading six rows of `Q` (6 × n).
+/// Householder tridiagonalisation of the symmetric `ws.a` (n × n in a column-major
+/// ld × ld array, both triangles given, zero padding): `A = Q T Qᵀ`,
+/// `Q = H_0 ⋯ H_{n−3}`, `H_k = I − τ_k v_k v_kᵀ` acting on indices `k+1 ..` (LAPACK
+/// `dsytd2` lower, unblocked), with the rank-2 update of step k and the matrix–vector
+/// product `A₂₂ v_{k+1}` of step k+1 fused into one pass over the trailing lower
+/// triangle. On return `ws.d`, `ws.e` hold `T` (`e[n−1] = 0`), `v_k` is in
+/// `a[k+1.., k]`, `τ_k` in `ws.tau`, and `ws.w` holds the leading six rows of `Q`
+/// (6 × n).
+///
+/// The inner loops run on whole 4-lane chunks ([`Lanes`]: AVX2 registers when the CPU
+/// has them, plain arrays otherwise, the same operations in the same order, no FMA, so
+/// both give the same numbers). Column `j` is processed from row `j` rounded down to a
+/// multiple of 4 to `ld`: its first chunk holds up to three entries above the diagonal,
+/// which are updated along (they stay equal to their mirror images below the diagonal);
+/// rows above the active part carry `v = u = 0`, so `x −= v_i u_j + u_i v_j` leaves
+/// them unchanged, exactly.
 fn tridiagonalize(ws: &mut ReducedWorkspace) {
     #[cfg(target_arch = "x86_64")]
     {
@@ -440,135 +501,409 @@ fn tridiagonalize(ws: &mut ReducedWorkspace) {
             return;
         }
     }
-    tridiagonalize_impl(ws);
+    tridiagonalize_impl::<[f64; 4]>(ws);
 }
 
-/// [`tridiagonalize_impl`] compiled for AVX2 (4-wide loops; no FMA, so the arithmetic
-/// and the results are the same as the portable build's).
+/// [`tridiagonalize_impl`] on AVX2 registers.
 ///
 /// # Safety
 /// The CPU must support AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn tridiagonalize_avx2(ws: &mut ReducedWorkspace) {
-    tridiagonalize_impl(ws);
+    tridiagonalize_impl::<avx2::F64x4>(ws);
+}
+
+/// Four f64 lanes: element-wise IEEE operations only (no fused multiply–add), so that
+/// every implementation gives the same bits.
+trait Lanes: Copy {
+    /// Lanes `x[0..4]`.
+    fn load(x: &[f64]) -> Self;
+    /// Writes the lanes to `x[0..4]`.
+    fn store(self, x: &mut [f64]);
+    fn splat(v: f64) -> Self;
+    fn add(self, o: Self) -> Self;
+    fn sub(self, o: Self) -> Self;
+    fn mul(self, o: Self) -> Self;
+    /// `(l0 + l1) + (l2 + l3)`.
+    fn sum(self) -> f64;
+    /// Lanes `*x.add(0..4)`.
+    ///
+    /// # Safety
+    /// `x` valid for reading four f64.
+    unsafe fn load_ptr(x: *const f64) -> Self;
+    /// Writes the lanes to `*x.add(0..4)`.
+    ///
+    /// # Safety
+    /// `x` valid for writing four f64.
+    unsafe fn store_ptr(self, x: *mut f64);
+}
+
+impl Lanes for [f64; 4] {
+    #[inline(always)]
+    fn load(x: &[f64]) -> Self {
+        [x[0], x[1], x[2], x[3]]
+    }
+    #[inline(always)]
+    fn store(self, x: &mut [f64]) {
+        x[..4].copy_from_slice(&self);
+    }
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        [v; 4]
+    }
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        std::array::from_fn(|l| self[l] + o[l])
+    }
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        std::array::from_fn(|l| self[l] - o[l])
+    }
+    #[inline(always)]
+    fn mul(self, o: Self) -> Self {
+        std::array::from_fn(|l| self[l] * o[l])
+    }
+    #[inline(always)]
+    fn sum(self) -> f64 {
+        (self[0] + self[1]) + (self[2] + self[3])
+    }
+    #[inline(always)]
+    unsafe fn load_ptr(x: *const f64) -> Self {
+        // SAFETY: the caller's contract.
+        unsafe { [*x, *x.add(1), *x.add(2), *x.add(3)] }
+    }
+    #[inline(always)]
+    unsafe fn store_ptr(self, x: *mut f64) {
+        for (l, v) in self.into_iter().enumerate() {
+            // SAFETY: the caller's contract.
+            unsafe { *x.add(l) = v };
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    //! [`super::Lanes`] on an AVX2 register (only used from `#[target_feature(enable =
+    //! "avx2")]` code, after detection).
+    use std::arch::x86_64::*;
+
+    #[derive(Clone, Copy)]
+    pub(super) struct F64x4(__m256d);
+
+    impl super::Lanes for F64x4 {
+        #[inline(always)]
+        fn load(x: &[f64]) -> Self {
+            let x = &x[..4];
+            // SAFETY: 4 readable f64 (checked above); AVX2 is enabled in every caller.
+            F64x4(unsafe { _mm256_loadu_pd(x.as_ptr()) })
+        }
+        #[inline(always)]
+        fn store(self, x: &mut [f64]) {
+            let x = &mut x[..4];
+            // SAFETY: 4 writable f64 (checked above).
+            unsafe { _mm256_storeu_pd(x.as_mut_ptr(), self.0) }
+        }
+        #[inline(always)]
+        fn splat(v: f64) -> Self {
+            // SAFETY: AVX is enabled in every caller.
+            F64x4(unsafe { _mm256_set1_pd(v) })
+        }
+        #[inline(always)]
+        fn add(self, o: Self) -> Self {
+            // SAFETY: as above.
+            F64x4(unsafe { _mm256_add_pd(self.0, o.0) })
+        }
+        #[inline(always)]
+        fn sub(self, o: Self) -> Self {
+            // SAFETY: as above.
+            F64x4(unsafe { _mm256_sub_pd(self.0, o.0) })
+        }
+        #[inline(always)]
+        fn mul(self, o: Self) -> Self {
+            // SAFETY: as above.
+            F64x4(unsafe { _mm256_mul_pd(self.0, o.0) })
+        }
+        #[inline(always)]
+        fn sum(self) -> f64 {
+            let mut l = [0.0; 4];
+            self.store(&mut l);
+            (l[0] + l[1]) + (l[2] + l[3])
+        }
+        #[inline(always)]
+        unsafe fn load_ptr(x: *const f64) -> Self {
+            // SAFETY: the caller's contract.
+            F64x4(unsafe { _mm256_loadu_pd(x) })
+        }
+        #[inline(always)]
+        unsafe fn store_ptr(self, x: *mut f64) {
+            // SAFETY: the caller's contract.
+            unsafe { _mm256_storeu_pd(x, self.0) }
+        }
+    }
+}
+
+/// `Σ x_i y_i` over whole chunks (lengths a multiple of 4), four partial sums.
+#[inline(always)]
+fn dot4<L: Lanes>(x: &[f64], y: &[f64]) -> f64 {
+    let mut acc = L::splat(0.0);
+    for (a, b) in x.chunks_exact(4).zip(y.chunks_exact(4)) {
+        acc = acc.add(L::load(a).mul(L::load(b)));
+    }
+    acc.sum()
+}
+
+/// `y += α x` over whole chunks.
+#[inline(always)]
+fn axpy4<L: Lanes>(y: &mut [f64], alpha: f64, x: &[f64]) {
+    let al = L::splat(alpha);
+    for (a, b) in y.chunks_exact_mut(4).zip(x.chunks_exact(4)) {
+        L::load(a).add(L::load(b).mul(al)).store(a);
+    }
 }
 
 #[inline(always)]
-fn tridiagonalize_impl(ws: &mut ReducedWorkspace) {
-    let n = ws.n;
+fn tridiagonalize_impl<L: Lanes>(ws: &mut ReducedWorkspace) {
+    let (n, ld) = (ws.n, ws.ld);
     let a = &mut ws.a;
     ws.tau.fill(0.0);
+    ws.v.fill(0.0);
+    ws.p.fill(0.0);
+    ws.u.fill(0.0);
+    ws.vn.fill(0.0);
     if n >= 3 {
-        // step 0's reflector and p = τ A₂₂ v
-        let (t, beta) = reflector(&a[1..n], &mut ws.v[..n - 1]);
+        // step 0's reflector and p = τ A₂₂ v (full columns; row 0 of it discarded)
+        let (t, beta) = reflector(&a[1..n], &mut ws.v[1..n]);
         ws.tau[0] = t;
         ws.e[0] = beta;
-        let p = &mut ws.p[..n - 1];
-        p.fill(0.0);
-        for j in 0..n - 1 {
-            let col = &a[(j + 1) * n + 1..(j + 1) * n + n];
-            let vj = ws.v[j];
-            for (pi, ci) in p.iter_mut().zip(col) {
-                *pi += ci * vj;
-            }
+        for j in 1..n {
+            axpy4::<L>(&mut ws.p, ws.v[j], &a[j * ld..j * ld + ld]);
         }
-        for pi in p.iter_mut() {
+        ws.p[0] = 0.0;
+        for pi in ws.p.iter_mut() {
             *pi *= t;
         }
     }
     for k in 0..n.saturating_sub(2) {
         let o = k + 1;
-        let m = n - o;
+        let s0 = o & !3;
         let t = ws.tau[k];
-        let (v, p, u) = (&ws.v[..m], &ws.p[..m], &mut ws.u[..m]);
         // u = p − (τ/2)(pᵀv) v: A₂₂ ← A₂₂ − v uᵀ − u vᵀ
-        let c = -0.5 * t * dot(p, v);
-        for ((ui, pi), vi) in u.iter_mut().zip(p).zip(v) {
-            *ui = pi + c * vi;
+        {
+            let (v, p, u) = (&ws.v[s0..ld], &ws.p[s0..ld], &mut ws.u[s0..ld]);
+            let c = L::splat(-0.5 * t * dot4::<L>(p, v));
+            for ((ui, pi), vi) in u
+                .chunks_exact_mut(4)
+                .zip(p.chunks_exact(4))
+                .zip(v.chunks_exact(4))
+            {
+                L::load(pi).add(c.mul(L::load(vi))).store(ui);
+            }
         }
-        // store v_k for Q and d_k
-        ws.d[k] = a[k * n + k];
-        a[k * n + o..k * n + n].copy_from_slice(v);
+        // d_k, then v_k into column k (rows s0..o of it are no longer needed)
+        ws.d[k] = a[k * ld + k];
+        a[k * ld + s0..k * ld + ld].copy_from_slice(&ws.v[s0..ld]);
+        let (v, u) = (&ws.v[s0..ld], &ws.u[s0..ld]);
         // column o (first of A₂₂)
         {
-            let (u0, v0) = (u[0], v[0]);
-            let col = &mut a[o * n + o..o * n + n];
-            for ((x, vi), ui) in col.iter_mut().zip(v).zip(u.iter()) {
-                *x -= vi * u0 + ui * v0;
+            let (u0, v0) = (L::splat(u[o - s0]), L::splat(v[o - s0]));
+            let col = &mut a[o * ld + s0..o * ld + ld];
+            for ((x, vi), ui) in col
+                .chunks_exact_mut(4)
+                .zip(v.chunks_exact(4))
+                .zip(u.chunks_exact(4))
+            {
+                let upd = L::load(vi).mul(u0).add(L::load(ui).mul(v0));
+                L::load(x).sub(upd).store(x);
             }
         }
         let last = k + 2 == n - 1; // no next reflector (only T's last 2 × 2 remains)
+        ws.vn[s0..o + 1].fill(0.0); // (it held v_{k−1})
         let (tn, beta) = if last {
+            ws.vn.fill(0.0);
             (0.0, 0.0)
         } else {
-            reflector(&a[o * n + o + 1..o * n + n], &mut ws.vn[..m - 1])
+            reflector(&a[o * ld + o + 1..o * ld + n], &mut ws.vn[o + 1..n])
         };
-        // remaining columns: rank-2 update fused with pₙ = A₂₂' vₙ
-        let pn = &mut ws.p[..m - 1];
-        // p is consumed (u holds what is needed): reuse its storage for pₙ
+        // remaining columns: rank-2 update fused with pₙ = A₂₂' vₙ (p is consumed, u
+        // holds what is needed: p's storage takes pₙ), on the lower triangle (column j
+        // from its first chunk, see above). Each stored entry serves the product
+        // twice: pₙ[i] += x_ij vₙ_j over all the column's rows, and pₙ[j] += x_ij vₙ_i
+        // over the rows from its second chunk on (below every row of the first), so
+        // that each pair (i, j) is counted once.
+        let pn = &mut ws.p[s0..ld];
         pn.fill(0.0);
-        for j in 1..m {
-            let (uj, vj) = (u[j], v[j]);
-            let vnj = if last { 0.0 } else { ws.vn[j - 1] };
-            let col = &mut a[(o + j) * n + o..(o + j) * n + n];
-            col[0] -= v[0] * uj + u[0] * vj;
-            for (((x, vi), ui), pi) in col[1..]
-                .iter_mut()
-                .zip(&v[1..])
-                .zip(&u[1..])
-                .zip(pn.iter_mut())
-            {
-                *x -= vi * uj + ui * vj;
-                *pi += *x * vnj;
+        let vn = &ws.vn[s0..ld];
+        let (vp, up, vnp, pnp) = (v.as_ptr(), u.as_ptr(), vn.as_ptr(), pn.as_mut_ptr());
+        // columns two at a time when they start at the same chunk (one pass over v, u,
+        // vₙ, pₙ for both; the same operations in the same order as one at a time)
+        let mut j = o + 1;
+        while j < n {
+            let cj = (j & !3) - s0;
+            let pair = j + 1 < n && (j + 1) & 3 != 0;
+            let width = if pair { 2 } else { 1 };
+            let cols = &mut a[j * ld..(j + width) * ld];
+            let (c1, c2) = cols.split_at_mut(ld);
+            let x1 = &mut c1[s0 + cj..];
+            let len = x1.len();
+            // v, u, vₙ, pₙ (length ld − s0) from cj on have the column's length
+            assert!(cj + len == v.len() && len >= 4 && (!pair || c2.len() == ld));
+            let coef = |j: usize| {
+                (
+                    L::splat(u[j - s0]),
+                    L::splat(v[j - s0]),
+                    L::splat(vn[j - s0]),
+                )
+            };
+            // SAFETY: every pointer is valid for len f64 from offset cj (checked above;
+            // the vectors have length ld − s0, the second column is ld long), and the
+            // written buffers (the columns, pₙ) do not overlap the others.
+            unsafe {
+                if pair {
+                    let (a1, a2) = fused_columns2::<L>(
+                        [x1.as_mut_ptr(), c2[s0 + cj..].as_mut_ptr()],
+                        [vp.add(cj), up.add(cj), vnp.add(cj)],
+                        pnp.add(cj),
+                        len / 4,
+                        [coef(j), coef(j + 1)],
+                    );
+                    pn[j - s0] += a1;
+                    pn[j + 1 - s0] += a2;
+                } else {
+                    let (uj, vj, vnj) = coef(j);
+                    pn[j - s0] += fused_column::<L>(
+                        x1.as_mut_ptr(),
+                        vp.add(cj),
+                        up.add(cj),
+                        vnp.add(cj),
+                        pnp.add(cj),
+                        len / 4,
+                        uj,
+                        vj,
+                        vnj,
+                    );
+                }
             }
+            j += width;
         }
+        // rows above A₂₂' (up to o) are not part of the product
+        pn[..o + 1 - s0].fill(0.0);
         if !last {
             for pi in pn.iter_mut() {
                 *pi *= tn;
             }
             ws.tau[o] = tn;
             ws.e[o] = beta;
-            ws.v[..m - 1].copy_from_slice(&ws.vn[..m - 1]);
+            std::mem::swap(&mut ws.v, &mut ws.vn);
         }
     }
     if n >= 2 {
-        ws.d[n - 2] = a[(n - 2) * n + n - 2];
-        ws.e[n - 2] = a[(n - 2) * n + n - 1];
+        ws.d[n - 2] = a[(n - 2) * ld + n - 2];
+        ws.e[n - 2] = a[(n - 2) * ld + n - 1];
     }
     if n >= 1 {
-        ws.d[n - 1] = a[(n - 1) * n + n - 1];
+        ws.d[n - 1] = a[(n - 1) * ld + n - 1];
         ws.e[n - 1] = 0.0;
     }
-    leading_rows_of_q(a, n, &ws.tau, &mut ws.w);
+    leading_rows_of_q::<L>(a, n, ld, &ws.tau, &mut ws.wr, &mut ws.w);
 }
 
-/// Why the tridiagonal QL iteration stopped.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-struct NoConvergence;
-
-/// `A += H k Hᵀ` on the lower triangle of the n × n column-major `a`; `h`, `hk` n × 3.
-fn add_congruence_lower(a: &mut [f64], n: usize, h: &[f64], k: &Matrix3<f64>, hk: &mut [f64]) {
-    for c in 0..3 {
-        for i in 0..n {
-            hk[c * n + i] = h[i] * k[(0, c)] + h[n + i] * k[(1, c)] + h[2 * n + i] * k[(2, c)];
+/// One column of the fused pass of [`tridiagonalize_impl`] over `nc` chunks:
+/// `x ← x − (v u_j + u v_j)`, `p += x vₙ_j` on all of them, and returns `Σ x_i vₙ_i`
+/// over the chunks after the first.
+///
+/// # Safety
+/// `x`, `v`, `u`, `vn`, `p` valid for `4 nc` f64 (`nc ≥ 1`); `x` and `p` do not overlap
+/// each other or the rest.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+unsafe fn fused_column<L: Lanes>(
+    x: *mut f64,
+    v: *const f64,
+    u: *const f64,
+    vn: *const f64,
+    p: *mut f64,
+    nc: usize,
+    uj: L,
+    vj: L,
+    vnj: L,
+) -> f64 {
+    // SAFETY (all blocks): offsets below 4 nc, the caller's contract.
+    let x0 = unsafe { L::load_ptr(x) }.sub(
+        unsafe { L::load_ptr(v) }
+            .mul(uj)
+            .add(unsafe { L::load_ptr(u) }.mul(vj)),
+    );
+    unsafe { x0.store_ptr(x) };
+    unsafe { L::load_ptr(p).add(x0.mul(vnj)).store_ptr(p) };
+    let mut acc = L::splat(0.0);
+    for c in 1..nc {
+        let o = 4 * c;
+        unsafe {
+            let xc = L::load_ptr(x.add(o)).sub(
+                L::load_ptr(v.add(o))
+                    .mul(uj)
+                    .add(L::load_ptr(u.add(o)).mul(vj)),
+            );
+            xc.store_ptr(x.add(o));
+            L::load_ptr(p.add(o)).add(xc.mul(vnj)).store_ptr(p.add(o));
+            acc = acc.add(xc.mul(L::load_ptr(vn.add(o))));
         }
     }
-    for j in 0..n {
-        let (h0, h1, h2) = (h[j], h[n + j], h[2 * n + j]);
-        if h0 == 0.0 && h1 == 0.0 && h2 == 0.0 {
-            continue;
-        }
-        let col = &mut a[j * n + j..j * n + n];
-        let (k0, k1, k2) = (&hk[j..n], &hk[n + j..2 * n], &hk[2 * n + j..3 * n]);
-        for (i, x) in col.iter_mut().enumerate() {
-            *x += k0[i] * h0 + k1[i] * h1 + k2[i] * h2;
-        }
-    }
+    acc.sum()
 }
 
-/// Dot product with four partial sums (vectorisable; the order is fixed, so the result
-/// is deterministic).
+/// [`fused_column`] on two adjacent columns `x[0]`, `x[1]` with the same rows, sharing
+/// the loads of `vuw = [v, u, vₙ]` and `p`; `p` receives column 1's term, then column
+/// 2's, as two single passes would do. `c[i] = (u_j, v_j, vₙ_j)` of column i.
+///
+/// # Safety
+/// As [`fused_column`], for both columns.
+#[inline(always)]
+unsafe fn fused_columns2<L: Lanes>(
+    x: [*mut f64; 2],
+    vuw: [*const f64; 3],
+    p: *mut f64,
+    nc: usize,
+    c: [(L, L, L); 2],
+) -> (f64, f64) {
+    let [v, u, vn] = vuw;
+    let [(u1, v1, w1), (u2, v2, w2)] = c;
+    // SAFETY (all blocks): offsets below 4 nc, the caller's contract.
+    unsafe {
+        let (vc, uc) = (L::load_ptr(v), L::load_ptr(u));
+        let y1 = L::load_ptr(x[0]).sub(vc.mul(u1).add(uc.mul(v1)));
+        let y2 = L::load_ptr(x[1]).sub(vc.mul(u2).add(uc.mul(v2)));
+        y1.store_ptr(x[0]);
+        y2.store_ptr(x[1]);
+        L::load_ptr(p).add(y1.mul(w1)).add(y2.mul(w2)).store_ptr(p);
+    }
+    let (mut acc1, mut acc2) = (L::splat(0.0), L::splat(0.0));
+    for k in 1..nc {
+        let o = 4 * k;
+        unsafe {
+            let (vc, uc, wc) = (
+                L::load_ptr(v.add(o)),
+                L::load_ptr(u.add(o)),
+                L::load_ptr(vn.add(o)),
+            );
+            let y1 = L::load_ptr(x[0].add(o)).sub(vc.mul(u1).add(uc.mul(v1)));
+            let y2 = L::load_ptr(x[1].add(o)).sub(vc.mul(u2).add(uc.mul(v2)));
+            y1.store_ptr(x[0].add(o));
+            y2.store_ptr(x[1].add(o));
+            L::load_ptr(p.add(o))
+                .add(y1.mul(w1))
+                .add(y2.mul(w2))
+                .store_ptr(p.add(o));
+            acc1 = acc1.add(y1.mul(wc));
+            acc2 = acc2.add(y2.mul(wc));
+        }
+    }
+    (acc1.sum(), acc2.sum())
+}
+
+/// Dot product with four partial sums (any length; the order is fixed, so the result is
+/// deterministic).
 #[inline(always)]
 fn dot(x: &[f64], y: &[f64]) -> f64 {
     let mut acc = [0.0; 4];
@@ -587,39 +922,45 @@ fn dot(x: &[f64], y: &[f64]) -> f64 {
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
-/// The leading six rows of `Q = H_0 ⋯ H_{n−3}` (6 × n, column-major), applying the
-/// reflectors stored by [`tridiagonalize_lower`] to `[I₆ 0]` from the right.
+/// The leading six rows of `Q = H_0 ⋯ H_{n−3}`, applying the reflectors stored by
+/// [`tridiagonalize_impl`] to `[I₆ 0]` from the right, row by row (`wr`, 6 × ld
+/// row-major, whole chunks from the aligned start as there), then transposed into `w`
+/// (6 × n, column-major) for the QL iteration.
 #[inline(always)]
-fn leading_rows_of_q(a: &[f64], n: usize, tau: &[f64], w: &mut [f64]) {
-    w.fill(0.0);
+fn leading_rows_of_q<L: Lanes>(
+    a: &[f64],
+    n: usize,
+    ld: usize,
+    tau: &[f64],
+    wr: &mut [f64],
+    w: &mut [f64],
+) {
+    wr.fill(0.0);
     for r in 0..6.min(n) {
-        w[6 * r + r] = 1.0;
+        wr[r * ld + r] = 1.0;
     }
     for k in 0..n.saturating_sub(2) {
         if tau[k] == 0.0 {
             continue;
         }
-        let o = k + 1;
-        let v = &a[k * n + o..k * n + n];
-        // s = W[:, o..] v
-        let mut s = [0.0; 6];
-        for (j, vj) in v.iter().enumerate() {
-            let col = &w[6 * (o + j)..6 * (o + j) + 6];
-            for r in 0..6 {
-                s[r] += col[r] * vj;
-            }
+        let s0 = (k + 1) & !3;
+        let v = &a[k * ld + s0..k * ld + ld];
+        for row in wr.chunks_exact_mut(ld) {
+            let row = &mut row[s0..];
+            let s = tau[k] * dot4::<L>(row, v);
+            axpy4::<L>(row, -s, v);
         }
-        for x in &mut s {
-            *x *= tau[k];
-        }
-        for (j, vj) in v.iter().enumerate() {
-            let col = &mut w[6 * (o + j)..6 * (o + j) + 6];
-            for r in 0..6 {
-                col[r] -= s[r] * vj;
-            }
+    }
+    for j in 0..n {
+        for r in 0..6 {
+            w[6 * j + r] = wr[r * ld + j];
         }
     }
 }
+
+/// Why the tridiagonal QL iteration stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct NoConvergence;
 
 /// Implicit QL with Wilkinson shifts on the symmetric tridiagonal `(d, e)` (`e[i]` joins
 /// `i` and `i+1`; EISPACK `tql2`): the rotations are applied to the columns of `w`
@@ -682,7 +1023,8 @@ fn tridiagonal_ql(
                 s = f / r;
                 c = g / r;
                 g = d[i + 1] - p;
-                r = (d[i] - g) * s + 2.0 * c * b;
+                // c (2b) = (2c) b exactly, one multiplication less on the serial chain
+                r = (d[i] - g) * s + c * (2.0 * b);
                 p = s * r;
                 d[i + 1] = g + p;
                 g = c * r - b;
@@ -802,6 +1144,27 @@ mod tests {
         }
     }
 
+    /// The AVX2 and the portable tridiagonalisation give the same bits (no FMA, same
+    /// operation order), on a size that is not a multiple of 4 and on the model's.
+    #[test]
+    fn tridiagonalize_portable_equals_dispatched() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        for n in [23, 38] {
+            let g = DMatrix::from_fn(n, n, |_, _| rng.random_range(-1.0..1.0));
+            let a = &g + g.transpose();
+            let mut ws = ReducedWorkspace::new(n);
+            for j in 0..n {
+                ws.a[j * ws.ld..j * ws.ld + n].copy_from_slice(a.column(j).as_slice());
+            }
+            let mut portable = ws.clone();
+            tridiagonalize(&mut ws);
+            tridiagonalize_impl::<[f64; 4]>(&mut portable);
+            assert_eq!(ws.d, portable.d);
+            assert_eq!(ws.e, portable.e);
+            assert_eq!(ws.w, portable.w);
+        }
+    }
+
     /// The tridiagonal QL eigenvalues against faer on a random symmetric matrix, and the
     /// six leading eigenvector rows: ‖row-block‖² per eigenvalue and their sum (= 6).
     #[test]
@@ -811,7 +1174,9 @@ mod tests {
         let g = DMatrix::from_fn(n, n, |_, _| rng.random_range(-1.0..1.0));
         let a = &g + g.transpose();
         let mut ws = ReducedWorkspace::new(n);
-        ws.a.copy_from_slice(a.as_slice());
+        for j in 0..n {
+            ws.a[j * ws.ld..j * ws.ld + n].copy_from_slice(a.column(j).as_slice());
+        }
         tridiagonalize(&mut ws);
         assert_eq!(
             tridiagonal_ql(&mut ws.d, &mut ws.e, &mut ws.w, &mut ws.share, false),
