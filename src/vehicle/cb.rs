@@ -26,18 +26,28 @@
 //! relative displacement. Because `L` is block diagonal, the powertrain part of the mode
 //! `φ = L⁻ᵀ y` is `L_p⁻ᵀ y_p`, and its kinetic-energy share is
 //! `φ_pᵀ M_p φ_p = ‖y_p‖²` (y unit): only the leading six rows of the eigenvectors are
-//! needed. [`ReducedVehicle::powertrain_modes_with`] therefore (i) adds the mounts to a
-//! copy of `C_r` (lower triangle), (ii) tridiagonalises `C = Q T Qᵀ` by Householder
-//! reflections (LAPACK `dsytd2` order, the rank-2 update fused with the next
-//! matrix–vector product), keeping the six leading rows of `Q`, (iii) runs implicit QL
-//! with Wilkinson shifts on `T` (EISPACK `tql2`), applying the rotations to those six
-//! rows only, and (iv) stops as soon as the six largest converged shares are decided:
-//! all shares sum to 6, so the unconverged modes share at most `6 − Σ converged`
-//! (QL converges from the top, where the powertrain rows are, so it stops after about
-//! eight of 38 eigenvalues here). The six modes of largest powertrain share are listed
-//! ascending, as in [`super::coupled`]. [`ReducedVehicle::modes`] keeps the plain dense
-//! path (assemble `K`, two products, faer's eigensolver with all vectors) as the
-//! reference.
+//! needed. The reduced DOFs are ordered `[q_p; η; u_b]` (powertrain, interface modes,
+//! boundary): `L⁻¹` is lower triangular, so `H_i` is zero outside the powertrain rows
+//! and the rows from its node's first DOF down. [`ReducedVehicle::powertrain_modes_with`]
+//! (i) adds the mounts to a copy of `C_r` as `H k Hᵀ = Σ_a σ_a f_a f_aᵀ`,
+//! `f_a = √|k_a| H r_a` (`σ_a` the rate's sign), on those rows and columns only and on
+//! both triangles (the products `f_a[i] f_a[j]` are the same either side, so `C` is
+//! exactly symmetric), in storage padded to a leading dimension `ld` = a multiple of 4;
+//! (ii) tridiagonalises `C = Q T Qᵀ` by Householder reflections (LAPACK `dsytd2` order),
+//! the rank-2 update and the next matrix–vector product fused into one pass over the
+//! lower triangle, each stored entry serving the product twice, every column processed
+//! from its diagonal row rounded down to a multiple of 4 in whole 4-lane chunks (AVX2
+//! when the CPU has it, portable arrays otherwise: the same operations in the same
+//! order, no FMA, the same bits; unit test), two columns per pass; then forms the six
+//! leading rows of `Q`; (iii) runs implicit QL with Wilkinson shifts on `T` (EISPACK
+//! `tql2`), applying the rotations to those six rows only, and (iv) stops as soon as the
+//! six largest converged shares are decided: all shares sum to 6, so the unconverged
+//! modes share at most `6 − Σ converged` (QL converges from the top, where the
+//! powertrain rows are, so it stops after eight of 38 eigenvalues here, the fewest that
+//! can decide it for this layout's shares). The six modes of largest powertrain share
+//! are listed ascending, as in [`super::coupled`]. [`ReducedVehicle::modes`] keeps the
+//! plain dense path (assemble `K`, two products, faer's eigensolver with all vectors)
+//! as the reference.
 //!
 //! Accuracy (the mass-Cholesky form): eigenvalues carry an absolute round-off
 //! `≈ ε λ_max`, so the low ones a relative `≈ ε λ_max / λ_min`: ≈ 2e-13 for the flexible
@@ -46,10 +56,14 @@
 //!
 //! Measured on `problems/vehicle.toml` (tests/vehicle_stages.rs, benches/vehicle_system.rs):
 //! with 8 interface modes (38 DOF) the six powertrain frequencies are within 4.2e-5
-//! (flexible frame) and 2.2e-7 (rigid, at the round-off level above) of the full 584-DOF
-//! model (4 modes: 8.4e-3, too coarse); one evaluation takes ≈ 30–36 µs (criterion
-//! medians on two shared, loaded cores; ≈ 110–140 µs with the dense path), of which
-//! the tridiagonalisation and the QL sweeps take about 13 and 11 µs; building the
+//! (flexible frame) and 5.4e-7 (rigid, at the round-off level above) of the full 584-DOF
+//! model (4 modes: 8.4e-3, too coarse). One evaluation takes ≈ 24 µs flexible, ≈ 23 µs
+//! rigid (criterion medians, `cargo bench --bench vehicle_system --
+//! reduced_powertrain_modes --warm-up-time 1 --measurement-time 4`, two shared cores;
+//! ≈ 110–140 µs with the dense path; ≈ 245k instructions under callgrind): about 1.7 µs
+//! assembly, 9 µs tridiagonalisation (1 µs of it the six rows of `Q`) and 11.5 µs QL,
+//! which is bound by the latency of its serial square root and division per rotation
+//! (≈ 685 rotations in 20 sweeps here); building the
 //! reduction ≈ 55–90 ms. For the optimizer: build once
 //! per frame with [`ReducedVehicle::new`]; per candidate call
 //! [`ReducedVehicle::powertrain_modes_with`] with one [`ReducedWorkspace`] per thread
@@ -286,7 +300,7 @@ impl ReducedVehicle {
         if ws.n != n {
             *ws = ReducedWorkspace::new(n);
         }
-        // C = C_r + Σ_mounts F Fᵀ (both triangles), F = L⁻¹ G R diag(√k).
+        // C = C_r + Σ_mounts Σ_a σ_a f_a f_aᵀ (both triangles), f_a = √|k_a| L⁻¹ G r_a.
         ws.a.copy_from_slice(&self.c_r);
         for (mt, (x, dofs)) in layout.mounts.iter().zip(&self.attach) {
             self.add_mount(mt, x, dofs, &mut ws.f, &mut ws.a);
