@@ -73,6 +73,7 @@
 use super::coupled::stage_frame;
 use super::eigen::{lambda_to_hz, solve_generalized, EigenOptions};
 use super::frame::{add_point_spring, rigid_link, Dof, PointLink};
+use super::skyline::dot;
 use super::spec::{VehicleError, VehicleModel};
 use crate::model::{MountLayout, Problem};
 use crate::problem::raw_vehicle::FrameVariant;
@@ -914,26 +915,6 @@ unsafe fn fused_columns2<L: Lanes>(
         }
     }
     (acc1.sum(), acc2.sum())
-}
-
-/// Dot product with four partial sums (any length; the order is fixed, so the result is
-/// deterministic).
-#[inline(always)]
-fn dot(x: &[f64], y: &[f64]) -> f64 {
-    let mut acc = [0.0; 4];
-    let (xc, yc) = (x.chunks_exact(4), y.chunks_exact(4));
-    let tail: f64 = xc
-        .remainder()
-        .iter()
-        .zip(yc.remainder())
-        .map(|(a, b)| a * b)
-        .sum();
-    for (a, b) in xc.zip(yc) {
-        for l in 0..4 {
-            acc[l] += a[l] * b[l];
-        }
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// The leading six rows of `Q = H_0 ⋯ H_{n−3}`, applying the reflectors stored by

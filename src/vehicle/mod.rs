@@ -1,14 +1,19 @@
 //! Finite-element frame (ladder chassis) under the powertrain: sections, 3-D beam
-//! elements, frame assembly with suspension and point masses, dense generalized eigen.
+//! elements, frame assembly with suspension and point masses, generalized eigen (dense,
+//! and shift-invert Lanczos for the modes below a limit), the stages and the
+//! transmissibility of the complete vehicle.
 //!
 //! Axes and units follow `pms-model.md`: x lateral, y up, z longitudinal; SI (m, kg, N,
 //! rad, s). Node DOF order `ux, uy, uz, θx, θy, θz`.
 //!
 //! - [`section`]: cross-section properties (box, channel, I, explicit).
-//! - [`beam`]: 12-DOF Euler–Bernoulli beam, consistent mass, local axes.
+//! - [`beam`]: 12-DOF Euler–Bernoulli or Timoshenko beam, consistent mass, local axes.
 //! - [`frame`]: nodes, members, meshing, DOF map, K/M assembly, suspension, couplings,
 //!   the example ladder frame.
 //! - [`eigen`]: dense `K φ = λ M φ` (inverted / mass-Cholesky reductions via faer).
+//! - [`skyline`]: profile `L D Lᵀ` with a reverse Cuthill–McKee ordering (solves, inertia).
+//! - [`lanczos`]: the modes below a frequency limit by shift-invert Lanczos, certified
+//!   by a Sturm count (what the stages use; ≈ 5 ms for stage 4 against ≈ 57 ms dense).
 //! - [`reduction`]: rigid-body / flexible split for a floating stiff frame.
 //! - [`spec`]: the problem file's `[vehicle]` section validated into SI ([`spec::VehicleModel`]).
 //! - [`coupled`]: powertrain + mounts + frame + suspension per stage (thesis ch. 6), the

@@ -337,8 +337,9 @@ impl ProfileLdl {
     }
 }
 
-/// Dot product with four partial sums (a fixed order: deterministic).
-#[inline]
+/// Dot product with four partial sums (a fixed order: deterministic; inlined so that it
+/// takes the caller's target features, e.g. the AVX2 kernels of [`super::cb`]).
+#[inline(always)]
 pub(crate) fn dot(x: &[f64], y: &[f64]) -> f64 {
     let mut acc = [0.0; 4];
     let (xc, yc) = (x.chunks_exact(4), y.chunks_exact(4));
