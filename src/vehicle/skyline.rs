@@ -24,8 +24,8 @@
 //! **Ordering.** Reverse Cuthill–McKee (George & Liu, *Computer Solution of Large Sparse
 //! Positive Definite Systems*, §4.3) on the graph of the union of the nonzero patterns,
 //! from a pseudo-peripheral start node per connected component: it keeps the profile of
-//! a beam mesh to a few element widths (on `problems/vehicle.toml`, 584 DOF, a profile of
-//! about 1.6 % of the dense lower triangle).
+//! a beam mesh to a few element widths (stage 4 of `problems/vehicle.toml`, 584 DOF: a
+//! profile of 13 799 entries, 8 % of the dense lower triangle).
 //!
 //! Deterministic: the ordering depends only on the pattern (ties broken by index).
 
