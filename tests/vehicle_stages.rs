@@ -12,6 +12,7 @@ use mountopt::vehicle::coupled::{
     assemble_stage, energy_partition, mount_strain_energy_percent, powertrain_shares, run_stage,
     solve_stage, solve_stage_below, stage1_shapes,
 };
+use mountopt::vehicle::eigen::{lambda_to_hz, EigenError};
 use mountopt::vehicle::frame::example_ladder_frame;
 use mountopt::vehicle::spec::VehicleModel;
 use mountopt::vehicle::transmissibility::{direct_response, powertrain_force, HarmonicModel};
@@ -310,4 +311,37 @@ fn transmissibility_superposition_matches_direct_solve() {
         let tol = 1e-3;
         assert!(worst < tol, "eta {eta}: {worst:e}");
     }
+    // a partial spectrum (Lanczos below 50 Hz, raised if the selection needs it) serves a
+    // cutoff it covers and is refused for one it does not
+    let short = solve_stage_below(
+        assemble_stage(&p, &v, 4, FrameVariant::Flexible).unwrap(),
+        &s1,
+        50.0,
+    )
+    .unwrap();
+    let covered = lambda_to_hz(short.modes.complete_below);
+    assert!(
+        covered.is_finite() && covered < 1e4,
+        "a partial spectrum: {covered} Hz"
+    );
+    assert!(HarmonicModel::new(
+        &short.system,
+        &short.modes,
+        &force,
+        0.9 * covered,
+        0.05,
+        0.0
+    )
+    .is_ok());
+    assert!(matches!(
+        HarmonicModel::new(
+            &short.system,
+            &short.modes,
+            &force,
+            1.5 * covered,
+            0.05,
+            0.0
+        ),
+        Err(EigenError::IncompleteModes { .. })
+    ));
 }

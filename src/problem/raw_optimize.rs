@@ -266,7 +266,8 @@ pub enum VehicleEvaluate {
     /// Search on the rigid base, then re-rank the best few distinct candidates on the
     /// full stage-4 vehicle model.
     Final,
-    /// Every candidate's frequency terms from the reduced (Craig–Bampton) vehicle.
+    /// Every candidate's frequency terms from the reduced (Craig–Bampton) vehicle; the
+    /// best few distinct candidates are then re-ranked on the full model as with `Final`.
     Every,
 }
 
@@ -286,8 +287,8 @@ impl VehicleEvaluate {
 pub struct VehicleOptionSpec {
     /// `"final"` or `"every"`.
     pub evaluate: VehicleEvaluate,
-    /// `"final"` only: how many distinct best candidates of the search are re-ranked on
-    /// the vehicle (default 5).
+    /// How many distinct best candidates of the search are re-ranked on the full
+    /// vehicle (default 5; both modes).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub candidates: Option<usize>,
 }

@@ -257,20 +257,12 @@ pub fn powertrain_shares(shapes: &DMatrix<f64>, mp: &Matrix6<f64>) -> Vec<f64> {
 /// (engine side − frame side).
 pub fn mount_strain_energy_percent(sys: &StageSystem, modes: &Modes, j: usize) -> f64 {
     let phi = modes.shapes.column(j);
-    let side = |link: &PointLink| {
-        let mut q = nalgebra::Vector6::zeros();
-        for (c, d) in link.dofs.iter().enumerate() {
-            if let Some(g) = d {
-                q[c] = phi[*g];
-            }
-        }
-        link.t * q
-    };
+    let phi = phi.as_slice();
     let e: f64 = sys
         .mounts
         .iter()
         .map(|l| {
-            let d = side(&l.engine) - side(&l.frame);
+            let d = l.engine.displacement(phi) - l.frame.displacement(phi);
             (d.transpose() * l.stiffness * d)[0]
         })
         .sum();

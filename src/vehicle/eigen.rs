@@ -204,7 +204,7 @@ pub struct GeneralizedEigen {
 }
 
 /// True if every entry is finite (a branch-free fold the compiler vectorises).
-fn all_finite(x: &[f64]) -> bool {
+pub(crate) fn all_finite(x: &[f64]) -> bool {
     x.iter().fold(true, |ok, v| ok & v.is_finite())
 }
 

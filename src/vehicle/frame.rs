@@ -433,6 +433,13 @@ impl PointLink {
             t: rigid_link(r),
         }
     }
+
+    /// The point's displacement `T q` (m) for the system displacement vector `v` (held
+    /// columns contribute nothing).
+    pub fn displacement(&self, v: &[f64]) -> Vector3<f64> {
+        let q = nalgebra::Vector6::from_fn(|c, _| self.dofs[c].map_or(0.0, |g| v[g]));
+        self.t * q
+    }
 }
 
 /// Adds a 3×3 spring `k` (N/m, global axes, symmetric) between points `a` and `b` to the

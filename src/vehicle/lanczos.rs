@@ -39,7 +39,7 @@
 //! Comp. 35 (1980); Grimes, Lewis & Simon, SIAM J. Matrix Anal. Appl. 15 (1994);
 //! Parlett, *The Symmetric Eigenvalue Problem*, ch. 13.
 
-use super::eigen::{EigenError, Formulation, Modes, AUTO_SHIFT};
+use super::eigen::{all_finite, EigenError, Formulation, Modes, AUTO_SHIFT};
 use super::skyline::{dot, Profile, ProfileLdl, SparseSymmetric};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{
@@ -95,10 +95,10 @@ pub fn modes_below(
             m_cols: m.ncols(),
         });
     }
-    if !k.as_slice().iter().all(|x| x.is_finite()) {
+    if !all_finite(k.as_slice()) {
         return Err(EigenError::NonFinite("K"));
     }
-    if !m.as_slice().iter().all(|x| x.is_finite()) {
+    if !all_finite(m.as_slice()) {
         return Err(EigenError::NonFinite("M"));
     }
     let profile = Profile::new(k, m);
@@ -249,9 +249,10 @@ impl Lanczos {
             let scale = a.abs().max(lz.beta.last().copied().unwrap_or(0.0));
             let steps = j + 1;
             if b <= 1e-12 * scale || !b.is_finite() {
-                // invariant subspace: T splits (β = 0) and the run restarts
+                // invariant subspace: T splits (β = 0) and the run restarts (column
+                // `steps` ≤ `max_steps` exists)
                 lz.beta.push(0.0);
-                if steps < cols && !fresh(&mut lz, steps, &mut w, &mut z) {
+                if !fresh(&mut lz, steps, &mut w, &mut z) {
                     return None;
                 }
             } else {

@@ -30,7 +30,6 @@
 
 use super::coupled::StageSystem;
 use super::eigen::Modes;
-use super::frame::PointLink;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
@@ -86,18 +85,9 @@ pub struct Peak {
 }
 
 fn output_rows(sys: &StageSystem, v: &DVector<f64>, out: &mut [f64]) {
-    let take = |link: &PointLink| {
-        let mut q = nalgebra::Vector6::zeros();
-        for (c, d) in link.dofs.iter().enumerate() {
-            if let Some(g) = d {
-                q[c] = v[*g];
-            }
-        }
-        link.t * q
-    };
     for (i, l) in sys.mounts.iter().enumerate() {
-        let ue = take(&l.engine);
-        let uf = take(&l.frame);
+        let ue = l.engine.displacement(v.as_slice());
+        let uf = l.frame.displacement(v.as_slice());
         let f = l.stiffness * (ue - uf);
         for c in 0..3 {
             out[9 * i + c] = ue[c];
