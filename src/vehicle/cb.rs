@@ -308,8 +308,23 @@ impl ReducedVehicle {
         }
         tridiagonalize(ws);
         // share of mode j: ‖y_p‖² (see the module docs), y_p = column j of W.
-        let Ok(nc) = tridiagonal_ql(&mut ws.d, &mut ws.e, &mut ws.w, &mut ws.share, true) else {
-            return [f64::NAN; 6];
+        ws.t_copy.0.copy_from_slice(&ws.d);
+        ws.t_copy.1.copy_from_slice(&ws.e);
+        ws.t_copy.2.copy_from_slice(&ws.w);
+        let nc = match tridiagonal_ql(&mut ws.d, &mut ws.e, &mut ws.w, &mut ws.share, true) {
+            Ok(nc) => nc,
+            Err(NoConvergence) => {
+                // a zero γ in the root-free form: the rotation form on the same T
+                ws.d.copy_from_slice(&ws.t_copy.0);
+                ws.e.copy_from_slice(&ws.t_copy.1);
+                ws.w.copy_from_slice(&ws.t_copy.2);
+                let ql =
+                    tridiagonal_ql_rotations(&mut ws.d, &mut ws.e, &mut ws.w, &mut ws.share, true);
+                let Ok(nc) = ql else {
+                    return [f64::NAN; 6];
+                };
+                nc
+            }
         };
         let d = &ws.d;
         ws.order.clear();
@@ -443,6 +458,8 @@ pub struct ReducedWorkspace {
     w: Vec<f64>,
     share: Vec<f64>,
     order: Vec<usize>,
+    /// `(d, e, w)` as the tridiagonalisation left them, for the fallback QL.
+    t_copy: (Vec<f64>, Vec<f64>, Vec<f64>),
 }
 
 impl ReducedWorkspace {
@@ -465,6 +482,7 @@ impl ReducedWorkspace {
             w: vec![0.0; 6 * n],
             share: vec![0.0; n],
             order: Vec::with_capacity(n),
+            t_copy: (vec![0.0; n], vec![0.0; n], vec![0.0; 6 * n]),
         }
     }
 }
@@ -957,18 +975,69 @@ fn leading_rows_of_q<L: Lanes>(
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 struct NoConvergence;
 
+/// The early stop shared by both QL variants: the shares of all n modes sum to 6
+/// (`Σ_j ‖y_pj‖² = ‖I₆‖²_F` for the orthonormal eigenvectors), so every unconverged mode
+/// has a share below `6 − Σ converged`; once that is below the sixth largest converged
+/// share (by a 1e-9 margin for round-off), no unconverged mode can be among the six.
+struct SixLargest {
+    /// The six largest converged shares, descending.
+    top6: [f64; 6],
+    converged: f64,
+}
+
+impl SixLargest {
+    fn new() -> Self {
+        SixLargest {
+            top6: [f64::NEG_INFINITY; 6],
+            converged: 0.0,
+        }
+    }
+
+    /// Records the share of the `count`-th converged mode; true once the six modes of
+    /// largest share are decided.
+    fn decided(&mut self, count: usize, share: f64) -> bool {
+        self.converged += share;
+        let top6 = &mut self.top6;
+        if share > top6[5] {
+            let mut i = 5;
+            while i > 0 && top6[i - 1] < share {
+                top6[i] = top6[i - 1];
+                i -= 1;
+            }
+            top6[i] = share;
+        }
+        count >= 6 && top6[5] > 6.0 - self.converged + 1e-9
+    }
+}
+
 /// Implicit QL with Wilkinson shifts on the symmetric tridiagonal `(d, e)` (`e[i]` joins
-/// `i` and `i+1`; EISPACK `tql2`): the rotations are applied to the columns of `w`
-/// (6 × n), so that column j of `w` becomes `W z_j` for the eigenvector `z_j` of the
-/// tridiagonal; `share[j] = ‖w_j‖²`. Eigenvalues converge from the top, index `l` at a
-/// time; after `l` has converged, `d[l]` and column `l` of `w` are never touched again.
+/// `i` and `i+1`), in the root-free form of Pal, Walker and Kahan (LAPACK `dsterf`),
+/// with the rotations recovered for the six rows of `w` (6 × n): column j of `w`
+/// becomes `W z_j` for the eigenvector `z_j` of the tridiagonal, `share[j] = ‖w_j‖²`.
+/// Eigenvalues converge from the top, index `l` at a time; after `l` has converged,
+/// `d[l]` and column `l` of `w` are never touched again. `e` is overwritten (with the
+/// squares of the scaled off-diagonals).
 ///
-/// With `early_stop`, the iteration stops as soon as the six largest converged shares
-/// are decided: the shares of all n modes sum to 6 (`Σ_j ‖y_pj‖² = ‖I₆‖²_F` for the
-/// orthonormal eigenvectors), so every unconverged mode has a share below
-/// `6 − Σ converged`; once that is below the sixth largest converged share (by a 1e-9
-/// margin for round-off), no unconverged mode can be among the six. Returns the number
-/// of converged leading indices (n without early stop).
+/// Why root-free: the rotation form ([`tridiagonal_ql_rotations`], EISPACK `tql2`) has a
+/// square root and a division on the serial chain from one rotation to the next
+/// (≈ 55 cycles); here the chain is `N = P(α − σ) − e²γ`, `γ' = N / R`,
+/// `P' = N² / (R P)` with `R = P + e²` (one division deep, ≈ 22 cycles), which is
+/// `dsterf`'s `γ' = C(α − σ) − Sγ`, `P' = γ'²/C` with `C = P/R`, `S = e²/R` multiplied
+/// out. The rotation of each step has `c² = C`, `s² = S` (the same rotations as
+/// `tql2`'s, in exact arithmetic); their square roots are off the chain. Signs: with
+/// every `e_i ≥ 0` (made so at the start by the similarity `S T S`, `S = diag(±1)`,
+/// which changes the sign of columns of `w`), `s_i ≥ 0` except at the sweep's last
+/// step, where it takes the sign of `e_l` (the only off-diagonal a sweep can leave
+/// negative, tracked), and `sign c_i = sign γ_i · sign c_{i+1}` (`c = 1` before the
+/// first step); the new `e_l` has sign `sign γ · sign c_l · sign e_l`. `(d, e)` are
+/// scaled by a power of two (exact) so that `max |d|, |e| < 1`, which keeps the
+/// products (up to the sixth power of an eigenvalue) in range.
+///
+/// With `early_stop`, stops as soon as the six largest converged shares are decided
+/// ([`SixLargest`]). Returns the number of converged leading indices (n without early
+/// stop), or `NoConvergence` after 60 sweeps on one index or on a zero or non-finite
+/// intermediate (`γ = 0` makes the sign of the rotations undefined): the caller then
+/// runs [`tridiagonal_ql_rotations`] on the original `(d, e, w)`.
 fn tridiagonal_ql(
     d: &mut [f64],
     e: &mut [f64],
@@ -977,8 +1046,133 @@ fn tridiagonal_ql(
     early_stop: bool,
 ) -> Result<usize, NoConvergence> {
     let n = d.len();
-    let mut top6 = [f64::NEG_INFINITY; 6]; // descending
-    let mut converged = 0.0;
+    if n == 0 {
+        return Ok(0);
+    }
+    let amax = d
+        .iter()
+        .chain(&e[..n - 1])
+        .fold(0.0f64, |a, x| a.max(x.abs()));
+    if !amax.is_finite() {
+        return Err(NoConvergence);
+    }
+    // 2^-k with 2^(k-1) ≤ amax < 2^k (no scaling for zero or subnormal amax)
+    let k = ((amax.to_bits() >> 52) & 0x7ff) as i64 - 1022;
+    let scale = if amax > 0.0 && (-1020..=1020).contains(&k) {
+        f64::from_bits(((1023 - k) as u64) << 52)
+    } else {
+        1.0
+    };
+    let mut negative = false;
+    for k in 0..n - 1 {
+        negative ^= e[k] < 0.0;
+        if negative {
+            for x in &mut w[6 * (k + 1)..6 * (k + 1) + 6] {
+                *x = -*x;
+            }
+        }
+    }
+    for x in d.iter_mut() {
+        *x *= scale;
+    }
+    for x in e.iter_mut() {
+        let y = *x * scale;
+        *x = y * y;
+    }
+    e[n - 1] = 0.0;
+    let mut six = SixLargest::new();
+    let mut done = n;
+    for l in 0..n {
+        let mut iter = 0;
+        let mut el_sign = 1.0f64;
+        loop {
+            let mut m = l;
+            while m + 1 < n {
+                let t = f64::EPSILON * (d[m].abs() + d[m + 1].abs());
+                if e[m] <= t * t {
+                    break;
+                }
+                m += 1;
+            }
+            if m == l {
+                break;
+            }
+            iter += 1;
+            if iter > 60 {
+                return Err(NoConvergence);
+            }
+            // Wilkinson shift from the leading 2 × 2 (independent of the sign of e_l)
+            let rte = e[l].sqrt();
+            let g = (d[l + 1] - d[l]) / (2.0 * rte);
+            let r = (g * g + 1.0).sqrt();
+            let sigma = d[l] - rte / (g + r.copysign(g));
+            let mut gamma = d[m] - sigma;
+            let mut p = gamma * gamma;
+            let mut s2 = 0.0f64;
+            let mut c_sign = 1.0f64;
+            for i in (l..m).rev() {
+                let bb = e[i];
+                let r = p + bb;
+                // e_{i+1}² = S_{i+1} R_i (writes e_m² = 0 on the first step, as tql2)
+                e[i + 1] = s2 * r;
+                let alpha = d[i];
+                let num = p * (alpha - sigma) - bb * gamma;
+                let gamma_next = num / r;
+                let p_next = num * num / (r * p);
+                d[i + 1] = gamma + (alpha - gamma_next);
+                // the rotation (off the chain)
+                let ir = 1.0 / r;
+                s2 = bb * ir;
+                c_sign = if gamma < 0.0 { -c_sign } else { c_sign };
+                let c = (p * ir).sqrt() * c_sign;
+                let s = if i == l {
+                    s2.sqrt() * el_sign
+                } else {
+                    s2.sqrt()
+                };
+                let (lo, hi) = w.split_at_mut(6 * (i + 1));
+                let (zi, zi1) = (&mut lo[6 * i..], &mut hi[..6]);
+                for k in 0..6 {
+                    let f = zi1[k];
+                    zi1[k] = s * zi[k] + c * f;
+                    zi[k] = c * zi[k] - s * f;
+                }
+                p = p_next;
+                gamma = gamma_next;
+            }
+            if !(p.is_finite() && gamma.is_finite()) {
+                return Err(NoConvergence);
+            }
+            e[l] = s2 * p;
+            d[l] = sigma + gamma;
+            el_sign *= if gamma < 0.0 { -c_sign } else { c_sign };
+        }
+        let sl: f64 = w[6 * l..6 * l + 6].iter().map(|x| x * x).sum();
+        share[l] = sl;
+        if early_stop && six.decided(l + 1, sl) {
+            done = l + 1;
+            break;
+        }
+    }
+    let unscale = 1.0 / scale;
+    for x in &mut d[..done] {
+        *x *= unscale;
+    }
+    Ok(done)
+}
+
+/// The rotation form of [`tridiagonal_ql`] (EISPACK `tql2`, implicit QL with Wilkinson
+/// shifts, `c` and `s` from a square root per rotation): the same iteration, the
+/// fallback when the root-free form meets a zero `γ`, and its reference in the tests.
+fn tridiagonal_ql_rotations(
+    d: &mut [f64],
+    e: &mut [f64],
+    w: &mut [f64],
+    share: &mut [f64],
+    early_stop: bool,
+) -> Result<usize, NoConvergence> {
+    let n = d.len();
+    let mut six = SixLargest::new();
     for l in 0..n {
         let mut iter = 0;
         loop {
@@ -1040,19 +1234,8 @@ fn tridiagonal_ql(
         }
         let sl: f64 = w[6 * l..6 * l + 6].iter().map(|x| x * x).sum();
         share[l] = sl;
-        if early_stop {
-            converged += sl;
-            if sl > top6[5] {
-                let mut i = 5;
-                while i > 0 && top6[i - 1] < sl {
-                    top6[i] = top6[i - 1];
-                    i -= 1;
-                }
-                top6[i] = sl;
-            }
-            if l + 1 >= 6 && top6[5] > 6.0 - converged + 1e-9 {
-                return Ok(l + 1);
-            }
+        if early_stop && six.decided(l + 1, sl) {
+            return Ok(l + 1);
         }
     }
     Ok(n)
@@ -1160,22 +1343,40 @@ mod tests {
         }
     }
 
-    /// The tridiagonal QL eigenvalues against faer on a random symmetric matrix, and the
-    /// six leading eigenvector rows: ‖row-block‖² per eigenvalue and their sum (= 6).
+    type Ql =
+        fn(&mut [f64], &mut [f64], &mut [f64], &mut [f64], bool) -> Result<usize, NoConvergence>;
+
+    /// Both tridiagonal QL forms against faer on random symmetric matrices (one scaled
+    /// by 1e±100, where the root-free form's products, up to λ⁶, need its power-of-two
+    /// scaling; the Householder step squares entries, so not beyond), and
+    /// the six leading eigenvector rows: ‖row-block‖² per eigenvalue and their sum (= 6).
     #[test]
     fn tridiagonal_ql_matches_faer() {
-        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let forms: [(&str, Ql); 2] = [
+            ("root-free", tridiagonal_ql),
+            ("rotations", tridiagonal_ql_rotations),
+        ];
+        for (seed, scale) in [(5, 1.0), (6, 1e100), (8, 1e-100)] {
+            for (name, ql) in forms {
+                ql_against_faer(seed, scale, ql, name);
+            }
+        }
+    }
+
+    fn ql_against_faer(seed: u64, scale: f64, ql: Ql, name: &str) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let n = 23;
         let g = DMatrix::from_fn(n, n, |_, _| rng.random_range(-1.0..1.0));
-        let a = &g + g.transpose();
+        let a = (&g + g.transpose()) * scale;
         let mut ws = ReducedWorkspace::new(n);
         for j in 0..n {
             ws.a[j * ws.ld..j * ws.ld + n].copy_from_slice(a.column(j).as_slice());
         }
         tridiagonalize(&mut ws);
         assert_eq!(
-            tridiagonal_ql(&mut ws.d, &mut ws.e, &mut ws.w, &mut ws.share, false),
-            Ok(n)
+            ql(&mut ws.d, &mut ws.e, &mut ws.w, &mut ws.share, false),
+            Ok(n),
+            "{name} at scale {scale:e}"
         );
         let fa = faer::MatRef::from_column_major_slice(a.as_slice(), n, n);
         let evd = fa.self_adjoint_eigen(faer::Side::Lower).unwrap();
@@ -1189,14 +1390,103 @@ mod tests {
                 .min_by(|&x, &y| (s[x] - ws.d[j]).abs().total_cmp(&(s[y] - ws.d[j]).abs()))
                 .unwrap();
             assert!(
-                (s[i] - ws.d[j]).abs() < 1e-13 * 8.0,
-                "{} vs {}",
+                (s[i] - ws.d[j]).abs() < 1e-13 * 8.0 * scale,
+                "{name}: {} vs {}",
                 s[i],
                 ws.d[j]
             );
             let reference: f64 = (0..6).map(|r| u[(r, i)].powi(2)).sum();
-            assert!((share - reference).abs() < 1e-12, "{share} vs {reference}");
+            assert!(
+                (share - reference).abs() < 1e-12,
+                "{name}: {share} vs {reference}"
+            );
         }
-        assert!((total - 6.0).abs() < 1e-12);
+        assert!((total - 6.0).abs() < 1e-12, "{name}");
+    }
+
+    /// The root-free QL against the rotation form on random tridiagonals of every sign
+    /// pattern (the signs of the rotations are recovered, not computed), with a leading
+    /// 6-row block of a random orthogonal matrix. Without the early stop: the same
+    /// eigenvalues (to 1e-13 of the largest) with the same shares (1e-12 plus the
+    /// eigenvector perturbation bound 100 ε ‖T‖ / gap), matched by value (rounding can
+    /// change the order in which they converge); with it: the same six modes of largest
+    /// share.
+    #[test]
+    fn root_free_ql_equals_rotation_form() {
+        let mut rng = ChaCha8Rng::seed_from_u64(21);
+        let forms: [Ql; 2] = [tridiagonal_ql, tridiagonal_ql_rotations];
+        for trial in 0..300 {
+            let n = rng.random_range(2..40usize);
+            let mut d: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let mut e: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+            if trial % 3 == 0 {
+                // a wide spread, as in the stiff frames
+                for (i, x) in d.iter_mut().enumerate() {
+                    *x = x.abs() * 10f64.powi(i as i32 % 9);
+                }
+            }
+            if trial % 5 == 0 {
+                e[n / 2] = 0.0; // a split
+            }
+            e[n - 1] = 0.0;
+            let q = DMatrix::from_fn(n, n, |_, _| rng.random_range(-1.0..1.0))
+                .qr()
+                .q();
+            let w0: Vec<f64> = (0..n)
+                .flat_map(|j| (0..6).map(move |r| (r, j)))
+                .map(|(r, j)| if r < n { q[(r, j)] } else { 0.0 })
+                .collect();
+            let dmax = d.iter().chain(&e).fold(0.0f64, |a, x| a.max(x.abs()));
+            let run = |ql: Ql, early: bool| {
+                let (mut d, mut e, mut w, mut s) = (d.clone(), e.clone(), w0.clone(), vec![0.0; n]);
+                let nc = ql(&mut d, &mut e, &mut w, &mut s, early).unwrap();
+                let mut modes: Vec<(f64, f64)> = d.into_iter().zip(s).take(nc).collect();
+                modes.sort_by(|a, b| a.0.total_cmp(&b.0));
+                modes
+            };
+            let [all1, all2] = forms.map(|ql| run(ql, false));
+            for (j, ((l1, s1), (l2, s2))) in all1.iter().zip(&all2).enumerate() {
+                // eigenvector perturbation ≈ ε ‖T‖ / gap (both forms carry it)
+                let gap = (0..n)
+                    .filter(|&i| i != j)
+                    .map(|i| (all2[i].0 - l2).abs())
+                    .fold(f64::INFINITY, f64::min);
+                let share_tol = 1e-12 + 100.0 * f64::EPSILON * dmax / gap;
+                assert!(
+                    (l1 - l2).abs() < 1e-13 * dmax,
+                    "trial {trial}: {l1} vs {l2}"
+                );
+                assert!((s1 - s2).abs() < share_tol, "trial {trial}: {s1} vs {s2}");
+            }
+            if n >= 6 {
+                let six = |modes: Vec<(f64, f64)>| {
+                    let mut m = modes;
+                    m.sort_by(|a, b| b.1.total_cmp(&a.1));
+                    let mut l: Vec<f64> = m[..6].iter().map(|x| x.0).collect();
+                    l.sort_by(f64::total_cmp);
+                    l
+                };
+                let [six1, six2] = forms.map(|ql| six(run(ql, true)));
+                let reference = six(all2);
+                for got in [six1, six2] {
+                    for (a, b) in got.iter().zip(&reference) {
+                        assert!((a - b).abs() < 1e-13 * dmax, "trial {trial}: {a} vs {b}");
+                    }
+                }
+            }
+        }
+    }
+
+    /// A non-finite tridiagonal is refused (the caller then falls back or reports NaN).
+    #[test]
+    fn root_free_ql_refuses_non_finite_input() {
+        let mut d = vec![1.0, f64::NAN, 2.0];
+        let mut e = vec![0.5, 0.5, 0.0];
+        let mut w = vec![1.0; 18];
+        let mut share = vec![0.0; 3];
+        assert_eq!(
+            tridiagonal_ql(&mut d, &mut e, &mut w, &mut share, false),
+            Err(NoConvergence)
+        );
     }
 }
