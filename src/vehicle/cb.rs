@@ -452,6 +452,8 @@ pub struct ReducedWorkspace {
     p: Vec<f64>,
     u: Vec<f64>,
     vn: Vec<f64>,
+    /// The columns' own terms of `pₙ` (see [`tridiagonalize_impl`]).
+    pt: Vec<f64>,
     /// Leading six rows of `Q` (6 × ld, row-major).
     wr: Vec<f64>,
     /// Leading six rows of the eigenvectors (6 × n, column-major).
@@ -478,6 +480,7 @@ impl ReducedWorkspace {
             p: vec![0.0; ld],
             u: vec![0.0; ld],
             vn: vec![0.0; ld],
+            pt: vec![0.0; ld],
             wr: vec![0.0; 6 * ld],
             w: vec![0.0; 6 * n],
             share: vec![0.0; n],
@@ -717,10 +720,24 @@ fn tridiagonalize_impl<L: Lanes>(ws: &mut ReducedWorkspace) {
             *pi *= t;
         }
     }
+    ws.wr.fill(0.0);
+    for r in 0..6.min(n) {
+        ws.wr[r * ld + r] = 1.0;
+    }
     for k in 0..n.saturating_sub(2) {
         let o = k + 1;
         let s0 = o & !3;
         let t = ws.tau[k];
+        // the six leading rows of Q: W ← W H_k (six independent chains that fill the
+        // gaps of this step's serial part)
+        if t != 0.0 {
+            let v = &ws.v[s0..ld];
+            for row in ws.wr.chunks_exact_mut(ld) {
+                let row = &mut row[s0..];
+                let s = t * dot4::<L>(row, v);
+                axpy4::<L>(row, -s, v);
+            }
+        }
         // u = p − (τ/2)(pᵀv) v: A₂₂ ← A₂₂ − v uᵀ − u vᵀ
         {
             let (v, p, u) = (&ws.v[s0..ld], &ws.p[s0..ld], &mut ws.u[s0..ld]);
@@ -766,6 +783,10 @@ fn tridiagonalize_impl<L: Lanes>(ws: &mut ReducedWorkspace) {
         // that each pair (i, j) is counted once.
         let pn = &mut ws.p[s0..ld];
         pn.fill(0.0);
+        // the columns' own terms Σ_i x_ij vₙ_i go to a separate array: a scalar store
+        // into pₙ would stall the next column's 4-wide load of the same chunk
+        let pt = &mut ws.pt[s0..ld];
+        pt.fill(0.0);
         let vn = &ws.vn[s0..ld];
         let (vp, up, vnp, pnp) = (v.as_ptr(), u.as_ptr(), vn.as_ptr(), pn.as_mut_ptr());
         // columns two at a time when they start at the same chunk (one pass over v, u,
@@ -800,11 +821,11 @@ fn tridiagonalize_impl<L: Lanes>(ws: &mut ReducedWorkspace) {
                         len / 4,
                         [coef(j), coef(j + 1)],
                     );
-                    pn[j - s0] += a1;
-                    pn[j + 1 - s0] += a2;
+                    pt[j - s0] = a1;
+                    pt[j + 1 - s0] = a2;
                 } else {
                     let (uj, vj, vnj) = coef(j);
-                    pn[j - s0] += fused_column::<L>(
+                    pt[j - s0] = fused_column::<L>(
                         x1.as_mut_ptr(),
                         vp.add(cj),
                         up.add(cj),
@@ -818,6 +839,9 @@ fn tridiagonalize_impl<L: Lanes>(ws: &mut ReducedWorkspace) {
                 }
             }
             j += width;
+        }
+        for (a, b) in pn.chunks_exact_mut(4).zip(pt.chunks_exact(4)) {
+            L::load(a).add(L::load(b)).store(a);
         }
         // rows above A₂₂' (up to o) are not part of the product
         pn[..o + 1 - s0].fill(0.0);
@@ -838,7 +862,11 @@ fn tridiagonalize_impl<L: Lanes>(ws: &mut ReducedWorkspace) {
         ws.d[n - 1] = a[(n - 1) * ld + n - 1];
         ws.e[n - 1] = 0.0;
     }
-    leading_rows_of_q::<L>(a, n, ld, &ws.tau, &mut ws.wr, &mut ws.w);
+    for j in 0..n {
+        for r in 0..6 {
+            ws.w[6 * j + r] = ws.wr[r * ld + j];
+        }
+    }
 }
 
 /// One column of the fused pass of [`tridiagonalize_impl`] over `nc` chunks:
@@ -933,42 +961,6 @@ unsafe fn fused_columns2<L: Lanes>(
         }
     }
     (acc1.sum(), acc2.sum())
-}
-
-/// The leading six rows of `Q = H_0 ⋯ H_{n−3}`, applying the reflectors stored by
-/// [`tridiagonalize_impl`] to `[I₆ 0]` from the right, row by row (`wr`, 6 × ld
-/// row-major, whole chunks from the aligned start as there), then transposed into `w`
-/// (6 × n, column-major) for the QL iteration.
-#[inline(always)]
-fn leading_rows_of_q<L: Lanes>(
-    a: &[f64],
-    n: usize,
-    ld: usize,
-    tau: &[f64],
-    wr: &mut [f64],
-    w: &mut [f64],
-) {
-    wr.fill(0.0);
-    for r in 0..6.min(n) {
-        wr[r * ld + r] = 1.0;
-    }
-    for k in 0..n.saturating_sub(2) {
-        if tau[k] == 0.0 {
-            continue;
-        }
-        let s0 = (k + 1) & !3;
-        let v = &a[k * ld + s0..k * ld + ld];
-        for row in wr.chunks_exact_mut(ld) {
-            let row = &mut row[s0..];
-            let s = tau[k] * dot4::<L>(row, v);
-            axpy4::<L>(row, -s, v);
-        }
-    }
-    for j in 0..n {
-        for r in 0..6 {
-            w[6 * j + r] = wr[r * ld + j];
-        }
-    }
 }
 
 /// Why the tridiagonal QL iteration stopped.
