@@ -302,9 +302,10 @@ impl ReducedVehicle {
             *ws = ReducedWorkspace::new(n);
         }
         // C = C_r + Σ_mounts Σ_a σ_a f_a f_aᵀ (both triangles), f_a = √|k_a| L⁻¹ G r_a.
-        ws.a.copy_from_slice(&self.c_r);
+        let c = &mut aligned_block(&mut ws.a, self.ld)[..self.ld * self.ld];
+        c.copy_from_slice(&self.c_r);
         for (mt, (x, dofs)) in layout.mounts.iter().zip(&self.attach) {
-            self.add_mount(mt, x, dofs, &mut ws.f, &mut ws.a);
+            self.add_mount(mt, x, dofs, &mut ws.f, c);
         }
         tridiagonalize(ws);
         // share of mode j: ‖y_p‖² (see the module docs), y_p = column j of W.
@@ -438,7 +439,13 @@ pub struct ReducedWorkspace {
     /// Leading dimension of `a` (n rounded up to a multiple of 4).
     ld: usize,
     /// `C` (ld × ld, column-major, both triangles, zero padding), then the Householder
-    /// vectors (v_k in column k).
+    /// vectors (v_k in column k); followed, in the same allocation, by the
+    /// tridiagonalisation's vectors, each of length ld, indexed by row of `C`, zero
+    /// outside the active rows: the current Householder vector `v`, `u` of the rank-2
+    /// update, the next Householder vector `vₙ`, `pₙ = τ A₂₂ vₙ`, the columns' own terms
+    /// of `pₙ`, then the leading six rows of `Q` (6 × ld, row-major). One allocation
+    /// keeps their relative offsets fixed (no chance 4 KiB aliasing between them).
+    /// Used from its first 64-byte boundary on ([`aligned_block`]).
     a: Vec<f64>,
     /// `f_a` of one mount (3 columns of length ld).
     f: Vec<f64>,
@@ -446,16 +453,6 @@ pub struct ReducedWorkspace {
     d: Vec<f64>,
     e: Vec<f64>,
     tau: Vec<f64>,
-    /// Current Householder vector, `p = τ A₂₂ v`, `u` of the rank-2 update, next
-    /// Householder vector: length ld, indexed by row of `a`, zero outside the active rows.
-    v: Vec<f64>,
-    p: Vec<f64>,
-    u: Vec<f64>,
-    vn: Vec<f64>,
-    /// The columns' own terms of `pₙ` (see [`tridiagonalize_impl`]).
-    pt: Vec<f64>,
-    /// Leading six rows of `Q` (6 × ld, row-major).
-    wr: Vec<f64>,
     /// Leading six rows of the eigenvectors (6 × n, column-major).
     w: Vec<f64>,
     share: Vec<f64>,
@@ -471,23 +468,30 @@ impl ReducedWorkspace {
         ReducedWorkspace {
             n,
             ld,
-            a: vec![0.0; ld * ld],
+            a: vec![0.0; ld * ld + 11 * ld + 7],
             f: vec![0.0; 3 * ld],
             d: vec![0.0; n],
             e: vec![0.0; n],
             tau: vec![0.0; n],
-            v: vec![0.0; ld],
-            p: vec![0.0; ld],
-            u: vec![0.0; ld],
-            vn: vec![0.0; ld],
-            pt: vec![0.0; ld],
-            wr: vec![0.0; 6 * ld],
             w: vec![0.0; 6 * n],
             share: vec![0.0; n],
             order: Vec::with_capacity(n),
             t_copy: (vec![0.0; n], vec![0.0; n], vec![0.0; 6 * n]),
         }
     }
+}
+
+/// The part of `a` (the workspace's `a`) from its first 64-byte boundary on, of length
+/// `ld² + 11 ld` (`a` has 7 more elements). With `ld` a multiple of 4 every 4-lane
+/// chunk of the tridiagonalisation is then 32-byte aligned and never straddles a cache
+/// line: with the allocator's 16-byte alignment, half of the runs had every other load
+/// split, and the same n = 38 tridiagonalisation took 9–12 µs instead of 7.5 µs.
+fn aligned_block(a: &mut [f64], ld: usize) -> &mut [f64] {
+    let off = match a.as_ptr().align_offset(64) {
+        o if o < 8 => o,
+        _ => 0,
+    };
+    &mut a[off..off + ld * ld + 11 * ld]
 }
 
 /// The reflector `H = I − τ v vᵀ` with `H x = β e₀` (LAPACK `dlarfg`): writes
@@ -531,8 +535,9 @@ fn tridiagonalize(ws: &mut ReducedWorkspace) {
     {
         use std::sync::OnceLock;
         static AVX2: OnceLock<bool> = OnceLock::new();
-        if *AVX2.get_or_init(|| is_x86_feature_detected!("avx2")) {
-            // SAFETY: AVX2 was detected on this CPU.
+        if *AVX2.get_or_init(|| is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma"))
+        {
+            // SAFETY: AVX2 and FMA were detected on this CPU.
             unsafe { tridiagonalize_avx2(ws) };
             return;
         }
@@ -545,7 +550,7 @@ fn tridiagonalize(ws: &mut ReducedWorkspace) {
 /// # Safety
 /// The CPU must support AVX2.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,fma")]
 unsafe fn tridiagonalize_avx2(ws: &mut ReducedWorkspace) {
     tridiagonalize_impl::<avx2::F64x4>(ws);
 }
@@ -561,6 +566,9 @@ trait Lanes: Copy {
     fn add(self, o: Self) -> Self;
     fn sub(self, o: Self) -> Self;
     fn mul(self, o: Self) -> Self;
+    /// `self · a + b`, rounded once (fused multiply–add; `f64::mul_add` in the portable
+    /// lanes, the same bits).
+    fn mul_add(self, a: Self, b: Self) -> Self;
     /// `(l0 + l1) + (l2 + l3)`.
     fn sum(self) -> f64;
     /// Lanes `*x.add(0..4)`.
@@ -599,6 +607,10 @@ impl Lanes for [f64; 4] {
     #[inline(always)]
     fn mul(self, o: Self) -> Self {
         std::array::from_fn(|l| self[l] * o[l])
+    }
+    #[inline(always)]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        std::array::from_fn(|l| self[l].mul_add(a[l], b[l]))
     }
     #[inline(always)]
     fn sum(self) -> f64 {
@@ -661,6 +673,11 @@ mod avx2 {
             F64x4(unsafe { _mm256_mul_pd(self.0, o.0) })
         }
         #[inline(always)]
+        fn mul_add(self, a: Self, b: Self) -> Self {
+            // SAFETY: FMA is enabled in every caller.
+            F64x4(unsafe { _mm256_fmadd_pd(self.0, a.0, b.0) })
+        }
+        #[inline(always)]
         fn sum(self) -> f64 {
             let mut l = [0.0; 4];
             self.store(&mut l);
@@ -684,7 +701,7 @@ mod avx2 {
 fn dot4<L: Lanes>(x: &[f64], y: &[f64]) -> f64 {
     let mut acc = L::splat(0.0);
     for (a, b) in x.chunks_exact(4).zip(y.chunks_exact(4)) {
-        acc = acc.add(L::load(a).mul(L::load(b)));
+        acc = L::load(a).mul_add(L::load(b), acc);
     }
     acc.sum()
 }
@@ -694,35 +711,42 @@ fn dot4<L: Lanes>(x: &[f64], y: &[f64]) -> f64 {
 fn axpy4<L: Lanes>(y: &mut [f64], alpha: f64, x: &[f64]) {
     let al = L::splat(alpha);
     for (a, b) in y.chunks_exact_mut(4).zip(x.chunks_exact(4)) {
-        L::load(a).add(L::load(b).mul(al)).store(a);
+        L::load(b).mul_add(al, L::load(a)).store(a);
     }
 }
 
 #[inline(always)]
 fn tridiagonalize_impl<L: Lanes>(ws: &mut ReducedWorkspace) {
     let (n, ld) = (ws.n, ws.ld);
-    let a = &mut ws.a;
+    // the matrix and the vectors in one allocation (fixed relative offsets: no
+    // chance 4 KiB aliasing between a vector and another, see ReducedWorkspace::a)
+    let (a, vecs) = aligned_block(&mut ws.a, ld).split_at_mut(ld * ld);
+    let (mut vb, vecs) = vecs.split_at_mut(ld);
+    let (ub, vecs) = vecs.split_at_mut(ld);
+    let (mut vnb, vecs) = vecs.split_at_mut(ld);
+    let (pb, vecs) = vecs.split_at_mut(ld);
+    let (ptb, wrb) = vecs.split_at_mut(ld);
     ws.tau.fill(0.0);
-    ws.v.fill(0.0);
-    ws.p.fill(0.0);
-    ws.u.fill(0.0);
-    ws.vn.fill(0.0);
+    vb.fill(0.0);
+    pb.fill(0.0);
+    ub.fill(0.0);
+    vnb.fill(0.0);
     if n >= 3 {
         // step 0's reflector and p = τ A₂₂ v (full columns; row 0 of it discarded)
-        let (t, beta) = reflector(&a[1..n], &mut ws.v[1..n]);
+        let (t, beta) = reflector(&a[1..n], &mut vb[1..n]);
         ws.tau[0] = t;
         ws.e[0] = beta;
         for j in 1..n {
-            axpy4::<L>(&mut ws.p, ws.v[j], &a[j * ld..j * ld + ld]);
+            axpy4::<L>(pb, vb[j], &a[j * ld..j * ld + ld]);
         }
-        ws.p[0] = 0.0;
-        for pi in ws.p.iter_mut() {
+        pb[0] = 0.0;
+        for pi in pb.iter_mut() {
             *pi *= t;
         }
     }
-    ws.wr.fill(0.0);
+    wrb.fill(0.0);
     for r in 0..6.min(n) {
-        ws.wr[r * ld + r] = 1.0;
+        wrb[r * ld + r] = 1.0;
     }
     for k in 0..n.saturating_sub(2) {
         let o = k + 1;
@@ -731,8 +755,8 @@ fn tridiagonalize_impl<L: Lanes>(ws: &mut ReducedWorkspace) {
         // the six leading rows of Q: W ← W H_k (six independent chains that fill the
         // gaps of this step's serial part)
         if t != 0.0 {
-            let v = &ws.v[s0..ld];
-            for row in ws.wr.chunks_exact_mut(ld) {
+            let v = &vb[s0..ld];
+            for row in wrb.chunks_exact_mut(ld) {
                 let row = &mut row[s0..];
                 let s = t * dot4::<L>(row, v);
                 axpy4::<L>(row, -s, v);
@@ -740,20 +764,20 @@ fn tridiagonalize_impl<L: Lanes>(ws: &mut ReducedWorkspace) {
         }
         // u = p − (τ/2)(pᵀv) v: A₂₂ ← A₂₂ − v uᵀ − u vᵀ
         {
-            let (v, p, u) = (&ws.v[s0..ld], &ws.p[s0..ld], &mut ws.u[s0..ld]);
+            let (v, p, u) = (&vb[s0..ld], &pb[s0..ld], &mut ub[s0..ld]);
             let c = L::splat(-0.5 * t * dot4::<L>(p, v));
             for ((ui, pi), vi) in u
                 .chunks_exact_mut(4)
                 .zip(p.chunks_exact(4))
                 .zip(v.chunks_exact(4))
             {
-                L::load(pi).add(c.mul(L::load(vi))).store(ui);
+                c.mul_add(L::load(vi), L::load(pi)).store(ui);
             }
         }
         // d_k, then v_k into column k (rows s0..o of it are no longer needed)
         ws.d[k] = a[k * ld + k];
-        a[k * ld + s0..k * ld + ld].copy_from_slice(&ws.v[s0..ld]);
-        let (v, u) = (&ws.v[s0..ld], &ws.u[s0..ld]);
+        a[k * ld + s0..k * ld + ld].copy_from_slice(&vb[s0..ld]);
+        let (v, u) = (&vb[s0..ld], &ub[s0..ld]);
         // column o (first of A₂₂)
         {
             let (u0, v0) = (L::splat(u[o - s0]), L::splat(v[o - s0]));
@@ -768,12 +792,12 @@ fn tridiagonalize_impl<L: Lanes>(ws: &mut ReducedWorkspace) {
             }
         }
         let last = k + 2 == n - 1; // no next reflector (only T's last 2 × 2 remains)
-        ws.vn[s0..o + 1].fill(0.0); // (it held v_{k−1})
+        vnb[s0..o + 1].fill(0.0); // (it held v_{k−1})
         let (tn, beta) = if last {
-            ws.vn.fill(0.0);
+            vnb.fill(0.0);
             (0.0, 0.0)
         } else {
-            reflector(&a[o * ld + o + 1..o * ld + n], &mut ws.vn[o + 1..n])
+            reflector(&a[o * ld + o + 1..o * ld + n], &mut vnb[o + 1..n])
         };
         // remaining columns: rank-2 update fused with pₙ = A₂₂' vₙ (p is consumed, u
         // holds what is needed: p's storage takes pₙ), on the lower triangle (column j
@@ -781,13 +805,13 @@ fn tridiagonalize_impl<L: Lanes>(ws: &mut ReducedWorkspace) {
         // twice: pₙ[i] += x_ij vₙ_j over all the column's rows, and pₙ[j] += x_ij vₙ_i
         // over the rows from its second chunk on (below every row of the first), so
         // that each pair (i, j) is counted once.
-        let pn = &mut ws.p[s0..ld];
+        let pn = &mut pb[s0..ld];
         pn.fill(0.0);
         // the columns' own terms Σ_i x_ij vₙ_i go to a separate array: a scalar store
         // into pₙ would stall the next column's 4-wide load of the same chunk
-        let pt = &mut ws.pt[s0..ld];
+        let pt = &mut ptb[s0..ld];
         pt.fill(0.0);
-        let vn = &ws.vn[s0..ld];
+        let vn = &vnb[s0..ld];
         let (vp, up, vnp, pnp) = (v.as_ptr(), u.as_ptr(), vn.as_ptr(), pn.as_mut_ptr());
         // columns two at a time when they start at the same chunk (one pass over v, u,
         // vₙ, pₙ for both; the same operations in the same order as one at a time)
@@ -851,7 +875,7 @@ fn tridiagonalize_impl<L: Lanes>(ws: &mut ReducedWorkspace) {
             }
             ws.tau[o] = tn;
             ws.e[o] = beta;
-            std::mem::swap(&mut ws.v, &mut ws.vn);
+            std::mem::swap(&mut vb, &mut vnb);
         }
     }
     if n >= 2 {
@@ -864,7 +888,7 @@ fn tridiagonalize_impl<L: Lanes>(ws: &mut ReducedWorkspace) {
     }
     for j in 0..n {
         for r in 0..6 {
-            ws.w[6 * j + r] = ws.wr[r * ld + j];
+            ws.w[6 * j + r] = wrb[r * ld + j];
         }
     }
 }
@@ -896,7 +920,7 @@ unsafe fn fused_column<L: Lanes>(
             .add(unsafe { L::load_ptr(u) }.mul(vj)),
     );
     unsafe { x0.store_ptr(x) };
-    unsafe { L::load_ptr(p).add(x0.mul(vnj)).store_ptr(p) };
+    unsafe { x0.mul_add(vnj, L::load_ptr(p)).store_ptr(p) };
     let mut acc = L::splat(0.0);
     for c in 1..nc {
         let o = 4 * c;
@@ -907,8 +931,8 @@ unsafe fn fused_column<L: Lanes>(
                     .add(L::load_ptr(u.add(o)).mul(vj)),
             );
             xc.store_ptr(x.add(o));
-            L::load_ptr(p.add(o)).add(xc.mul(vnj)).store_ptr(p.add(o));
-            acc = acc.add(xc.mul(L::load_ptr(vn.add(o))));
+            xc.mul_add(vnj, L::load_ptr(p.add(o))).store_ptr(p.add(o));
+            acc = xc.mul_add(L::load_ptr(vn.add(o)), acc);
         }
     }
     acc.sum()
@@ -937,7 +961,7 @@ unsafe fn fused_columns2<L: Lanes>(
         let y2 = L::load_ptr(x[1]).sub(vc.mul(u2).add(uc.mul(v2)));
         y1.store_ptr(x[0]);
         y2.store_ptr(x[1]);
-        L::load_ptr(p).add(y1.mul(w1)).add(y2.mul(w2)).store_ptr(p);
+        y2.mul_add(w2, y1.mul_add(w1, L::load_ptr(p))).store_ptr(p);
     }
     let (mut acc1, mut acc2) = (L::splat(0.0), L::splat(0.0));
     for k in 1..nc {
@@ -952,12 +976,10 @@ unsafe fn fused_columns2<L: Lanes>(
             let y2 = L::load_ptr(x[1].add(o)).sub(vc.mul(u2).add(uc.mul(v2)));
             y1.store_ptr(x[0].add(o));
             y2.store_ptr(x[1].add(o));
-            L::load_ptr(p.add(o))
-                .add(y1.mul(w1))
-                .add(y2.mul(w2))
+            y2.mul_add(w2, y1.mul_add(w1, L::load_ptr(p.add(o))))
                 .store_ptr(p.add(o));
-            acc1 = acc1.add(y1.mul(wc));
-            acc2 = acc2.add(y2.mul(wc));
+            acc1 = y1.mul_add(wc, acc1);
+            acc2 = y2.mul_add(wc, acc2);
         }
     }
     (acc1.sum(), acc2.sum())
@@ -1324,7 +1346,9 @@ mod tests {
             let a = &g + g.transpose();
             let mut ws = ReducedWorkspace::new(n);
             for j in 0..n {
-                ws.a[j * ws.ld..j * ws.ld + n].copy_from_slice(a.column(j).as_slice());
+                let ld = ws.ld;
+                aligned_block(&mut ws.a, ld)[j * ld..j * ld + n]
+                    .copy_from_slice(a.column(j).as_slice());
             }
             let mut portable = ws.clone();
             tridiagonalize(&mut ws);
@@ -1362,7 +1386,9 @@ mod tests {
         let a = (&g + g.transpose()) * scale;
         let mut ws = ReducedWorkspace::new(n);
         for j in 0..n {
-            ws.a[j * ws.ld..j * ws.ld + n].copy_from_slice(a.column(j).as_slice());
+            let ld = ws.ld;
+            aligned_block(&mut ws.a, ld)[j * ld..j * ld + n]
+                .copy_from_slice(a.column(j).as_slice());
         }
         tridiagonalize(&mut ws);
         assert_eq!(
