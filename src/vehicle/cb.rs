@@ -309,23 +309,14 @@ impl ReducedVehicle {
         }
         tridiagonalize(ws);
         // share of mode j: ‖y_p‖² (see the module docs), y_p = column j of W.
-        ws.t_copy.0.copy_from_slice(&ws.d);
-        ws.t_copy.1.copy_from_slice(&ws.e);
-        ws.t_copy.2.copy_from_slice(&ws.w);
-        let nc = match tridiagonal_ql(&mut ws.d, &mut ws.e, &mut ws.w, &mut ws.share, true) {
-            Ok(nc) => nc,
-            Err(NoConvergence) => {
-                // a zero γ in the root-free form: the rotation form on the same T
-                ws.d.copy_from_slice(&ws.t_copy.0);
-                ws.e.copy_from_slice(&ws.t_copy.1);
-                ws.w.copy_from_slice(&ws.t_copy.2);
-                let ql =
-                    tridiagonal_ql_rotations(&mut ws.d, &mut ws.e, &mut ws.w, &mut ws.share, true);
-                let Ok(nc) = ql else {
-                    return [f64::NAN; 6];
-                };
-                nc
-            }
+        let ql = tridiagonal_ql_or_rotations(
+            (&mut ws.d, &mut ws.e, &mut ws.w),
+            &mut ws.share,
+            &mut ws.t_copy,
+            true,
+        );
+        let Ok(nc) = ql else {
+            return [f64::NAN; 6];
         };
         let d = &ws.d;
         ws.order.clear();
@@ -1175,6 +1166,26 @@ fn tridiagonal_ql(
     Ok(done)
 }
 
+/// [`tridiagonal_ql`] on `t = (d, e, w)`, and if it refuses (a zero `γ`),
+/// [`tridiagonal_ql_rotations`] on the same input, kept in `copy` (same lengths).
+fn tridiagonal_ql_or_rotations(
+    t: (&mut [f64], &mut [f64], &mut [f64]),
+    share: &mut [f64],
+    copy: &mut (Vec<f64>, Vec<f64>, Vec<f64>),
+    early_stop: bool,
+) -> Result<usize, NoConvergence> {
+    let (d, e, w) = t;
+    copy.0.copy_from_slice(d);
+    copy.1.copy_from_slice(e);
+    copy.2.copy_from_slice(w);
+    tridiagonal_ql(d, e, w, share, early_stop).or_else(|NoConvergence| {
+        d.copy_from_slice(&copy.0);
+        e.copy_from_slice(&copy.1);
+        w.copy_from_slice(&copy.2);
+        tridiagonal_ql_rotations(d, e, w, share, early_stop)
+    })
+}
+
 /// The rotation form of [`tridiagonal_ql`] (EISPACK `tql2`, implicit QL with Wilkinson
 /// shifts, `c` and `s` from a square root per rotation): the same iteration, the
 /// fallback when the root-free form meets a zero `γ`, and its reference in the tests.
@@ -1336,6 +1347,18 @@ mod tests {
         }
     }
 
+    /// A workspace holding the symmetric `a` for [`tridiagonalize`].
+    fn workspace_with(a: &DMatrix<f64>) -> ReducedWorkspace {
+        let n = a.nrows();
+        let mut ws = ReducedWorkspace::new(n);
+        let ld = ws.ld;
+        let block = aligned_block(&mut ws.a, ld);
+        for j in 0..n {
+            block[j * ld..j * ld + n].copy_from_slice(a.column(j).as_slice());
+        }
+        ws
+    }
+
     /// The AVX2 and the portable tridiagonalisation give the same bits (no FMA, same
     /// operation order), on a size that is not a multiple of 4 and on the model's.
     #[test]
@@ -1344,13 +1367,10 @@ mod tests {
         for n in [23, 38] {
             let g = DMatrix::from_fn(n, n, |_, _| rng.random_range(-1.0..1.0));
             let a = &g + g.transpose();
-            let mut ws = ReducedWorkspace::new(n);
-            for j in 0..n {
-                let ld = ws.ld;
-                aligned_block(&mut ws.a, ld)[j * ld..j * ld + n]
-                    .copy_from_slice(a.column(j).as_slice());
-            }
-            let mut portable = ws.clone();
+            let mut ws = workspace_with(&a);
+            // (not a clone: a clone's buffer can start at another offset from its
+            // 64-byte boundary, and the matrix must be written through aligned_block)
+            let mut portable = workspace_with(&a);
             tridiagonalize(&mut ws);
             tridiagonalize_impl::<[f64; 4]>(&mut portable);
             assert_eq!(ws.d, portable.d);
@@ -1384,12 +1404,7 @@ mod tests {
         let n = 23;
         let g = DMatrix::from_fn(n, n, |_, _| rng.random_range(-1.0..1.0));
         let a = (&g + g.transpose()) * scale;
-        let mut ws = ReducedWorkspace::new(n);
-        for j in 0..n {
-            let ld = ws.ld;
-            aligned_block(&mut ws.a, ld)[j * ld..j * ld + n]
-                .copy_from_slice(a.column(j).as_slice());
-        }
+        let mut ws = workspace_with(&a);
         tridiagonalize(&mut ws);
         assert_eq!(
             ql(&mut ws.d, &mut ws.e, &mut ws.w, &mut ws.share, false),
@@ -1493,6 +1508,39 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// A zero `γ` (here `d₂` equal to the first shift, −1) is refused by the root-free
+    /// form, and the fallback's rotation form solves it: the eigenvalues of
+    /// `[[0, 1, 0], [1, 0, 1], [0, 1, −1]]` (the characteristic polynomial
+    /// `−λ³ − λ² + 2λ + 1`, checked by its residual) and their shares (the six rows are
+    /// the identity's three, so the shares are 1 each).
+    #[test]
+    fn zero_gamma_falls_back_to_the_rotation_form() {
+        let t = || (vec![0.0, 0.0, -1.0], vec![1.0, 1.0, 0.0]);
+        let w0: Vec<f64> = (0..3)
+            .flat_map(|j| (0..6).map(move |r| if r == j { 1.0 } else { 0.0 }))
+            .collect();
+        let (mut d, mut e) = t();
+        let (mut w, mut share) = (w0.clone(), vec![0.0; 3]);
+        assert_eq!(
+            tridiagonal_ql(&mut d, &mut e, &mut w, &mut share, false),
+            Err(NoConvergence)
+        );
+        let (mut d, mut e) = t();
+        let mut w = w0.clone();
+        let mut copy = (vec![0.0; 3], vec![0.0; 3], vec![0.0; 18]);
+        let nc =
+            tridiagonal_ql_or_rotations((&mut d, &mut e, &mut w), &mut share, &mut copy, false);
+        assert_eq!(nc, Ok(3));
+        let mut sum = 0.0;
+        for (l, s) in d.iter().zip(&share) {
+            let residual = -l * l * l - l * l + 2.0 * l + 1.0;
+            assert!(residual.abs() < 1e-14, "λ = {l}: {residual:e}");
+            assert!((s - 1.0).abs() < 1e-14, "{s}");
+            sum += l;
+        }
+        assert!((sum - (-1.0)).abs() < 1e-14, "trace {sum}"); // three distinct roots
     }
 
     /// A non-finite tridiagonal is refused (the caller then falls back or reports NaN).
