@@ -32,16 +32,21 @@
 //! (i) adds the mounts to a copy of `C_r` as `H k Hᵀ = Σ_a σ_a f_a f_aᵀ`,
 //! `f_a = √|k_a| H r_a` (`σ_a` the rate's sign), on those rows and columns only and on
 //! both triangles (the products `f_a[i] f_a[j]` are the same either side, so `C` is
-//! exactly symmetric), in storage padded to a leading dimension `ld` = a multiple of 4;
+//! exactly symmetric), in storage padded to a leading dimension `ld` = a multiple of 4
+//! and aligned to 64 bytes;
 //! (ii) tridiagonalises `C = Q T Qᵀ` by Householder reflections (LAPACK `dsytd2` order),
 //! the rank-2 update and the next matrix–vector product fused into one pass over the
 //! lower triangle, each stored entry serving the product twice, every column processed
-//! from its diagonal row rounded down to a multiple of 4 in whole 4-lane chunks (AVX2
-//! when the CPU has it, portable arrays otherwise: the same operations in the same
-//! order, no FMA, the same bits; unit test), two columns per pass; then forms the six
-//! leading rows of `Q`; (iii) runs implicit QL with Wilkinson shifts on `T` (EISPACK
-//! `tql2`), applying the rotations to those six rows only, and (iv) stops as soon as the
-//! six largest converged shares are decided: all shares sum to 6, so the unconverged
+//! from its diagonal row rounded down to a multiple of 4 in whole 4-lane chunks (AVX2 +
+//! FMA when the CPU has them, portable arrays with `f64::mul_add` otherwise: the same
+//! operations in the same order, the same bits; unit test), two columns per pass,
+//! accumulating the six leading rows of `Q` along; (iii) runs implicit QL with
+//! Wilkinson shifts on `T` in the root-free form of Pal, Walker and Kahan (LAPACK
+//! `dsterf`), whose serial chain from one rotation to the next is one division deep
+//! instead of a square root and a division (EISPACK `tql2`, kept as the fallback for a
+//! zero intermediate and as the tests' reference), recovering each rotation's `c`, `s`
+//! from `c²`, `s²` and tracked signs to apply it to those six rows only, and (iv) stops
+//! as soon as the six largest converged shares are decided: all shares sum to 6, so the unconverged
 //! modes share at most `6 − Σ converged` (QL converges from the top, where the
 //! powertrain rows are, so it stops after eight of 38 eigenvalues here, the fewest that
 //! can decide it for this layout's shares). The six modes of largest powertrain share
@@ -57,13 +62,13 @@
 //! Measured on `problems/vehicle.toml` (tests/vehicle_stages.rs, benches/vehicle_system.rs):
 //! with 8 interface modes (38 DOF) the six powertrain frequencies are within 4.2e-5
 //! (flexible frame) and 5.4e-7 (rigid, at the round-off level above) of the full 584-DOF
-//! model (4 modes: 8.4e-3, too coarse). One evaluation takes ≈ 24 µs flexible, ≈ 23 µs
+//! model (4 modes: 8.4e-3, too coarse). One evaluation takes ≈ 17 µs flexible and
 //! rigid (criterion medians, `cargo bench --bench vehicle_system --
-//! reduced_powertrain_modes --warm-up-time 1 --measurement-time 4`, two shared cores;
-//! ≈ 110–140 µs with the dense path; ≈ 245k instructions under callgrind): about 1.7 µs
-//! assembly, 9 µs tridiagonalisation (1 µs of it the six rows of `Q`) and 11.5 µs QL,
-//! which is bound by the latency of its serial square root and division per rotation
-//! (≈ 685 rotations in 20 sweeps here); building the
+//! reduced_powertrain_modes --warm-up-time 1 --measurement-time 5`, two shared cores;
+//! ≈ 110–140 µs with the dense path): about 1.6 µs assembly, 7.5 µs tridiagonalisation
+//! and 7 µs QL (≈ 685 rotations in 20 sweeps here, ≈ 36 cycles each, bound by the
+//! latency of the division chain; 11 µs with the `tql2` form's square root and division
+//! per rotation) by the fastest of 60 × 500 runs in a scratch timing loop; building the
 //! reduction ≈ 55–90 ms. For the optimizer: build once
 //! per frame with [`ReducedVehicle::new`]; per candidate call
 //! [`ReducedVehicle::powertrain_modes_with`] with one [`ReducedWorkspace`] per thread
@@ -514,11 +519,14 @@ fn reflector(x: &[f64], v: &mut [f64]) -> (f64, f64) {
 /// `a[k+1.., k]`, `τ_k` in `ws.tau`, and `ws.w` holds the leading six rows of `Q`
 /// (6 × n).
 ///
-/// The inner loops run on whole 4-lane chunks ([`Lanes`]: AVX2 registers when the CPU
-/// has them, plain arrays otherwise, the same operations in the same order, no FMA, so
-/// both give the same numbers). Column `j` is processed from row `j` rounded down to a
-/// multiple of 4 to `ld`: its first chunk holds up to three entries above the diagonal,
-/// which are updated along (they stay equal to their mirror images below the diagonal);
+/// The inner loops run on whole 4-lane chunks ([`Lanes`]: AVX2 + FMA registers when the
+/// CPU has them, plain arrays otherwise, the same operations in the same order, fused
+/// multiply–adds as `f64::mul_add`, so both give the same numbers). FMA serves the
+/// accumulations only: the update `x − (v_i u_j + u_i v_j)` keeps its two rounded
+/// products, which are the same for `(i, j)` and `(j, i)`. Column `j` is processed from
+/// row `j` rounded down to a multiple of 4 to `ld`: its first chunk holds up to three
+/// entries above the diagonal, which are updated along (they stay equal to their
+/// mirror images below the diagonal);
 /// rows above the active part carry `v = u = 0`, so `x −= v_i u_j + u_i v_j` leaves
 /// them unchanged, exactly.
 fn tridiagonalize(ws: &mut ReducedWorkspace) {
@@ -536,18 +544,18 @@ fn tridiagonalize(ws: &mut ReducedWorkspace) {
     tridiagonalize_impl::<[f64; 4]>(ws);
 }
 
-/// [`tridiagonalize_impl`] on AVX2 registers.
+/// [`tridiagonalize_impl`] on AVX2 registers with FMA.
 ///
 /// # Safety
-/// The CPU must support AVX2.
+/// The CPU must support AVX2 and FMA.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn tridiagonalize_avx2(ws: &mut ReducedWorkspace) {
     tridiagonalize_impl::<avx2::F64x4>(ws);
 }
 
-/// Four f64 lanes: element-wise IEEE operations only (no fused multiply–add), so that
-/// every implementation gives the same bits.
+/// Four f64 lanes: element-wise IEEE operations only (the fused multiply–add rounded
+/// once), so that every implementation gives the same bits.
 trait Lanes: Copy {
     /// Lanes `x[0..4]`.
     fn load(x: &[f64]) -> Self;
@@ -624,7 +632,7 @@ impl Lanes for [f64; 4] {
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     //! [`super::Lanes`] on an AVX2 register (only used from `#[target_feature(enable =
-    //! "avx2")]` code, after detection).
+    //! "avx2,fma")]` code, after detection).
     use std::arch::x86_64::*;
 
     #[derive(Clone, Copy)]
@@ -1091,14 +1099,7 @@ fn tridiagonal_ql(
         let mut iter = 0;
         let mut el_sign = 1.0f64;
         loop {
-            let mut m = l;
-            while m + 1 < n {
-                let t = f64::EPSILON * (d[m].abs() + d[m + 1].abs());
-                if e[m] <= t * t {
-                    break;
-                }
-                m += 1;
-            }
+            let m = split_below(d, e, l, true);
             if m == l {
                 break;
             }
@@ -1135,13 +1136,7 @@ fn tridiagonal_ql(
                 } else {
                     s2.sqrt()
                 };
-                let (lo, hi) = w.split_at_mut(6 * (i + 1));
-                let (zi, zi1) = (&mut lo[6 * i..], &mut hi[..6]);
-                for k in 0..6 {
-                    let f = zi1[k];
-                    zi1[k] = s * zi[k] + c * f;
-                    zi[k] = c * zi[k] - s * f;
-                }
+                rotate_rows(w, i, c, s);
                 p = p_next;
                 gamma = gamma_next;
             }
@@ -1164,6 +1159,34 @@ fn tridiagonal_ql(
         *x *= unscale;
     }
     Ok(done)
+}
+
+/// The first `m ≥ l` where the tridiagonal splits: `|e_m| ≤ ε (|d_m| + |d_{m+1}|)`
+/// (`e` holding the off-diagonals, or with `squared` their squares), `n − 1` if nowhere.
+#[inline(always)]
+fn split_below(d: &[f64], e: &[f64], l: usize, squared: bool) -> usize {
+    let mut m = l;
+    while m + 1 < d.len() {
+        let t = f64::EPSILON * (d[m].abs() + d[m + 1].abs());
+        if (squared && e[m] <= t * t) || (!squared && e[m].abs() <= t) {
+            break;
+        }
+        m += 1;
+    }
+    m
+}
+
+/// Applies the QL step's rotation of indices `i`, `i + 1` to the six rows of `w`
+/// (6 × n, column-major): `(z_i, z_{i+1}) ← (c z_i − s z_{i+1}, s z_i + c z_{i+1})`.
+#[inline(always)]
+fn rotate_rows(w: &mut [f64], i: usize, c: f64, s: f64) {
+    let (lo, hi) = w.split_at_mut(6 * (i + 1));
+    let (zi, zi1) = (&mut lo[6 * i..], &mut hi[..6]);
+    for k in 0..6 {
+        let f = zi1[k];
+        zi1[k] = s * zi[k] + c * f;
+        zi[k] = c * zi[k] - s * f;
+    }
 }
 
 /// [`tridiagonal_ql`] on `t = (d, e, w)`, and if it refuses (a zero `γ`),
@@ -1201,14 +1224,7 @@ fn tridiagonal_ql_rotations(
     for l in 0..n {
         let mut iter = 0;
         loop {
-            let mut m = l;
-            while m + 1 < n {
-                let dd = d[m].abs() + d[m + 1].abs();
-                if e[m].abs() <= f64::EPSILON * dd {
-                    break;
-                }
-                m += 1;
-            }
+            let m = split_below(d, e, l, false);
             if m == l {
                 break;
             }
@@ -1242,13 +1258,7 @@ fn tridiagonal_ql_rotations(
                 p = s * r;
                 d[i + 1] = g + p;
                 g = c * r - b;
-                let (lo, hi) = w.split_at_mut(6 * (i + 1));
-                let (zi, zi1) = (&mut lo[6 * i..], &mut hi[..6]);
-                for k in 0..6 {
-                    let f = zi1[k];
-                    zi1[k] = s * zi[k] + c * f;
-                    zi[k] = c * zi[k] - s * f;
-                }
+                rotate_rows(w, i, c, s);
             }
             if underflow {
                 continue;
@@ -1359,8 +1369,9 @@ mod tests {
         ws
     }
 
-    /// The AVX2 and the portable tridiagonalisation give the same bits (no FMA, same
-    /// operation order), on a size that is not a multiple of 4 and on the model's.
+    /// The AVX2 + FMA and the portable tridiagonalisation give the same bits (the same
+    /// operations in the same order, FMA rounded once in both), on a size that is not a
+    /// multiple of 4 and on the model's.
     #[test]
     fn tridiagonalize_portable_equals_dispatched() {
         let mut rng = ChaCha8Rng::seed_from_u64(7);
