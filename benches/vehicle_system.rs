@@ -4,18 +4,47 @@
 //! comparison, the assembly alone, one transmissibility sweep of 10,000 frequencies (modal superposition;
 //! also with a mount loss factor, which couples the modes), and one Craig–Bampton
 //! reduced-model evaluation of a layout (`powertrain_modes_with` in a reused workspace,
-//! the optimizer's hot path; and once with the allocating convenience form).
+//! the optimizer's hot path, on the example's layout and cycling over 64 seeded
+//! candidate layouts; and once with the allocating convenience form).
 //!
 //! Run: `cargo bench --bench vehicle_system`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use mountopt::model::MountLayout;
 use mountopt::problem::raw_vehicle::FrameVariant;
 use mountopt::vehicle::cb::{ReducedVehicle, DEFAULT_INTERFACE_MODES};
 use mountopt::vehicle::coupled::{assemble_stage, solve_stage, solve_stage_below, stage1_shapes};
 use mountopt::vehicle::spec::VehicleModel;
 use mountopt::vehicle::transmissibility::{powertrain_force, HarmonicModel};
+use nalgebra::Rotation3;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
 use std::path::Path;
+
+/// `count` layouts around `base` (seeded): positions ±40 mm, rates × 0.3 … 3, axes
+/// turned by up to ±0.5 rad about each axis.
+fn random_layouts(base: &MountLayout, count: usize, seed: u64) -> Vec<MountLayout> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..count)
+        .map(|_| {
+            let mut l = base.clone();
+            for m in &mut l.mounts {
+                for c in 0..3 {
+                    m.position[c] += rng.random_range(-0.04..0.04);
+                    m.rates[c] *= rng.random_range(0.3..3.0);
+                }
+                let r = Rotation3::from_euler_angles(
+                    rng.random_range(-0.5..0.5),
+                    rng.random_range(-0.5..0.5),
+                    rng.random_range(-0.5..0.5),
+                );
+                m.axes = r.matrix() * m.axes;
+            }
+            l
+        })
+        .collect()
+}
 
 fn bench(c: &mut Criterion) {
     let p = mountopt::problem::load(Path::new(concat!(
@@ -88,6 +117,17 @@ fn bench(c: &mut Criterion) {
         if variant == FrameVariant::Flexible {
             group.bench_function("reduced_powertrain_modes_allocating_Flexible", |b| {
                 b.iter(|| black_box(red.powertrain_modes(&p.layout)))
+            });
+            // The QL's early stop depends on the layout's shares: the time per layout
+            // over 64 seeded candidates such as a search visits (positions ±40 mm, rates
+            // × 0.3 … 3, axes turned by up to ±0.5 rad).
+            let layouts = random_layouts(&p.layout, 64, 11);
+            let mut next = 0usize;
+            group.bench_function("reduced_powertrain_modes_64_layouts_Flexible", |b| {
+                b.iter(|| {
+                    next = (next + 1) % layouts.len();
+                    black_box(red.powertrain_modes_with(&layouts[next], &mut ws))
+                })
             });
         }
     }

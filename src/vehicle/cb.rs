@@ -695,14 +695,20 @@ mod avx2 {
     }
 }
 
-/// `Σ x_i y_i` over whole chunks (lengths a multiple of 4), four partial sums.
+/// `Σ x_i y_i` over whole chunks (lengths a multiple of 4), eight partial sums (two
+/// registers, the even and the odd chunks: half the serial chain of fused adds).
 #[inline(always)]
 fn dot4<L: Lanes>(x: &[f64], y: &[f64]) -> f64 {
-    let mut acc = L::splat(0.0);
-    for (a, b) in x.chunks_exact(4).zip(y.chunks_exact(4)) {
-        acc = L::load(a).mul_add(L::load(b), acc);
+    let (mut even, mut odd) = (L::splat(0.0), L::splat(0.0));
+    let (xc, yc) = (x.chunks_exact(8), y.chunks_exact(8));
+    if let (Some(a), Some(b)) = (xc.remainder().get(..4), yc.remainder().get(..4)) {
+        even = L::load(a).mul(L::load(b));
     }
-    acc.sum()
+    for (a, b) in xc.zip(yc) {
+        even = L::load(a).mul_add(L::load(b), even);
+        odd = L::load(&a[4..]).mul_add(L::load(&b[4..]), odd);
+    }
+    even.add(odd).sum()
 }
 
 /// `y += α x` over whole chunks.
