@@ -409,20 +409,67 @@ impl ReducedVehicle {
         } else {
             [(0, 8), (s2, ld)]
         };
-        let (f0, rest) = f.split_at(ld);
-        let (f1, f2) = rest.split_at(ld);
-        for j in (0..6.min(n)).chain(g0..n) {
-            let (h0, h1, h2) = (sign[0] * f0[j], sign[1] * f1[j], sign[2] * f2[j]);
-            let col = &mut a[j * ld..j * ld + ld];
-            for &(lo, hi) in &segs {
-                for (((x, a0), a1), a2) in col[lo..hi]
-                    .iter_mut()
-                    .zip(&f0[lo..hi])
-                    .zip(&f1[lo..hi])
-                    .zip(&f2[lo..hi])
-                {
-                    *x += a0 * h0 + a1 * h1 + a2 * h2;
-                }
+        rank3_update(a, f, (ld, n, g0), sign, segs);
+    }
+}
+
+/// The mount update of [`ReducedVehicle::add_mount`]: `C += Σ_a σ_a f_a f_aᵀ` on the
+/// columns `0..6` and `g₀..n`, the rows in `segs` (`dims = (ld, n, g₀)`). The same
+/// IEEE operations on every CPU (unfused, in the same order: the same bits), compiled
+/// for AVX2 where the CPU has it so that the loop runs on 4 lanes instead of 2.
+fn rank3_update(
+    a: &mut [f64],
+    f: &[f64],
+    dims: (usize, usize, usize),
+    sign: [f64; 3],
+    segs: [(usize, usize); 2],
+) {
+    #[cfg(target_arch = "x86_64")]
+    if has_avx2_fma() {
+        // SAFETY: AVX2 and FMA were detected on this CPU.
+        unsafe { rank3_update_avx2(a, f, dims, sign, segs) };
+        return;
+    }
+    rank3_update_impl(a, f, dims, sign, segs);
+}
+
+/// [`rank3_update`] compiled for AVX2.
+///
+/// # Safety
+/// The CPU must support AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn rank3_update_avx2(
+    a: &mut [f64],
+    f: &[f64],
+    dims: (usize, usize, usize),
+    sign: [f64; 3],
+    segs: [(usize, usize); 2],
+) {
+    rank3_update_impl(a, f, dims, sign, segs);
+}
+
+#[inline(always)]
+fn rank3_update_impl(
+    a: &mut [f64],
+    f: &[f64],
+    (ld, n, g0): (usize, usize, usize),
+    sign: [f64; 3],
+    segs: [(usize, usize); 2],
+) {
+    let (f0, rest) = f.split_at(ld);
+    let (f1, f2) = rest.split_at(ld);
+    for j in (0..6.min(n)).chain(g0..n) {
+        let (h0, h1, h2) = (sign[0] * f0[j], sign[1] * f1[j], sign[2] * f2[j]);
+        let col = &mut a[j * ld..j * ld + ld];
+        for &(lo, hi) in &segs {
+            for (((x, a0), a1), a2) in col[lo..hi]
+                .iter_mut()
+                .zip(&f0[lo..hi])
+                .zip(&f1[lo..hi])
+                .zip(&f2[lo..hi])
+            {
+                *x += a0 * h0 + a1 * h1 + a2 * h2;
             }
         }
     }
@@ -532,17 +579,20 @@ fn reflector(x: &[f64], v: &mut [f64]) -> (f64, f64) {
 /// them unchanged, exactly.
 fn tridiagonalize(ws: &mut ReducedWorkspace) {
     #[cfg(target_arch = "x86_64")]
-    {
-        use std::sync::OnceLock;
-        static AVX2: OnceLock<bool> = OnceLock::new();
-        if *AVX2.get_or_init(|| is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma"))
-        {
-            // SAFETY: AVX2 and FMA were detected on this CPU.
-            unsafe { tridiagonalize_avx2(ws) };
-            return;
-        }
+    if has_avx2_fma() {
+        // SAFETY: AVX2 and FMA were detected on this CPU.
+        unsafe { tridiagonalize_avx2(ws) };
+        return;
     }
     tridiagonalize_impl::<[f64; 4]>(ws);
+}
+
+/// Whether this CPU has AVX2 and FMA (detected once).
+#[cfg(target_arch = "x86_64")]
+fn has_avx2_fma() -> bool {
+    use std::sync::OnceLock;
+    static AVX2_FMA: OnceLock<bool> = OnceLock::new();
+    *AVX2_FMA.get_or_init(|| is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma"))
 }
 
 /// [`tridiagonalize_impl`] on AVX2 registers with FMA.
