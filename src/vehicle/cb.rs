@@ -314,7 +314,6 @@ impl ReducedVehicle {
         }
         tridiagonalize(ws);
         // share of mode j: ‖y_p‖² (see the module docs), y_p = column j of W.
-        orient_for_ql(&mut ws.d, &mut ws.e, &mut ws.w);
         let ql = tridiagonal_ql_or_rotations(
             (&mut ws.d, &mut ws.e, &mut ws.w),
             &mut ws.share,
@@ -1246,26 +1245,6 @@ fn rotate_rows(w: &mut [f64], i: usize, c: f64, s: f64) {
     }
 }
 
-/// Reverses the tridiagonal `(d, e)` (and the columns of `w`, 6 × n: a permutation
-/// similarity, which leaves the eigenvalues and the shares unchanged) when its last
-/// diagonal entry is smaller in magnitude than its first, so that QL starts at the
-/// small end, as LAPACK `dsteqr` chooses between QL and QR. Here the Householder
-/// reduction from the powertrain's first DOF leaves `T` graded, stiff rows (≈ 1e8)
-/// first and the soft ones (≈ 1e3–1e4, where the powertrain modes are) last: over 64
-/// candidate layouts the rule saves 3.6 % of the rotations before the early stop.
-fn orient_for_ql(d: &mut [f64], e: &mut [f64], w: &mut [f64]) {
-    let n = d.len();
-    if n < 2 || d[n - 1].abs() >= d[0].abs() {
-        return;
-    }
-    d.reverse();
-    e[..n - 1].reverse();
-    for j in 0..n / 2 {
-        let (lo, hi) = w.split_at_mut(6 * (n - 1 - j));
-        lo[6 * j..6 * j + 6].swap_with_slice(&mut hi[..6]);
-    }
-}
-
 /// [`tridiagonal_ql`] on `t = (d, e, w)`, and if it refuses (a zero `γ`),
 /// [`tridiagonal_ql_rotations`] on the same input, kept in `copy` (same lengths).
 fn tridiagonal_ql_or_rotations(
@@ -1629,47 +1608,6 @@ mod tests {
             sum += l;
         }
         assert!((sum - (-1.0)).abs() < 1e-14, "trace {sum}"); // three distinct roots
-    }
-
-    /// Reversing the tridiagonal (and the columns of the six rows) leaves the
-    /// eigenvalues and their shares unchanged, and happens only when the last diagonal
-    /// entry is the smaller in magnitude.
-    #[test]
-    fn orientation_keeps_eigenvalues_and_shares() {
-        let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let n = 17;
-        let g = DMatrix::from_fn(n, n, |_, _| rng.random_range(-1.0..1.0));
-        let mut ws = workspace_with(&(&g + g.transpose()));
-        tridiagonalize(&mut ws);
-        let (d0, e0, w0) = (ws.d.clone(), ws.e.clone(), ws.w.clone());
-        let solve = |d: &mut Vec<f64>, e: &mut Vec<f64>, w: &mut Vec<f64>| {
-            let mut share = vec![0.0; n];
-            tridiagonal_ql(d, e, w, &mut share, false).unwrap();
-            let mut m: Vec<(f64, f64)> = d.iter().copied().zip(share).collect();
-            m.sort_by(|a, b| a.0.total_cmp(&b.0));
-            m
-        };
-        let reference = solve(&mut d0.clone(), &mut e0.clone(), &mut w0.clone());
-        // force both orientations by making either end the smaller one
-        for small_last in [true, false] {
-            let (mut d, mut e, mut w) = (d0.clone(), e0.clone(), w0.clone());
-            let shift = if small_last { -d[n - 1] } else { -d[0] };
-            for x in d.iter_mut() {
-                *x += shift; // T + shift·I: same vectors, eigenvalues shifted
-            }
-            let first = d[0];
-            orient_for_ql(&mut d, &mut e, &mut w);
-            assert_eq!(
-                d[0] != first,
-                small_last,
-                "reversed only when the last is smaller"
-            );
-            let got = solve(&mut d, &mut e, &mut w);
-            for ((l1, s1), (l2, s2)) in got.iter().zip(&reference) {
-                assert!((l1 - shift - l2).abs() < 1e-12, "{l1} vs {l2}");
-                assert!((s1 - s2).abs() < 1e-10, "{s1} vs {s2}");
-            }
-        }
     }
 
     /// A non-finite tridiagonal is refused (the caller then falls back or reports NaN).
