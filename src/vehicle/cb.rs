@@ -62,14 +62,17 @@
 //! Measured on `problems/vehicle.toml` (tests/vehicle_stages.rs, benches/vehicle_system.rs):
 //! with 8 interface modes (38 DOF) the six powertrain frequencies are within 4.2e-5
 //! (flexible frame) and 5.4e-7 (rigid, at the round-off level above) of the full 584-DOF
-//! model (4 modes: 8.4e-3, too coarse). One evaluation takes ≈ 17 µs flexible and
-//! rigid (criterion medians, `cargo bench --bench vehicle_system --
-//! reduced_powertrain_modes --warm-up-time 1 --measurement-time 5`, two shared cores;
-//! ≈ 110–140 µs with the dense path): about 1.6 µs assembly, 7.5 µs tridiagonalisation
-//! and 7 µs QL (≈ 685 rotations in 20 sweeps here, ≈ 36 cycles each, bound by the
-//! latency of the division chain; 11 µs with the `tql2` form's square root and division
-//! per rotation) by the fastest of 60 × 500 runs in a scratch timing loop; building the
-//! reduction ≈ 55–90 ms. For the optimizer: build once
+//! model (4 modes: 8.4e-3, too coarse). One evaluation takes ≈ 17.5 µs on the
+//! example's layout (flexible frame; ≈ 17 µs rigid) and ≈ 19.5 µs averaged over 64
+//! seeded candidate layouts, where the early stop needs 8–12 eigenvalues (criterion
+//! medians, `cargo bench --bench vehicle_system -- reduced_powertrain --warm-up-time 2
+//! --measurement-time 8`, two shared cores, ±5 % from run to run; ≈ 110–140 µs with the
+//! dense path). The fastest of 60 × 500 runs in a scratch timing loop splits it into
+//! ≈ 1.5 µs assembly, 7.2 µs tridiagonalisation (mostly the serial reflector work of
+//! its 36 steps: ≈ 80 ns a step already at n = 8) and 7.1 µs QL (≈ 685 rotations in 20 sweeps
+//! here, ≈ 31 cycles each against a division chain of ≈ 27; 11 µs with the `tql2`
+//! form's square root and division per rotation). Building the
+//! reduction takes ≈ 50–90 ms. For the optimizer: build once
 //! per frame with [`ReducedVehicle::new`]; per candidate call
 //! [`ReducedVehicle::powertrain_modes_with`] with one [`ReducedWorkspace`] per thread
 //! (allocation-free; `&self`, so one instance serves a rayon loop), or

@@ -21,7 +21,7 @@
 //! - [`transmissibility`]: harmonic response (thesis ch. 7) by modal superposition.
 //! - [`cb`]: Craig–Bampton reduced frame + suspension for fast layout evaluation
 //!   ([`cb::ReducedVehicle::new`] once per frame, then
-//!   [`cb::ReducedVehicle::powertrain_modes_with`] per layout, ~24 µs, allocation-free).
+//!   [`cb::ReducedVehicle::powertrain_modes_with`] per layout, ≈ 17–20 µs, allocation-free).
 //! - [`report`]: `mountopt vehicle` orchestration, text tables, CSV, JSON, SVG plot.
 //!
 //! # Coupling a 6-DOF rigid body (the powertrain) to a frame
