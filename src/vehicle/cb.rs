@@ -865,8 +865,9 @@ fn tridiagonalize_impl<L: Lanes>(ws: &mut ReducedWorkspace) {
         // that each pair (i, j) is counted once.
         let pn = &mut pb[s0..ld];
         pn.fill(0.0);
-        // the columns' own terms Σ_i x_ij vₙ_i go to a separate array: a scalar store
-        // into pₙ would stall the next column's 4-wide load of the same chunk
+        // the columns' own terms Σ_i x_ij vₙ_i go to a separate array, added at the end
+        // of the step: a 4-wide load cannot be forwarded from a scalar store into the
+        // same chunk (here the difference was within the measurement noise)
         let pt = &mut ptb[s0..ld];
         pt.fill(0.0);
         let vn = &vnb[s0..ld];
