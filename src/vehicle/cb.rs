@@ -55,9 +55,11 @@
 //! as the reference.
 //!
 //! Accuracy (the mass-Cholesky form): eigenvalues carry an absolute round-off
-//! `≈ ε λ_max`, so the low ones a relative `≈ ε λ_max / λ_min`: ≈ 2e-13 for the flexible
-//! frame (λ_max ≈ 2.4e8), ≈ 2e-6 for the rigid one at E × 10⁴ (λ_max ≈ 2.4e12); the fast
-//! and the reference path agree within that (unit test).
+//! `≈ ε λ_max`, so the low ones a relative `≈ ε λ_max / λ_min`, far larger for the rigid
+//! frame at E × 10⁴ than for the flexible one. The unit test bounds the fast path
+//! against the reference by `max(1e-9, 2 ε λ_max / λ_min)` (3.7e-6 for the rigid
+//! frame); over 40 random layouts they differ by at most 5e-11 (flexible) and 7e-7
+//! (rigid), where the `tql2` form differed by 1.4e-10 and 1.2e-6.
 //!
 //! Measured on `problems/vehicle.toml` (tests/vehicle_stages.rs, benches/vehicle_system.rs):
 //! with 8 interface modes (38 DOF) the six powertrain frequencies are within 4.2e-5
