@@ -63,7 +63,7 @@
 //!
 //! Measured on `problems/vehicle.toml` (tests/vehicle_stages.rs, benches/vehicle_system.rs):
 //! with 8 interface modes (38 DOF) the six powertrain frequencies are within 4.2e-5
-//! (flexible frame) and 5.4e-7 (rigid, at the round-off level above) of the full 584-DOF
+//! (flexible frame) and 2.0e-7 (rigid, at the round-off level above) of the full 584-DOF
 //! model (4 modes: 8.4e-3, too coarse). One evaluation takes ≈ 17.5 µs on the
 //! example's layout (flexible frame; ≈ 17 µs rigid) and ≈ 19.5 µs averaged over 64
 //! seeded candidate layouts, where the early stop needs 8–12 eigenvalues (criterion
