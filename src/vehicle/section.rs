@@ -216,106 +216,22 @@ impl Section {
     pub fn properties(&self) -> Result<SectionProperties, SectionError> {
         match *self {
             Section::RectangularHollow {
-                height: h,
-                width: b,
-                wall: t,
-            } => {
-                positive("height", h)?;
-                positive("width", b)?;
-                positive("wall", t)?;
-                wall_fits("wall vs height", t, h)?;
-                wall_fits("wall vs width", t, b)?;
-                let (hi, bi) = (h - 2.0 * t, b - 2.0 * t);
-                let area = b * h - bi * hi;
-                let iz = (b * h.powi(3) - bi * hi.powi(3)) / 12.0;
-                let iy = (h * b.powi(3) - hi * bi.powi(3)) / 12.0;
-                // Bredt–Batho: J = 4 A_m² t / s_m.
-                let am = (h - t) * (b - t);
-                let sm = 2.0 * ((h - t) + (b - t));
-                let j = 4.0 * am * am * t / sm;
-                Ok(SectionProperties {
-                    area,
-                    iy,
-                    iz,
-                    j,
-                    ip: iy + iz,
-                    // the walls parallel to the shear, mid-line lengths
-                    shear_area_y: 2.0 * t * (h - t),
-                    shear_area_z: 2.0 * t * (b - t),
-                })
-            }
+                height,
+                width,
+                wall,
+            } => rectangular_hollow(height, width, wall),
             Section::Channel {
-                height: h,
-                width: b,
-                web: tw,
-                flange: tf,
-            } => {
-                positive("height", h)?;
-                positive("width", b)?;
-                positive("web", tw)?;
-                positive("flange", tf)?;
-                wall_fits("flange vs height", tf, h)?;
-                if tw >= b {
-                    return Err(SectionError::WallTooThick {
-                        what: "web vs width",
-                        wall: tw,
-                        outer: b,
-                    });
-                }
-                let hw = h - 2.0 * tf; // clear web height
-                let area = 2.0 * b * tf + hw * tw;
-                // Symmetric about local z: Iz by subtraction of the open rectangle.
-                let iz = (b * h.powi(3) - (b - tw) * hw.powi(3)) / 12.0;
-                // Centroid across the width, measured from the web's outer face.
-                let zc = (2.0 * b * tf * (b / 2.0) + hw * tw * (tw / 2.0)) / area;
-                let iy = 2.0 * (tf * b.powi(3) / 12.0 + b * tf * (b / 2.0 - zc).powi(2))
-                    + hw * tw.powi(3) / 12.0
-                    + hw * tw * (tw / 2.0 - zc).powi(2);
-                let j = (2.0 * (b - tw / 2.0) * tf.powi(3) + (h - tf) * tw.powi(3)) / 3.0;
-                Ok(SectionProperties {
-                    area,
-                    iy,
-                    iz,
-                    j,
-                    ip: iy + iz,
-                    // web between the flange mid-lines; two flanges as rectangles (5/6)
-                    shear_area_y: tw * (h - tf),
-                    shear_area_z: 5.0 / 6.0 * 2.0 * b * tf,
-                })
-            }
+                height,
+                width,
+                web,
+                flange,
+            } => channel(height, width, web, flange),
             Section::ISection {
-                height: h,
-                width: b,
-                web: tw,
-                flange: tf,
-            } => {
-                positive("height", h)?;
-                positive("width", b)?;
-                positive("web", tw)?;
-                positive("flange", tf)?;
-                wall_fits("flange vs height", tf, h)?;
-                if tw >= b {
-                    return Err(SectionError::WallTooThick {
-                        what: "web vs width",
-                        wall: tw,
-                        outer: b,
-                    });
-                }
-                let hw = h - 2.0 * tf;
-                let area = 2.0 * b * tf + hw * tw;
-                let iz = (b * h.powi(3) - (b - tw) * hw.powi(3)) / 12.0;
-                let iy = 2.0 * tf * b.powi(3) / 12.0 + hw * tw.powi(3) / 12.0;
-                let j = (2.0 * b * tf.powi(3) + (h - tf) * tw.powi(3)) / 3.0;
-                Ok(SectionProperties {
-                    area,
-                    iy,
-                    iz,
-                    j,
-                    ip: iy + iz,
-                    shear_area_y: tw * (h - tf),
-                    shear_area_z: 5.0 / 6.0 * 2.0 * b * tf,
-                })
-            }
+                height,
+                width,
+                web,
+                flange,
+            } => i_section(height, width, web, flange),
             Section::Explicit {
                 area,
                 iy,
@@ -324,29 +240,129 @@ impl Section {
                 ip,
                 shear_area_y,
                 shear_area_z,
-            } => {
-                positive("area", area)?;
-                positive("iy", iy)?;
-                positive("iz", iz)?;
-                positive("j", j)?;
-                let ip = ip.unwrap_or(iy + iz);
-                positive("ip", ip)?;
-                let shear = |what, v: Option<f64>| match v {
-                    Some(v) => positive(what, v).map(|_| v),
-                    None => Ok(f64::INFINITY),
-                };
-                Ok(SectionProperties {
-                    area,
-                    iy,
-                    iz,
-                    j,
-                    ip,
-                    shear_area_y: shear("shear_area_y", shear_area_y)?,
-                    shear_area_z: shear("shear_area_z", shear_area_z)?,
-                })
-            }
+            } => explicit(area, iy, iz, j, ip, shear_area_y, shear_area_z),
         }
     }
+}
+
+/// Thin-walled rectangular tube `h × b`, wall `t` (m): exact A, Iy, Iz; Bredt–Batho J.
+fn rectangular_hollow(h: f64, b: f64, t: f64) -> Result<SectionProperties, SectionError> {
+    positive("height", h)?;
+    positive("width", b)?;
+    positive("wall", t)?;
+    wall_fits("wall vs height", t, h)?;
+    wall_fits("wall vs width", t, b)?;
+    let (hi, bi) = (h - 2.0 * t, b - 2.0 * t);
+    let area = b * h - bi * hi;
+    let iz = (b * h.powi(3) - bi * hi.powi(3)) / 12.0;
+    let iy = (h * b.powi(3) - hi * bi.powi(3)) / 12.0;
+    // Bredt–Batho: J = 4 A_m² t / s_m.
+    let am = (h - t) * (b - t);
+    let sm = 2.0 * ((h - t) + (b - t));
+    let j = 4.0 * am * am * t / sm;
+    Ok(SectionProperties {
+        area,
+        iy,
+        iz,
+        j,
+        ip: iy + iz,
+        // the walls parallel to the shear, mid-line lengths
+        shear_area_y: 2.0 * t * (h - t),
+        shear_area_z: 2.0 * t * (b - t),
+    })
+}
+
+/// Checks an open section's flange and web against its height and width.
+fn flanged_fits(h: f64, b: f64, tw: f64, tf: f64) -> Result<(), SectionError> {
+    positive("height", h)?;
+    positive("width", b)?;
+    positive("web", tw)?;
+    positive("flange", tf)?;
+    wall_fits("flange vs height", tf, h)?;
+    if tw >= b {
+        return Err(SectionError::WallTooThick {
+            what: "web vs width",
+            wall: tw,
+            outer: b,
+        });
+    }
+    Ok(())
+}
+
+/// Channel `h × b`, web `tw`, flanges `tf` (m): centroidal Iy, open-section J.
+fn channel(h: f64, b: f64, tw: f64, tf: f64) -> Result<SectionProperties, SectionError> {
+    flanged_fits(h, b, tw, tf)?;
+    let hw = h - 2.0 * tf; // clear web height
+    let area = 2.0 * b * tf + hw * tw;
+    // Symmetric about local z: Iz by subtraction of the open rectangle.
+    let iz = (b * h.powi(3) - (b - tw) * hw.powi(3)) / 12.0;
+    // Centroid across the width, measured from the web's outer face.
+    let zc = (2.0 * b * tf * (b / 2.0) + hw * tw * (tw / 2.0)) / area;
+    let iy = 2.0 * (tf * b.powi(3) / 12.0 + b * tf * (b / 2.0 - zc).powi(2))
+        + hw * tw.powi(3) / 12.0
+        + hw * tw * (tw / 2.0 - zc).powi(2);
+    let j = (2.0 * (b - tw / 2.0) * tf.powi(3) + (h - tf) * tw.powi(3)) / 3.0;
+    Ok(SectionProperties {
+        area,
+        iy,
+        iz,
+        j,
+        ip: iy + iz,
+        // web between the flange mid-lines; two flanges as rectangles (5/6)
+        shear_area_y: tw * (h - tf),
+        shear_area_z: 5.0 / 6.0 * 2.0 * b * tf,
+    })
+}
+
+/// Symmetric I `h × b`, web `tw`, flanges `tf` (m): open-section J.
+fn i_section(h: f64, b: f64, tw: f64, tf: f64) -> Result<SectionProperties, SectionError> {
+    flanged_fits(h, b, tw, tf)?;
+    let hw = h - 2.0 * tf;
+    let area = 2.0 * b * tf + hw * tw;
+    let iz = (b * h.powi(3) - (b - tw) * hw.powi(3)) / 12.0;
+    let iy = 2.0 * tf * b.powi(3) / 12.0 + hw * tw.powi(3) / 12.0;
+    let j = (2.0 * b * tf.powi(3) + (h - tf) * tw.powi(3)) / 3.0;
+    Ok(SectionProperties {
+        area,
+        iy,
+        iz,
+        j,
+        ip: iy + iz,
+        shear_area_y: tw * (h - tf),
+        shear_area_z: 5.0 / 6.0 * 2.0 * b * tf,
+    })
+}
+
+/// Explicit properties (SI): all positive; `Ip` defaults to `Iy + Iz`, a missing shear
+/// area to ∞ (no shear deformation).
+fn explicit(
+    area: f64,
+    iy: f64,
+    iz: f64,
+    j: f64,
+    ip: Option<f64>,
+    shear_area_y: Option<f64>,
+    shear_area_z: Option<f64>,
+) -> Result<SectionProperties, SectionError> {
+    positive("area", area)?;
+    positive("iy", iy)?;
+    positive("iz", iz)?;
+    positive("j", j)?;
+    let ip = ip.unwrap_or(iy + iz);
+    positive("ip", ip)?;
+    let shear = |what, v: Option<f64>| match v {
+        Some(v) => positive(what, v).map(|_| v),
+        None => Ok(f64::INFINITY),
+    };
+    Ok(SectionProperties {
+        area,
+        iy,
+        iz,
+        j,
+        ip,
+        shear_area_y: shear("shear_area_y", shear_area_y)?,
+        shear_area_z: shear("shear_area_z", shear_area_z)?,
+    })
 }
 
 #[cfg(test)]
