@@ -11,7 +11,7 @@
 //! read back exactly (the crate's `float_roundtrip` feature is enabled in Cargo.toml).
 //! JSON has no ±∞/NaN, but argmin states start with `cost = +∞` and keep
 //! `target_cost = −∞`; those five cost fields are therefore stored as their IEEE-754
-//! bit patterns (`f64::to_bits`).
+//! bit patterns (`f64::to_bits`; the serde adapters live with the state, [`super::state`]).
 //!
 //! Writing is atomic: the JSON goes to a temporary file in the target's directory,
 //! is flushed and synced, then renamed over the target (`tempfile::NamedTempFile::persist`),
@@ -23,7 +23,8 @@ use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
 
-use super::strategy::{SearchConfig, SearchState};
+use super::config::SearchConfig;
+use super::state::SearchState;
 use super::SearchError;
 
 /// Format tag written into every checkpoint.
@@ -188,81 +189,9 @@ impl CheckpointPolicy {
     }
 }
 
-/// Serde adapters that store argmin states with their non-finite cost fields as bit
-/// patterns (see the module docs).
-macro_rules! argmin_state_json {
-    ($module:ident, $ty:ty) => {
-        pub(crate) mod $module {
-            use serde::{Deserialize, Deserializer, Serialize, Serializer};
-
-            #[derive(Serialize, Deserialize)]
-            struct Stored {
-                /// `cost, prev_cost, best_cost, prev_best_cost, target_cost` as `f64::to_bits`.
-                cost_bits: [u64; 5],
-                state: $ty,
-            }
-
-            pub(crate) fn serialize<S: Serializer>(s: &$ty, ser: S) -> Result<S::Ok, S::Error> {
-                let mut state = s.clone();
-                let cost_bits = [
-                    state.cost.to_bits(),
-                    state.prev_cost.to_bits(),
-                    state.best_cost.to_bits(),
-                    state.prev_best_cost.to_bits(),
-                    state.target_cost.to_bits(),
-                ];
-                state.cost = 0.0;
-                state.prev_cost = 0.0;
-                state.best_cost = 0.0;
-                state.prev_best_cost = 0.0;
-                state.target_cost = 0.0;
-                Stored { cost_bits, state }.serialize(ser)
-            }
-
-            pub(crate) fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<$ty, D::Error> {
-                let Stored {
-                    cost_bits: b,
-                    mut state,
-                } = Stored::deserialize(d)?;
-                state.cost = f64::from_bits(b[0]);
-                state.prev_cost = f64::from_bits(b[1]);
-                state.best_cost = f64::from_bits(b[2]);
-                state.prev_best_cost = f64::from_bits(b[3]);
-                state.target_cost = f64::from_bits(b[4]);
-                Ok(state)
-            }
-        }
-    };
-}
-
-argmin_state_json!(
-    population_state_json,
-    argmin::core::PopulationState<Vec<f64>, f64>
-);
-argmin_state_json!(nm_state_json, crate::search::nelder_mead::NmState);
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use argmin::core::{PopulationState, State};
-
-    #[derive(Serialize, Deserialize)]
-    struct Holder {
-        #[serde(with = "population_state_json")]
-        s: PopulationState<Vec<f64>, f64>,
-    }
-
-    #[test]
-    fn argmin_state_with_infinities_round_trips() {
-        let mut s: PopulationState<Vec<f64>, f64> = PopulationState::new();
-        s = s.individual(vec![0.1, 1.0 / 3.0]).cost(2.5);
-        s.update();
-        s.increment_iter();
-        assert!(s.prev_best_cost.is_infinite() && s.target_cost.is_infinite());
-        let json = serde_json::to_string(&Holder { s: s.clone() }).unwrap();
-        let back: Holder = serde_json::from_str(&json).unwrap();
-        assert_eq!(back.s, s);
-    }
 
     #[test]
     fn policy_validation() {

@@ -4,10 +4,13 @@
 //!   sanitising [`Evaluator`] (rayon `par_chunks`, bit-identical for any thread count).
 //! - [`spso`]: SPSO-2011 particle swarm as an argmin `Solver` ([`Spso`]).
 //! - [`nelder_mead`]: argmin's Nelder–Mead on the box through `u = (1 − cos πt)/2`.
-//! - [`strategy`]: multi-start swarm + Nelder–Mead polish under an evaluation budget
-//!   ([`SearchConfig`], [`Search`], [`search`], [`resume`], [`SearchResult`], progress
-//!   and stop flag).
-//! - [`checkpoint`]: the whole strategy state as JSON, atomic writes, exact resume.
+//! - [`strategy`]: the driver: multi-start swarm + Nelder–Mead polish under an
+//!   evaluation budget ([`Search`], [`search`], [`resume`]).
+//! - [`config`]: its settings ([`SearchConfig`], validating setters).
+//! - [`state`]: its complete resumable state (what a checkpoint stores).
+//! - [`result`]: what it returns ([`SearchResult`], phases, history).
+//! - [`control`]: stop flag, progress reports, checkpoint policy ([`RunControl`]).
+//! - [`checkpoint`]: the state as JSON, atomic writes, exact resume.
 //! - [`testfns`]: bounded test functions with known optima (sphere, Rosenbrock,
 //!   Rastrigin, boundary optimum, non-finite regions).
 //!
@@ -44,19 +47,23 @@
 //! ```
 
 pub mod checkpoint;
+pub mod config;
+pub mod control;
 pub mod nelder_mead;
 pub mod objective;
+pub mod result;
 pub mod spso;
+pub mod state;
 pub mod strategy;
 pub mod testfns;
 
 pub use checkpoint::{Checkpoint, CheckpointPolicy};
+pub use config::SearchConfig;
+pub use control::{Progress, ProgressInfo, RunControl};
 pub use objective::{BatchObjective, Evaluator, PointwiseObjective};
+pub use result::{HistoryRow, PhaseEnd, PhaseInfo, PhaseKind, SearchResult};
 pub use spso::{RadiusLaw, Spso, SpsoConfig};
-pub use strategy::{
-    resume, search, HistoryRow, PhaseEnd, PhaseInfo, PhaseKind, Progress, ProgressInfo, RunControl,
-    Search, SearchConfig, SearchResult,
-};
+pub use strategy::{resume, search, Search};
 
 use std::path::PathBuf;
 
