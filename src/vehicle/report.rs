@@ -14,10 +14,8 @@ use super::coupled::{
     assemble_stage, solve_stage_below, stage1_shapes, variant_name, PowertrainMode, StageResult,
 };
 use super::eigen::lambda_to_hz;
-use super::spec::{VehicleError, VehicleModel};
-use super::transmissibility::{
-    peaks, powertrain_force, HarmonicModel, Peak, SweepResult, CUTOFF_FACTOR,
-};
+use super::spec::{VehicleError, VehicleModel, CUTOFF_FACTOR};
+use super::transmissibility::{peaks, powertrain_force, HarmonicModel, Peak, SweepResult};
 use crate::model::Problem;
 use crate::problem::raw_vehicle::FrameVariant;
 use serde::Serialize;

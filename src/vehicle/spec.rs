@@ -196,13 +196,17 @@ fn material(m: &MaterialSpec) -> Material {
     }
 }
 
+/// The transmissibility sweep's modal cutoff: modes are kept up to this factor × the
+/// sweep's top frequency (the stage solves hold them, the sweep sums them).
+pub const CUTOFF_FACTOR: f64 = 5.0;
+
 impl VehicleModel {
     /// The modes a stage solve must hold (Hz): up to the listing limit and up to the
-    /// transmissibility's modal cutoff ([`super::transmissibility::CUTOFF_FACTOR`] × the
-    /// sweep's top frequency), whichever is higher.
+    /// transmissibility's modal cutoff ([`CUTOFF_FACTOR`] × the sweep's top frequency),
+    /// whichever is higher.
     pub fn modal_limit_hz(&self) -> f64 {
         self.modes_up_to_hz
-            .max(super::transmissibility::CUTOFF_FACTOR * self.transmissibility.to_hz)
+            .max(CUTOFF_FACTOR * self.transmissibility.to_hz)
     }
 
     /// Validates `problem.source.vehicle` (SI conversion, names, values; the frame is

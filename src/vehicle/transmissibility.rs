@@ -12,7 +12,8 @@
 //! r = K⁻¹ F − Σ_{j ≤ J} φ_j p_j / λ_j
 //! ```
 //!
-//! The J kept modes are those up to `cutoff_factor × f_max` (default 5); `r` carries the
+//! The J kept modes are those up to `cutoff_factor × f_max` (default
+//! [`super::spec::CUTOFF_FACTOR`] = 5); `r` carries the
 //! quasi-static contribution of the higher modes exactly at ω = 0 and to O(ω²/ω_{J+1}²)
 //! above. Damping: ζ on every mode (modal damping), a diagonal modal term, so that one
 //! frequency costs `O(J · n_mounts)` (only the `9 × n_mounts` output rows are kept:
@@ -32,9 +33,6 @@ use super::coupled::StageSystem;
 use super::eigen::Modes;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
-
-/// Default: modes kept up to this factor × the sweep's top frequency.
-pub const CUTOFF_FACTOR: f64 = 5.0;
 
 /// A prepared sweep: output rows per kept mode, modal forces, damping terms.
 #[derive(Debug, Clone)]
