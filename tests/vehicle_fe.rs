@@ -445,65 +445,14 @@ fn rigid_limit(model: &FrameModel, m: &DMatrix<f64>) -> Vec<f64> {
     modes.eigenvalues
 }
 
-/// Floating stiff frame on suspension (E × 1e4), no split: the soft modes against the
-/// rigid-frame limit. Their physical distance is 3.9e-7 (see the split test below); on
+/// Floating stiff frame on suspension (E × 1e4): the soft modes against the
+/// rigid-frame limit. Their physical distance is 3.9e-7 (measured with a rigid-body split
+/// of the coordinates, since removed: nothing but that test used it); on
 /// top comes the round-off of the assembled K in the frame's rigid-body null space
-/// (≈ 10 ε ‖K_frame‖/k_suspension: ~3e-6 at E × 1e4, growing ∝ E). Hence the
-/// [`RigidBodySplit`](mountopt::vehicle::reduction::RigidBodySplit) for floating frames.
+/// (≈ 10 ε ‖K_frame‖/k_suspension: ~3e-6 at E × 1e4, growing ∝ E).
 #[test]
 fn stiff_floating_frame_soft_modes_approach_rigid_limit() {
     stiff_frame_case(1e4, 1e-5);
-}
-
-/// The rigid-body split removes the null-space round-off of a floating stiff frame:
-/// at E × 1e6 the plain inverted solve is off by ~2.5e-4 from the rigid-frame limit
-/// while the physical distance is ~3e-8; with the split the solver follows physics.
-#[test]
-fn rigid_body_split_fixes_floating_stiff_frame() {
-    use mountopt::vehicle::reduction::RigidBodySplit;
-    let mut errors = Vec::new();
-    for (factor, tol) in [(1e4, 1e-6), (1e6, 1e-8)] {
-        let mut spec = example_ladder_frame_with_suspension();
-        for mem in &mut spec.members {
-            mem.material.youngs_modulus *= factor;
-        }
-        let model = spec.build().unwrap();
-        let n = model.n_dofs();
-        let (mut kb, mut ka) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n));
-        let mut m = DMatrix::zeros(n, n);
-        model.assemble_beams_into(&mut kb, &mut m, 0);
-        let mut m_dummy = DMatrix::zeros(n, n);
-        model.assemble_attachments_into(&mut ka, &mut m_dummy, 0);
-        m += m_dummy;
-        let limit = rigid_limit(&model, &m);
-        let reference = model.node_dofs("L_z-1.20", 0).unwrap().unwrap();
-        let split = RigidBodySplit::new(model.rigid_body_basis(n, 0), reference).unwrap();
-        let (k2, m2) = split.transform(&kb, &ka, &m);
-        let modes = solve_generalized(&k2, &m2, &EigenOptions::default()).unwrap();
-        let mut err: f64 = 0.0;
-        for (i, l) in limit.iter().enumerate().take(10).skip(3) {
-            err = err.max((modes.eigenvalues[i] - l).abs() / l);
-        }
-        println!(
-            "E×{factor:e} floating frame, rigid-body split: soft modes vs rigid limit {err:.2e}"
-        );
-        assert!(err < tol, "{err}");
-        errors.push(err);
-        // the expanded soft-mode shapes are M-orthonormal in the original DOFs
-        let u = split.expand(&modes.shapes.columns(0, 10).into_owned());
-        let g = u.transpose() * &m * &u;
-        let dev = (g - DMatrix::identity(10, 10)).abs().max();
-        assert!(
-            dev < 1e-8,
-            "M-orthonormality {dev:e}, shift {}",
-            modes.shift
-        );
-    }
-    // The distance to the rigid limit is physical and ∝ 1/E: 100× smaller at 100× E.
-    // Solver error would not scale so; this bounds it to ≲ 1e-4 of 4e-9 at E × 1e6.
-    let ratio = errors[0] / errors[1];
-    println!("rigid-limit distance ratio E×1e4 / E×1e6 = {ratio:.4} (physics: 100)");
-    assert!((ratio - 100.0).abs() < 0.01, "{ratio}");
 }
 
 /// Held stiff frame (E × 1e4, suspension nodes held in x, y, z) carrying a 150 kg mass

@@ -38,7 +38,7 @@
 //! **Floating stiff structures.** For a free-floating, very stiff frame on soft springs
 //! the limit is no longer the reduction but the round-off of the assembled `K` in the
 //! frame's rigid-body null space (≈ 10 ε ‖K_frame‖ / k_spring relative: ~3e-6 for the
-//! example frame at E × 10⁴); [`super::reduction::RigidBodySplit`] removes it.
+//! example frame at E × 10⁴, growing ∝ E).
 //!
 //! Eigenvectors are mass-normalised (`Φᵀ M Φ = I`) and sorted by ascending λ.
 //!

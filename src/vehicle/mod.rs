@@ -14,7 +14,6 @@
 //! - [`skyline`]: profile `L D Lᵀ` with a reverse Cuthill–McKee ordering (solves, inertia).
 //! - [`lanczos`]: the modes below a frequency limit by shift-invert Lanczos, certified
 //!   by a Sturm count (what the stages use; ≈ 5 ms for stage 4 against ≈ 57 ms dense).
-//! - [`reduction`]: rigid-body / flexible split for a floating stiff frame.
 //! - [`spec`]: the problem file's `[vehicle]` section validated into SI ([`spec::VehicleModel`]).
 //! - [`coupled`]: powertrain + mounts + frame + suspension per stage (thesis ch. 6), the
 //!   six powertrain modes (kinetic-energy share, margin, dominant DOF, MAC vs stage 1).
@@ -77,7 +76,6 @@ pub mod coupled;
 pub mod eigen;
 pub mod frame;
 pub mod lanczos;
-pub mod reduction;
 pub mod report;
 pub mod section;
 pub mod skyline;

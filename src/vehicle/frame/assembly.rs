@@ -194,44 +194,4 @@ impl FrameModel {
             }
         }
     }
-
-    /// The frame's six rigid-body motions about the global origin (columns
-    /// `ux, uy, uz, θx, θy, θz`) as an `n_total × 6` matrix, frame free DOF `i` at row
-    /// `offset + i`; zero on wheels and on any other system DOF (held DOFs have no row).
-    /// For [`crate::vehicle::reduction::RigidBodySplit`] of a floating (unsupported) frame.
-    pub fn rigid_body_basis(&self, n_total: usize, offset: usize) -> DMatrix<f64> {
-        let mut r = DMatrix::zeros(n_total, 6);
-        for (i, node) in self.nodes.iter().enumerate() {
-            let t = rigid_link(&node.position);
-            for (c, d) in Dof::ALL.iter().enumerate() {
-                let Some(g) = self.dofs.node_dof(i, *d) else {
-                    continue;
-                };
-                for b in 0..6 {
-                    r[(g + offset, b)] = if c < 3 {
-                        t[(c, b)]
-                    } else if b == c {
-                        1.0
-                    } else {
-                        0.0
-                    };
-                }
-            }
-        }
-        r
-    }
-
-    /// System DOF indices of the six DOFs of a named node (a reference for
-    /// [`crate::vehicle::reduction::RigidBodySplit`]); `None` if any is held.
-    pub fn node_dofs(&self, name: &str, offset: usize) -> Result<Option<[usize; 6]>, FrameError> {
-        let n = self.node(name)?;
-        let mut out = [0; 6];
-        for (c, d) in Dof::ALL.iter().enumerate() {
-            match self.dofs.node_dof(n, *d) {
-                Some(g) => out[c] = g + offset,
-                None => return Ok(None),
-            }
-        }
-        Ok(Some(out))
-    }
 }
