@@ -310,8 +310,8 @@ impl HarmonicModel {
 
 /// Gaussian elimination with partial pivoting on the row-major augmented complex matrix
 /// `[A | b]` (`n × (n + 1)`, real and imaginary parts separate); the solution overwrites
-/// the last column.
-fn complex_solve_in_place(ar: &mut [f64], ai: &mut [f64], n: usize) {
+/// the last column. Allocates nothing. Public for `benches/numerics.rs`.
+pub fn complex_solve_in_place(ar: &mut [f64], ai: &mut [f64], n: usize) {
     let wd = n + 1;
     for k in 0..n {
         let mut piv = k;
