@@ -12,7 +12,8 @@
 //! r = K⁻¹ F − Σ_{j ≤ J} φ_j p_j / λ_j
 //! ```
 //!
-//! The J kept modes are those up to `cutoff_factor × f_max` (default 5); `r` carries the
+//! The J kept modes are those up to `cutoff_factor × f_max` (default
+//! [`super::spec::CUTOFF_FACTOR`] = 5); `r` carries the
 //! quasi-static contribution of the higher modes exactly at ω = 0 and to O(ω²/ω_{J+1}²)
 //! above. Damping: ζ on every mode (modal damping), a diagonal modal term, so that one
 //! frequency costs `O(J · n_mounts)` (only the `9 × n_mounts` output rows are kept:
@@ -32,9 +33,6 @@ use super::coupled::StageSystem;
 use super::eigen::Modes;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
-
-/// Default: modes kept up to this factor × the sweep's top frequency.
-pub const CUTOFF_FACTOR: f64 = 5.0;
 
 /// A prepared sweep: output rows per kept mode, modal forces, damping terms.
 #[derive(Debug, Clone)]
@@ -312,8 +310,8 @@ impl HarmonicModel {
 
 /// Gaussian elimination with partial pivoting on the row-major augmented complex matrix
 /// `[A | b]` (`n × (n + 1)`, real and imaginary parts separate); the solution overwrites
-/// the last column.
-fn complex_solve_in_place(ar: &mut [f64], ai: &mut [f64], n: usize) {
+/// the last column. Allocates nothing. Public for `benches/numerics.rs`.
+pub fn complex_solve_in_place(ar: &mut [f64], ai: &mut [f64], n: usize) {
     let wd = n + 1;
     for k in 0..n {
         let mut piv = k;
