@@ -12,6 +12,7 @@ use std::path::Path;
 fn thesis() -> mountopt::model::Problem {
     mountopt::problem::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/thesis.toml"))
         .expect("thesis problem")
+        .problem
 }
 
 fn eight_mounts(layout: &MountLayout) -> MountLayout {

@@ -342,7 +342,7 @@ impl DesignSpace {
         spec: &OptimizeSpec,
         base_dir: &Path,
     ) -> Result<Self, FieldError> {
-        let units = &problem.source.units;
+        let units = &problem.units;
         let n = problem.layout.mounts.len();
         let find = |field: &str, name: &str| -> Result<usize, FieldError> {
             problem

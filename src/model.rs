@@ -13,7 +13,7 @@
 //! References: `shared/pms-model.md`; Jeong & Singh, J. Sound Vib. 2000.
 
 use crate::geometry::{skew, AxisSpec, EulerSequence};
-use crate::problem::raw::ProblemFile;
+use crate::units::Units;
 use nalgebra::{Matrix3, Matrix3x6, Matrix6, Unit, Vector3};
 
 /// Rigid powertrain mass properties, SI.
@@ -187,8 +187,8 @@ pub struct Problem {
     pub name: String,
     /// Free text.
     pub description: Option<String>,
-    /// The file as parsed (file units), kept for writing derived problem files.
-    pub source: ProblemFile,
+    /// The file's units, kept so writers can give values back in them.
+    pub units: Units,
     /// Directions.
     pub axes: Axes,
     /// Mass properties.

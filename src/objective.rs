@@ -252,7 +252,7 @@ impl Objective {
             None => None,
             Some(s) => {
                 let sf = format!("{f}.static");
-                let len = problem.source.units.length_to_si();
+                let len = problem.units.length_to_si();
                 let max_deflection_m = s
                     .max_deflection
                     .map(|d| positive(&format!("{sf}.max_deflection"), d).map(|d| d * len))

@@ -52,7 +52,7 @@ fn allocations(f: impl FnOnce()) -> usize {
     after - before
 }
 
-fn load(name: &str) -> mountopt::model::Problem {
+fn load(name: &str) -> mountopt::problem::LoadedProblem {
     mountopt::problem::load(
         &Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("problems")

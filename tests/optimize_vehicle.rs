@@ -41,7 +41,7 @@ fn with_option(option: &str) -> String {
     replace_once(EXAMPLE, OPTION, option)
 }
 
-fn load(text: &str) -> mountopt::model::Problem {
+fn load(text: &str) -> mountopt::problem::LoadedProblem {
     mountopt::problem::from_str(text, mountopt::problem::Format::Toml, Path::new("t.toml"))
         .expect("valid problem")
 }

@@ -25,7 +25,7 @@ fn load() -> (Problem, VehicleModel) {
     )))
     .unwrap();
     let v = VehicleModel::from_problem(&p).unwrap();
-    (p, v)
+    (p.problem, v)
 }
 
 #[test]

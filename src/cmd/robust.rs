@@ -65,7 +65,7 @@ pub fn robust(a: &RobustArgs) -> anyhow::Result<bool> {
     };
     let problem = mountopt::problem::load(a.file).map_err(InputError::Problem)?;
     let sw = ToleranceSweep::new(&problem).map_err(|e| invalid(a.file, e))?;
-    let tol = problem.source.tolerance.as_ref();
+    let tol = problem.source.tolerance();
     let samples = a
         .samples
         .or(tol.and_then(|t| t.samples))

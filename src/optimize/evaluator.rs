@@ -23,6 +23,7 @@ use crate::error::FieldError;
 use crate::modal::{ModalResult, ModalSolver};
 use crate::model::{MountLayout, Problem};
 use crate::objective::{Objective, Terms, Violations, NON_FINITE_COST};
+use crate::problem::{LoadedProblem, ProblemSource};
 use crate::search::BatchObjective;
 use crate::vehicle::cb::{ReducedVehicle, ReducedWorkspace};
 use nalgebra::{Matrix6, Vector3};
@@ -36,6 +37,8 @@ use std::sync::Arc;
 pub struct DesignEvaluator {
     /// The validated problem (nominal design).
     pub problem: Problem,
+    /// The file as parsed: for `best.toml` and the run identity only.
+    pub source: ProblemSource,
     /// Design variables.
     pub space: DesignSpace,
     /// Objective terms.
@@ -75,8 +78,8 @@ thread_local! {
 
 impl DesignEvaluator {
     /// Build from a problem with an `[optimize]` section; `base_dir` resolves catalogues.
-    pub fn new(problem: &Problem, base_dir: &Path) -> Result<Self, FieldError> {
-        let spec = problem.source.optimize.clone().ok_or_else(|| {
+    pub fn new(problem: &LoadedProblem, base_dir: &Path) -> Result<Self, FieldError> {
+        let spec = problem.source.optimize().cloned().ok_or_else(|| {
             FieldError::new(
                 "optimize",
                 "the problem has no [optimize] section: nothing to optimize",
@@ -95,7 +98,8 @@ impl DesignEvaluator {
             None => None,
         };
         Ok(Self {
-            problem: problem.clone(),
+            problem: problem.problem.clone(),
+            source: problem.source.clone(),
             space,
             objective,
             solver,

@@ -30,7 +30,7 @@ fn set_euler(o: &mut OrientationSpec, seq: EulerSequence, a: [f64; 3]) {
 /// The problem file of design `a`: the source problem with the mounts replaced, in the
 /// source's units, without its `[optimize]` section.
 pub fn best_problem_file(ev: &DesignEvaluator, a: &Assessment, note: &str) -> ProblemFile {
-    let src = &ev.problem.source;
+    let src = ev.source.file();
     let u = &src.units;
     let mut file = src.clone();
     file.optimize = None;
@@ -76,7 +76,7 @@ pub fn best_problem_file(ev: &DesignEvaluator, a: &Assessment, note: &str) -> Pr
 /// `mounts.csv`: per mount its name, part, position, orientation (Euler angles of its
 /// sequence and the u, v, w axes), rates, gravity reaction and deflection (local axes).
 pub fn mounts_csv(ev: &DesignEvaluator, a: &Assessment) -> Result<Vec<u8>, csv::Error> {
-    let u = &ev.problem.source.units;
+    let u = &ev.problem.units;
     let (ls, ks, an) = (u.length_symbol(), u.stiffness_symbol(), u.angle_symbol());
     let k = a.layout.stiffness_matrix(ev.cg());
     let g = -ev.problem.axes.vertical.into_inner()
@@ -199,7 +199,7 @@ pub fn before_after(ev: &DesignEvaluator, before: &Assessment, after: &Assessmen
 
 /// Labels and values of the design variables at `u`, in file units.
 pub fn variable_values(ev: &DesignEvaluator, u: &[f64]) -> Vec<(String, f64)> {
-    let units = &ev.problem.source.units;
+    let units = &ev.problem.units;
     ev.space
         .variables
         .iter()

@@ -76,7 +76,7 @@ impl RobustObjective {
     pub fn new(inner: DesignEvaluator, spec: &RobustSpec) -> Result<Self, FieldError> {
         let f = "optimize.robust";
         let problem = &inner.problem;
-        let tspec = problem.source.tolerance.as_ref().ok_or_else(|| {
+        let tspec = inner.source.tolerance().ok_or_else(|| {
             FieldError::new(
                 f,
                 "robust optimization needs a [tolerance] section to sample",
@@ -316,7 +316,7 @@ mod tests {
     use crate::problem::{from_str, Format};
     use std::path::Path;
 
-    fn problem(tol: &str, robust: &str) -> crate::model::Problem {
+    fn problem(tol: &str, robust: &str) -> crate::problem::LoadedProblem {
         let base = std::fs::read_to_string(
             Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/thesis-stiffness.toml"),
         )
@@ -332,7 +332,7 @@ mod tests {
             "k = 3\nsamples = 9\n",
         );
         let ev = DesignEvaluator::new(&p, Path::new(".")).unwrap();
-        let spec = p.source.optimize.as_ref().unwrap().robust.unwrap();
+        let spec = p.source.optimize().unwrap().robust.unwrap();
         let ro = RobustObjective::new(ev.clone(), &spec).unwrap();
         let u = ev.space.nominal_coordinates();
         let fig = ro.figures(&u);
@@ -353,7 +353,7 @@ mod tests {
             "k = 3\nsamples = 24\nseed = 4\n",
         );
         let ev = DesignEvaluator::new(&p, Path::new(".")).unwrap();
-        let spec = p.source.optimize.as_ref().unwrap().robust.unwrap();
+        let spec = p.source.optimize().unwrap().robust.unwrap();
         let ro = RobustObjective::new(ev.clone(), &spec).unwrap();
         let u = ev.space.nominal_coordinates();
         let a = ro.figures(&u);

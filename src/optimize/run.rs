@@ -89,7 +89,7 @@ pub fn problem_hash(file: &ProblemFile) -> String {
 /// Fingerprint of everything a run depends on: the problem file and the contents of the
 /// supplier catalogues it reads (a changed catalogue changes the design space).
 pub fn run_hash(ev: &DesignEvaluator) -> String {
-    let mut text = serde_json::to_string(&ev.problem.source).unwrap_or_default();
+    let mut text = ev.source.identity_json();
     for c in ev.space.catalogues.iter().flatten() {
         text.push('\n');
         text.push_str(&serde_json::to_string(&c.parts).unwrap_or_default());
@@ -104,13 +104,7 @@ pub fn search_config(
     seed: Option<u64>,
     budget: Option<u64>,
 ) -> Result<SearchConfig, FieldError> {
-    let s = ev
-        .problem
-        .source
-        .optimize
-        .as_ref()
-        .map(|o| o.solver)
-        .unwrap_or_default();
+    let s = ev.source.optimize().map(|o| o.solver).unwrap_or_default();
     let bad = |field: &str, e: SearchError| {
         FieldError::new(format!("optimize.solver.{field}"), e.to_string())
     };
@@ -153,10 +147,8 @@ pub fn search_config(
 
 /// Checkpoint interval of a problem, seconds.
 pub fn checkpoint_seconds(ev: &DesignEvaluator) -> f64 {
-    ev.problem
-        .source
-        .optimize
-        .as_ref()
+    ev.source
+        .optimize()
         .and_then(|o| o.solver.checkpoint_seconds)
         .unwrap_or(DEFAULT_CHECKPOINT_SECONDS)
 }
@@ -196,7 +188,7 @@ pub struct RobustOutcome {
 
 /// The robust objective of a problem with `[optimize.robust]` (and `[tolerance]`), if any.
 pub fn robust_objective(ev: &DesignEvaluator) -> Result<Option<RobustObjective>, FieldError> {
-    match ev.problem.source.optimize.as_ref().and_then(|o| o.robust) {
+    match ev.source.optimize().and_then(|o| o.robust) {
         None => Ok(None),
         Some(spec) => RobustObjective::new(ev.clone(), &spec).map(Some),
     }

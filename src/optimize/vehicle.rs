@@ -48,6 +48,7 @@ use crate::model::{MountLayout, Problem};
 use crate::objective::{Objective, Terms, Violations, NON_FINITE_COST};
 use crate::problem::raw_optimize::{VehicleEvaluate, VehicleOptionSpec};
 use crate::problem::raw_vehicle::FrameVariant;
+use crate::problem::LoadedProblem;
 use crate::search::SearchResult;
 use crate::vehicle::cb::ReducedVehicle;
 use crate::vehicle::coupled::{run_stage, variant_name};
@@ -94,9 +95,9 @@ fn vehicle_field(e: VehicleError) -> FieldError {
 impl VehicleStep {
     /// Validate `spec` against `problem` (which must have a `[vehicle]` section); builds
     /// the reduced vehicle (once, ~0.1 s in release) for `evaluate = "every"`.
-    pub fn new(problem: &Problem, spec: &VehicleOptionSpec) -> Result<Self, FieldError> {
+    pub fn new(problem: &LoadedProblem, spec: &VehicleOptionSpec) -> Result<Self, FieldError> {
         let f = "optimize.vehicle";
-        if problem.source.vehicle.is_none() {
+        if problem.source.vehicle().is_none() {
             return Err(FieldError::new(
                 f,
                 "the full-vehicle option needs a [vehicle] section (frame, attachments, suspension) in the same file",
@@ -104,8 +105,7 @@ impl VehicleStep {
         }
         if problem
             .source
-            .optimize
-            .as_ref()
+            .optimize()
             .is_some_and(|o| o.robust.is_some())
         {
             return Err(FieldError::new(

@@ -3,6 +3,11 @@
 //! [`load`] reads a file, picks the format from its extension (`.json` is JSON, anything
 //! else TOML), deserialises it with key paths in every error (e.g. `mount[2].stiffness`,
 //! indices from 0), and validates it into a [`crate::model::Problem`] in SI units.
+//!
+//! The loader returns a [`LoadedProblem`]: the validated model, and beside it (never
+//! inside it) the [`ProblemSource`], the file as parsed, which only the writers of derived
+//! problem files (`best.toml`, in the source's units) and the run identity (the hash that
+//! checkpoints and robust partials carry) read.
 
 pub mod raw;
 pub mod raw_optimize;
@@ -13,7 +18,81 @@ pub mod validate;
 use crate::error::ProblemError;
 use crate::model::Problem;
 use raw::ProblemFile;
+use std::ops::{Deref, DerefMut};
 use std::path::Path;
+
+/// The file as parsed (file units, no checks): what only the writers of derived problem
+/// files and the run identity need. The model ([`Problem`]) never carries it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProblemSource {
+    file: ProblemFile,
+}
+
+impl ProblemSource {
+    /// Wrap a parsed file.
+    pub fn new(file: ProblemFile) -> Self {
+        Self { file }
+    }
+
+    /// The file as parsed.
+    pub fn file(&self) -> &ProblemFile {
+        &self.file
+    }
+
+    /// The canonical JSON of the parsed file: the text the run identity hashes
+    /// (checkpoints, robust partials). Unchanged from the format before the split, so
+    /// saved runs still resume and merge.
+    pub fn identity_json(&self) -> String {
+        serde_json::to_string(&self.file).unwrap_or_default()
+    }
+
+    /// The raw `[optimize]` section, if any.
+    pub fn optimize(&self) -> Option<&raw_optimize::OptimizeSpec> {
+        self.file.optimize.as_ref()
+    }
+
+    /// The raw `[tolerance]` section, if any.
+    pub fn tolerance(&self) -> Option<&raw_tolerance::ToleranceSpec> {
+        self.file.tolerance.as_ref()
+    }
+
+    /// The raw `[vehicle]` section, if any.
+    pub fn vehicle(&self) -> Option<&raw_vehicle::VehicleSpec> {
+        self.file.vehicle.as_ref()
+    }
+}
+
+/// What [`load`] returns: the validated problem and, separately, its source.
+///
+/// Dereferences to the [`Problem`], so code that only needs the model takes
+/// `&Problem` and is handed a `&LoadedProblem` unchanged.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadedProblem {
+    /// The validated, SI-unit problem.
+    pub problem: Problem,
+    /// The file as parsed (for writers and the run identity only).
+    pub source: ProblemSource,
+}
+
+impl LoadedProblem {
+    /// The model alone.
+    pub fn into_problem(self) -> Problem {
+        self.problem
+    }
+}
+
+impl Deref for LoadedProblem {
+    type Target = Problem;
+    fn deref(&self) -> &Problem {
+        &self.problem
+    }
+}
+
+impl DerefMut for LoadedProblem {
+    fn deref_mut(&mut self) -> &mut Problem {
+        &mut self.problem
+    }
+}
 
 /// File formats accepted for problem files.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -122,7 +201,7 @@ fn format_toml_error(
 }
 
 /// Read, parse and validate a problem file.
-pub fn load(path: &Path) -> Result<Problem, ProblemError> {
+pub fn load(path: &Path) -> Result<LoadedProblem, ProblemError> {
     let text = std::fs::read_to_string(path).map_err(|source| ProblemError::Io {
         path: path.to_path_buf(),
         source,
@@ -131,13 +210,17 @@ pub fn load(path: &Path) -> Result<Problem, ProblemError> {
 }
 
 /// Parse and validate problem text; `path` is used only in error messages.
-pub fn from_str(text: &str, format: Format, path: &Path) -> Result<Problem, ProblemError> {
+pub fn from_str(text: &str, format: Format, path: &Path) -> Result<LoadedProblem, ProblemError> {
     let file = parse_str(text, format).map_err(|message| ProblemError::Parse {
         path: path.to_path_buf(),
         message,
     })?;
-    validate::validate(&file).map_err(|error| ProblemError::Invalid {
+    let problem = validate::validate(&file).map_err(|error| ProblemError::Invalid {
         path: path.to_path_buf(),
         error,
+    })?;
+    Ok(LoadedProblem {
+        problem,
+        source: ProblemSource::new(file),
     })
 }

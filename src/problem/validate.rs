@@ -287,7 +287,7 @@ pub fn validate(file: &ProblemFile) -> Result<Problem, FieldError> {
     let problem = Problem {
         name: file.name.clone(),
         description: file.description.clone(),
-        source: file.clone(),
+        units: file.units.clone(),
         axes: Axes {
             vertical,
             crank,

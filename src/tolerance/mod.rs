@@ -151,7 +151,7 @@ fn dist(
 impl Tolerances {
     /// Validate the `[tolerance]` section of `problem`.
     pub fn new(problem: &Problem, spec: &ToleranceSpec) -> Result<Tolerances, FieldError> {
-        let u = &problem.source.units;
+        let u = &problem.units;
         let mut parameters = Vec::new();
         let mut targets = Vec::new();
         let mut correlations = Vec::new();

@@ -26,6 +26,7 @@ use crate::error::FieldError;
 use crate::frames::{Frame, FrameKind, COORDINATE_NAMES};
 use crate::model::{MountLayout, Powertrain, Problem};
 use crate::objective::{Objective, Separation, Terms, Violations};
+use crate::problem::LoadedProblem;
 use crate::robust::{
     fnv1a64_hex, Limits, Method, OutputSpec, OutputSummary, Partial, RangeRule, SamplingSpec,
     SweepSpec, DEFAULT_BINS, DEFAULT_PILOT_SAMPLES,
@@ -48,6 +49,8 @@ pub const DEFAULT_SAMPLES: u64 = 100_000;
 pub struct ToleranceSweep {
     /// The problem (nominal design).
     pub problem: Problem,
+    /// Fingerprint of the problem file (the run identity of partials and merges).
+    problem_hash: String,
     /// Its tolerances.
     pub tolerances: Tolerances,
     /// Objective used for the limits and terms (the problem's `[optimize.objective]`,
@@ -150,18 +153,18 @@ fn spring_terms(basis: &ModalBasis, problem: &Problem) -> (Vec<SpringTerm>, Vec<
 
 impl ToleranceSweep {
     /// Build from a problem with a `[tolerance]` section.
-    pub fn new(problem: &Problem) -> Result<Self, FieldError> {
-        let spec = problem.source.tolerance.as_ref().ok_or_else(|| {
+    pub fn new(loaded: &LoadedProblem) -> Result<Self, FieldError> {
+        let problem = &loaded.problem;
+        let spec = loaded.source.tolerance().ok_or_else(|| {
             FieldError::new(
                 "tolerance",
                 "the problem has no [tolerance] section: nothing to sample",
             )
         })?;
         let tolerances = Tolerances::new(problem, spec)?;
-        let ospec = problem
+        let ospec = loaded
             .source
-            .optimize
-            .as_ref()
+            .optimize()
             .map(|o| o.objective.clone())
             .unwrap_or_default();
         let objective = Objective::new(problem, &ospec, Vec::new())?;
@@ -206,6 +209,7 @@ impl ToleranceSweep {
         };
         Ok(Self {
             problem: problem.clone(),
+            problem_hash: fnv1a64_hex(loaded.source.identity_json().as_bytes()),
             tolerances,
             objective,
             nominal_dominant,
@@ -276,11 +280,7 @@ impl ToleranceSweep {
         });
         SweepSpec {
             problem_name: self.problem.name.clone(),
-            problem_hash: fnv1a64_hex(
-                serde_json::to_string(&self.problem.source)
-                    .unwrap_or_default()
-                    .as_bytes(),
-            ),
+            problem_hash: self.problem_hash.clone(),
             sampling: SamplingSpec {
                 seed,
                 samples,

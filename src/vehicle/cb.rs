@@ -121,7 +121,7 @@ fn padded(n: usize) -> usize {
 impl ReducedVehicle {
     /// Reduces the problem's `[vehicle]` (its `frame` variant) with
     /// [`DEFAULT_INTERFACE_MODES`] fixed-interface modes.
-    pub fn new(problem: &Problem) -> Result<Self, VehicleError> {
+    pub fn new(problem: &crate::problem::LoadedProblem) -> Result<Self, VehicleError> {
         let v = VehicleModel::from_problem(problem)?;
         Self::with_options(problem, &v, v.variant, DEFAULT_INTERFACE_MODES)
     }
@@ -1362,7 +1362,7 @@ mod tests {
         )
         .unwrap();
         let v = VehicleModel::from_problem(&p).unwrap();
-        (p, v)
+        (p.problem, v)
     }
 
     /// Random layout around the problem's: positions ±40 mm, rates × 0.3 … 3, axes

@@ -16,6 +16,7 @@ use crate::model::Problem;
 use crate::problem::raw_vehicle::{
     AxisName, BeamTheorySpec, FrameVariant, MaterialSpec, TorsionalMassSpec, VehicleSpec,
 };
+use crate::problem::LoadedProblem;
 use nalgebra::Vector3;
 use thiserror::Error;
 
@@ -205,20 +206,19 @@ impl VehicleModel {
             .max(super::transmissibility::CUTOFF_FACTOR * self.transmissibility.to_hz)
     }
 
-    /// Validates `problem.source.vehicle` (SI conversion, names, values; the frame is
-    /// meshed once to surface its errors).
-    pub fn from_problem(problem: &Problem) -> Result<VehicleModel, VehicleError> {
+    /// Validates the problem's `[vehicle]` section (SI conversion, names, values; the
+    /// frame is meshed once to surface its errors).
+    pub fn from_problem(problem: &LoadedProblem) -> Result<VehicleModel, VehicleError> {
         let spec = problem
             .source
-            .vehicle
-            .as_ref()
+            .vehicle()
             .ok_or(VehicleError::NoVehicleSection)?;
         Self::from_spec(spec, problem)
     }
 
     /// As [`Self::from_problem`] with an explicit section.
     pub fn from_spec(spec: &VehicleSpec, problem: &Problem) -> Result<VehicleModel, VehicleError> {
-        let units = &problem.source.units;
+        let units = &problem.units;
         let (l, k, m) = (
             units.length_to_si(),
             units.stiffness_to_si(),
