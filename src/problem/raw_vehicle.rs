@@ -67,9 +67,64 @@ pub struct MaterialSpec {
 }
 
 /// A cross-section (`kind` tag), in the file's `units.length` (areas length², second
-/// moments length⁴): the same plain data as [`crate::vehicle::section::Section`], scaled
-/// to SI at validation by [`crate::vehicle::section::Section::scaled`].
-pub type SectionSpec = crate::vehicle::section::Section;
+/// moments length⁴). [`crate::vehicle::spec`] converts it into the frame's SI section;
+/// the serialised form is that of the frame's section (the run identity hashes it).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum SectionSpec {
+    /// Rectangular hollow section (box): outer `height` along local y (depth), outer
+    /// `width` along local z, uniform `wall` thickness.
+    RectangularHollow {
+        /// Outer depth along local y.
+        height: f64,
+        /// Outer width along local z.
+        width: f64,
+        /// Wall thickness, `2·wall < min(height, width)`.
+        wall: f64,
+    },
+    /// C-channel: web of outer `height` along local y, two flanges of `width` along local z.
+    Channel {
+        /// Outer depth along local y.
+        height: f64,
+        /// Flange width along local z, including the web.
+        width: f64,
+        /// Web thickness.
+        web: f64,
+        /// Flange thickness.
+        flange: f64,
+    },
+    /// Doubly symmetric I-section: outer `height` along local y, flanges of `width`.
+    ISection {
+        /// Outer depth along local y.
+        height: f64,
+        /// Flange width along local z.
+        width: f64,
+        /// Web thickness.
+        web: f64,
+        /// Flange thickness.
+        flange: f64,
+    },
+    /// Explicit properties (length², length⁴). `ip` defaults to `iy + iz`.
+    Explicit {
+        /// Area.
+        area: f64,
+        /// Second moment about local y, `∫ z² dA`.
+        iy: f64,
+        /// Second moment about local z, `∫ y² dA`.
+        iz: f64,
+        /// Saint-Venant torsion constant.
+        j: f64,
+        /// Polar second moment; `None` means `iy + iz`.
+        #[serde(default)]
+        ip: Option<f64>,
+        /// Effective shear area for shear along local y (needed by Timoshenko).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        shear_area_y: Option<f64>,
+        /// Effective shear area for shear along local z (needed by Timoshenko).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        shear_area_z: Option<f64>,
+    },
+}
 
 /// `[[vehicle.node]]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

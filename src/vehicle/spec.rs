@@ -12,9 +12,11 @@
 
 use super::beam::{BeamTheory, TorsionalMass};
 use super::frame::{Dof, FrameError, FrameSpec, Material, Member, Node};
+use super::section::Section;
 use crate::model::Problem;
 use crate::problem::raw_vehicle::{
-    AxisName, BeamTheorySpec, FrameVariant, MaterialSpec, TorsionalMassSpec, VehicleSpec,
+    AxisName, BeamTheorySpec, FrameVariant, MaterialSpec, SectionSpec, TorsionalMassSpec,
+    VehicleSpec,
 };
 use crate::problem::LoadedProblem;
 use nalgebra::Vector3;
@@ -189,6 +191,61 @@ fn non_negative(what: String, value: f64) -> Result<(), VehicleError> {
     }
 }
 
+/// The file's section (length `l` to SI: dimensions × l, areas × l², second moments × l⁴).
+fn section(s: &SectionSpec, l: f64) -> Section {
+    let file_units = match *s {
+        SectionSpec::RectangularHollow {
+            height,
+            width,
+            wall,
+        } => Section::RectangularHollow {
+            height,
+            width,
+            wall,
+        },
+        SectionSpec::Channel {
+            height,
+            width,
+            web,
+            flange,
+        } => Section::Channel {
+            height,
+            width,
+            web,
+            flange,
+        },
+        SectionSpec::ISection {
+            height,
+            width,
+            web,
+            flange,
+        } => Section::ISection {
+            height,
+            width,
+            web,
+            flange,
+        },
+        SectionSpec::Explicit {
+            area,
+            iy,
+            iz,
+            j,
+            ip,
+            shear_area_y,
+            shear_area_z,
+        } => Section::Explicit {
+            area,
+            iy,
+            iz,
+            j,
+            ip,
+            shear_area_y,
+            shear_area_z,
+        },
+    };
+    file_units.scaled(l)
+}
+
 fn material(m: &MaterialSpec) -> Material {
     Material {
         youngs_modulus: m.youngs_modulus_gpa * 1e9,
@@ -251,7 +308,7 @@ impl VehicleModel {
                     name: mb.name.clone(),
                     start: mb.start.clone(),
                     end: mb.end.clone(),
-                    section: mb.section.as_ref().unwrap_or(&spec.section).scaled(l),
+                    section: section(mb.section.as_ref().unwrap_or(&spec.section), l),
                     material: material(mb.material.as_ref().unwrap_or(&spec.material)),
                     up: mb.up.unwrap_or([up_axis.x, up_axis.y, up_axis.z]),
                     torsional_mass,
@@ -419,22 +476,22 @@ fn vertical_dof(up: &Vector3<f64>) -> Dof {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::problem::raw_vehicle::SectionSpec;
-    use crate::vehicle::section::Section;
 
     #[test]
     fn section_units_scale_with_length_powers() {
         let mm = 1e-3;
-        let s = SectionSpec::Explicit {
-            area: 1136.0,
-            iy: 1.0e6,
-            iz: 2.0e6,
-            j: 3.0e6,
-            ip: None,
-            shear_area_y: Some(500.0),
-            shear_area_z: None,
-        }
-        .scaled(mm);
+        let s = section(
+            &SectionSpec::Explicit {
+                area: 1136.0,
+                iy: 1.0e6,
+                iz: 2.0e6,
+                j: 3.0e6,
+                ip: None,
+                shear_area_y: Some(500.0),
+                shear_area_z: None,
+            },
+            mm,
+        );
         let Section::Explicit {
             area,
             iy,
