@@ -13,7 +13,7 @@ use crate::geometry::{orthonormality_error, EulerSequence};
 use crate::model::{
     Axes, Criteria, Engine, Mount, MountLayout, OrientationSource, Powertrain, Problem,
 };
-use nalgebra::{DMatrix, Matrix3, Matrix6, SymmetricEigen, Vector3, Vector6};
+use nalgebra::{DMatrix, Matrix3, Matrix6, SymmetricEigen, Unit, Vector3, Vector6};
 
 /// Largest accepted deviation from unit length / orthogonality of explicit mount axes.
 pub const AXES_TOLERANCE: f64 = 1e-4;
@@ -34,14 +34,44 @@ fn finite(field: &str, values: &[f64]) -> Result<(), FieldError> {
 
 /// Validate a parsed problem file and convert it to SI.
 pub fn validate(file: &ProblemFile) -> Result<Problem, FieldError> {
-    let u = &file.units;
     let mut warnings = Vec::new();
 
     if file.name.trim().is_empty() {
         return Err(FieldError::new("name", "expected a non-empty name"));
     }
+    let (vertical, crank) = axes(file, &mut warnings)?;
+    let powertrain = powertrain(file, &mut warnings)?;
+    let engine = engine(file)?;
+    let criteria = criteria(file)?;
+    let layout = mounts(file, &powertrain, &mut warnings)?;
 
-    // Axes.
+    // A layout must restrain all six rigid-body motions.
+    check_restrained(&layout, &powertrain)?;
+
+    let problem = Problem {
+        name: file.name.clone(),
+        description: file.description.clone(),
+        units: file.units.clone(),
+        axes: Axes {
+            vertical,
+            crank,
+            vertical_spec: file.axes.vertical.clone(),
+            crank_spec: file.axes.crank.clone(),
+        },
+        powertrain,
+        engine,
+        layout,
+        criteria,
+        warnings,
+    };
+    Ok(problem)
+}
+
+/// `[axes]`: the vertical and crank directions (distinct, the crank near horizontal).
+fn axes(
+    file: &ProblemFile,
+    warnings: &mut Vec<String>,
+) -> Result<(Unit<Vector3<f64>>, Unit<Vector3<f64>>), FieldError> {
     let vertical =
         file.axes.vertical.direction().ok_or_else(|| {
             FieldError::new("axes.vertical", "expected a non-zero, finite direction")
@@ -62,8 +92,12 @@ pub fn validate(file: &ProblemFile) -> Result<Problem, FieldError> {
             90.0 - vertical.dot(&crank).abs().acos().to_degrees()
         ));
     }
+    Ok((vertical, crank))
+}
 
-    // Powertrain.
+/// `[powertrain]`: mass, CG and the inertia tensor (symmetric positive definite) in SI.
+fn powertrain(file: &ProblemFile, warnings: &mut Vec<String>) -> Result<Powertrain, FieldError> {
+    let u = &file.units;
     let p = &file.powertrain;
     finite("powertrain.mass", &[p.mass])?;
     if p.mass <= 0.0 {
@@ -121,13 +155,16 @@ pub fn validate(file: &ProblemFile) -> Result<Problem, FieldError> {
             pm[0], pm[1], pm[2]
         ));
     }
-    let powertrain = Powertrain {
+    Ok(Powertrain {
         mass: p.mass * u.mass_to_si(),
         cg: Vector3::from(p.cg) * u.length_to_si(),
         inertia: j,
-    };
+    })
+}
 
-    // Engine.
+/// `[engine]`: firing data and the torque-reaction case.
+fn engine(file: &ProblemFile) -> Result<Engine, FieldError> {
+    let u = &file.units;
     let e = &file.engine;
     if e.cylinders == 0 {
         return Err(FieldError::new(
@@ -171,14 +208,16 @@ pub fn validate(file: &ProblemFile) -> Result<Problem, FieldError> {
             "given without engine.max_torque, which it multiplies",
         ));
     }
-    let engine = Engine {
+    Ok(Engine {
         cylinders: e.cylinders,
         strokes: e.strokes,
         idle_rpm: e.idle_rpm,
         reaction_torque: e.max_torque.map(|t| t * u.torque_to_si() * gear_ratio),
-    };
+    })
+}
 
-    // Criteria.
+/// `[criteria]`: the verdict thresholds, defaults for what is not given.
+fn criteria(file: &ProblemFile) -> Result<Criteria, FieldError> {
     let c = file.criteria.unwrap_or_default();
     let mut criteria = Criteria::default();
     if let Some(f) = c.upper_limit_factor {
@@ -221,8 +260,16 @@ pub fn validate(file: &ProblemFile) -> Result<Problem, FieldError> {
         }
         criteria.gravity = g;
     }
+    Ok(criteria)
+}
 
-    // Mounts.
+/// `[[mount]]`: names, positions, rates and orientations in SI.
+fn mounts(
+    file: &ProblemFile,
+    powertrain: &Powertrain,
+    warnings: &mut Vec<String>,
+) -> Result<MountLayout, FieldError> {
+    let u = &file.units;
     if file.mounts.is_empty() {
         return Err(FieldError::new(
             "mount",
@@ -279,28 +326,7 @@ pub fn validate(file: &ProblemFile) -> Result<Problem, FieldError> {
             note: m.note.clone(),
         });
     }
-    let layout = MountLayout { mounts };
-
-    // A layout must restrain all six rigid-body motions.
-    check_restrained(&layout, &powertrain)?;
-
-    let problem = Problem {
-        name: file.name.clone(),
-        description: file.description.clone(),
-        units: file.units.clone(),
-        axes: Axes {
-            vertical,
-            crank,
-            vertical_spec: file.axes.vertical.clone(),
-            crank_spec: file.axes.crank.clone(),
-        },
-        powertrain,
-        engine,
-        layout,
-        criteria,
-        warnings,
-    };
-    Ok(problem)
+    Ok(MountLayout { mounts })
 }
 
 fn orientation(
