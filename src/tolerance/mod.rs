@@ -15,10 +15,13 @@ pub mod sweep;
 
 use crate::error::FieldError;
 use crate::geometry::EulerSequence;
-use crate::model::{MountLayout, OrientationSource, Powertrain, Problem};
+use crate::model::{Mount, MountLayout, OrientationSource, Powertrain, Problem};
 use crate::problem::raw_optimize::OneOrThree;
-use crate::problem::raw_tolerance::{DistributionSpec, ToleranceSpec};
+use crate::problem::raw_tolerance::{
+    DistributionSpec, MountToleranceSpec, PowertrainToleranceSpec, ToleranceSpec,
+};
 use crate::robust::{CorrelationGroup, Distribution, Parameter, Scale};
+use crate::units::Units;
 
 /// What a parameter perturbs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -148,193 +151,144 @@ fn dist(
     }))
 }
 
-impl Tolerances {
-    /// Validate the `[tolerance]` section of `problem`.
-    pub fn new(problem: &Problem, spec: &ToleranceSpec) -> Result<Tolerances, FieldError> {
-        let u = &problem.units;
-        let mut parameters = Vec::new();
-        let mut targets = Vec::new();
-        let mut correlations = Vec::new();
-        let mounts = &problem.layout.mounts;
-        let angles: Vec<(EulerSequence, [f64; 3])> = mounts
-            .iter()
-            .map(|m| match m.orientation_source {
-                OrientationSource::Euler(seq, a) => (seq, a),
-                _ => (
-                    EulerSequence::EulerZxz,
-                    EulerSequence::EulerZxz.angles(&m.axes),
-                ),
-            })
-            .collect();
-        let mut seen = vec![false; mounts.len()];
-        let mut push = |name: String, nominal: f64, sd: (Scale, Distribution), t: Target| {
-            parameters.push(Parameter {
-                name,
-                nominal,
-                scale: sd.0,
-                distribution: sd.1,
-            });
-            targets.push(t);
-        };
-        for (i, ms) in spec.mounts.iter().enumerate() {
-            let f = format!("tolerance.mount[{i}]");
-            let which: Vec<usize> = if ms.name == "*" {
-                (0..mounts.len()).collect()
-            } else {
-                vec![mounts
-                    .iter()
-                    .position(|m| m.name == ms.name)
-                    .ok_or_else(|| {
-                        FieldError::new(
-                            format!("{f}.name"),
-                            format!(
-                                "no mount named {:?}; the mounts are {:?} (or \"*\" for all)",
-                                ms.name,
-                                mounts.iter().map(|m| &m.name).collect::<Vec<_>>()
-                            ),
-                        )
-                    })?]
-            };
-            if ms.stiffness.is_some() && ms.stiffness_factor.is_some() {
+/// The parameters in sample-vector order, with what each perturbs, as they are built.
+#[derive(Default)]
+struct Builder {
+    parameters: Vec<Parameter>,
+    targets: Vec<Target>,
+    correlations: Vec<CorrelationGroup>,
+}
+
+impl Builder {
+    fn push(&mut self, name: String, nominal: f64, sd: (Scale, Distribution), t: Target) {
+        self.parameters.push(Parameter {
+            name,
+            nominal,
+            scale: sd.0,
+            distribution: sd.1,
+        });
+        self.targets.push(t);
+    }
+
+    /// One `[[tolerance.mount]]` entry (`f` its key path) applied to mount `mi`.
+    fn mount(
+        &mut self,
+        f: &str,
+        ms: &MountToleranceSpec,
+        mi: usize,
+        m: &Mount,
+        angles: &(EulerSequence, [f64; 3]),
+        u: &Units,
+    ) -> Result<(), FieldError> {
+        let name = &m.name;
+        if let Some(d) = &ms.stiffness {
+            let ds = dist(
+                &format!("{f}.stiffness"),
+                d,
+                u.stiffness_to_si(),
+                true,
+                true,
+            )?;
+            let names = ["ku", "kv", "kw"].map(|k| format!("{name}.{k}"));
+            for a in 0..3 {
+                self.push(names[a].clone(), m.rates[a], ds[a], Target::Rate(mi, a));
+            }
+            if let Some(r) = ms.stiffness_correlation {
+                self.correlations.push(rate_correlation(f, r, &names)?);
+            }
+        }
+        if let Some(d) = &ms.stiffness_factor {
+            let ds = dist(&format!("{f}.stiffness_factor"), d, 1.0, false, true)?;
+            if ds[0] != ds[1] || ds[0] != ds[2] {
                 return Err(FieldError::new(
                     format!("{f}.stiffness_factor"),
-                    "give either per-direction `stiffness` or one `stiffness_factor`, not both",
+                    "one factor scales all three rates: give one value, not three",
                 ));
             }
-            if ms.stiffness_correlation.is_some() && ms.stiffness.is_none() {
-                return Err(FieldError::new(
-                    format!("{f}.stiffness_correlation"),
-                    "needs per-direction `stiffness` tolerances to correlate",
-                ));
-            }
-            for mi in which {
-                if seen[mi] {
-                    return Err(FieldError::new(
-                        format!("{f}.name"),
-                        format!("mount {:?} is toleranced twice", mounts[mi].name),
-                    ));
-                }
-                seen[mi] = true;
-                let m = &mounts[mi];
-                let name = &m.name;
-                if let Some(d) = &ms.stiffness {
-                    let ds = dist(
-                        &format!("{f}.stiffness"),
-                        d,
-                        u.stiffness_to_si(),
-                        true,
-                        true,
-                    )?;
-                    let names = ["ku", "kv", "kw"].map(|k| format!("{name}.{k}"));
-                    for a in 0..3 {
-                        push(names[a].clone(), m.rates[a], ds[a], Target::Rate(mi, a));
-                    }
-                    if let Some(r) = ms.stiffness_correlation {
-                        if !(-1.0..=1.0).contains(&r) || !r.is_finite() {
-                            return Err(FieldError::new(
-                                format!("{f}.stiffness_correlation"),
-                                format!("expected a correlation in [-1, 1], found {r}"),
-                            ));
-                        }
-                        // Three equal pairwise correlations: PD for −0.5 < ρ < 1.
-                        if r >= 1.0 || r <= -0.5 {
-                            return Err(FieldError::new(
-                                format!("{f}.stiffness_correlation"),
-                                format!(
-                                    "a 3×3 correlation matrix with all pairs at {r} is not positive definite \
-                                     (needs −0.5 < ρ < 1); for a common factor use `stiffness_factor`"
-                                ),
-                            ));
-                        }
-                        correlations.push(CorrelationGroup {
-                            members: names.to_vec(),
-                            matrix: vec![vec![1.0, r, r], vec![r, 1.0, r], vec![r, r, 1.0]],
-                        });
-                    }
-                }
-                if let Some(d) = &ms.stiffness_factor {
-                    let ds = dist(&format!("{f}.stiffness_factor"), d, 1.0, false, true)?;
-                    if ds[0] != ds[1] || ds[0] != ds[2] {
-                        return Err(FieldError::new(
-                            format!("{f}.stiffness_factor"),
-                            "one factor scales all three rates: give one value, not three",
-                        ));
-                    }
-                    push(
-                        format!("{name}.k_factor"),
-                        1.0,
-                        ds[0],
-                        Target::RateFactor(mi),
-                    );
-                }
-                if let Some(d) = &ms.position {
-                    let ds = dist(&format!("{f}.position"), d, u.length_to_si(), true, false)?;
-                    for a in 0..3 {
-                        let axis = ["x", "y", "z"][a];
-                        push(
-                            format!("{name}.{axis}"),
-                            m.position[a],
-                            ds[a],
-                            Target::Position(mi, a),
-                        );
-                    }
-                }
-                if let Some(d) = &ms.angles {
-                    let ds = dist(&format!("{f}.angles"), d, u.angle_to_si(), true, false)?;
-                    for (k, d) in ds.iter().enumerate() {
-                        push(
-                            format!("{name}.{}[{k}]", angles[mi].0.key()),
-                            angles[mi].1[k],
-                            *d,
-                            Target::Angle(mi, k),
-                        );
-                    }
-                }
+            self.push(
+                format!("{name}.k_factor"),
+                1.0,
+                ds[0],
+                Target::RateFactor(mi),
+            );
+        }
+        if let Some(d) = &ms.position {
+            let ds = dist(&format!("{f}.position"), d, u.length_to_si(), true, false)?;
+            for a in 0..3 {
+                let axis = ["x", "y", "z"][a];
+                self.push(
+                    format!("{name}.{axis}"),
+                    m.position[a],
+                    ds[a],
+                    Target::Position(mi, a),
+                );
             }
         }
+        if let Some(d) = &ms.angles {
+            let ds = dist(&format!("{f}.angles"), d, u.angle_to_si(), true, false)?;
+            for (k, d) in ds.iter().enumerate() {
+                self.push(
+                    format!("{name}.{}[{k}]", angles.0.key()),
+                    angles.1[k],
+                    *d,
+                    Target::Angle(mi, k),
+                );
+            }
+        }
+        Ok(())
+    }
+
+    /// `[tolerance.powertrain]`; returns whether the mass properties vary.
+    fn powertrain(
+        &mut self,
+        p: &PowertrainToleranceSpec,
+        pt: &Powertrain,
+        u: &Units,
+    ) -> Result<bool, FieldError> {
         let mut mass_varies = false;
-        if let Some(p) = &spec.powertrain {
-            let pt = &problem.powertrain;
-            if let Some(d) = &p.mass {
-                let ds = dist("tolerance.powertrain.mass", d, u.mass_to_si(), true, true)?;
-                push("powertrain.mass".into(), pt.mass, ds[0], Target::Mass);
-                mass_varies = true;
-            }
-            if let Some(d) = &p.cg {
-                let ds = dist("tolerance.powertrain.cg", d, u.length_to_si(), true, false)?;
-                for a in 0..3 {
-                    push(
-                        format!("powertrain.cg.{}", ["x", "y", "z"][a]),
-                        pt.cg[a],
-                        ds[a],
-                        Target::Cg(a),
-                    );
-                }
-            }
-            if let Some(d) = &p.inertia {
-                let ds = dist(
-                    "tolerance.powertrain.inertia",
-                    d,
-                    u.inertia_to_si(),
-                    true,
-                    true,
-                )?;
-                for a in 0..3 {
-                    let key = ["xx", "yy", "zz"][a];
-                    push(
-                        format!("powertrain.inertia.{key}"),
-                        pt.inertia[(a, a)],
-                        ds[a],
-                        Target::Inertia(a),
-                    );
-                }
-                mass_varies = true;
+        if let Some(d) = &p.mass {
+            let ds = dist("tolerance.powertrain.mass", d, u.mass_to_si(), true, true)?;
+            self.push("powertrain.mass".into(), pt.mass, ds[0], Target::Mass);
+            mass_varies = true;
+        }
+        if let Some(d) = &p.cg {
+            let ds = dist("tolerance.powertrain.cg", d, u.length_to_si(), true, false)?;
+            for a in 0..3 {
+                self.push(
+                    format!("powertrain.cg.{}", ["x", "y", "z"][a]),
+                    pt.cg[a],
+                    ds[a],
+                    Target::Cg(a),
+                );
             }
         }
-        // Rates, rate factors, mass and moments of inertia are positive: a bounded
-        // deviation (uniform, truncated normal) must not reach zero. Unbounded normals can
-        // (rarely) do so; such samples are counted as failed by the sweep.
-        for (p, t) in parameters.iter().zip(&targets) {
+        if let Some(d) = &p.inertia {
+            let ds = dist(
+                "tolerance.powertrain.inertia",
+                d,
+                u.inertia_to_si(),
+                true,
+                true,
+            )?;
+            for a in 0..3 {
+                let key = ["xx", "yy", "zz"][a];
+                self.push(
+                    format!("powertrain.inertia.{key}"),
+                    pt.inertia[(a, a)],
+                    ds[a],
+                    Target::Inertia(a),
+                );
+            }
+            mass_varies = true;
+        }
+        Ok(mass_varies)
+    }
+
+    /// Rates, rate factors, mass and moments of inertia are positive: a bounded
+    /// deviation (uniform, truncated normal) must not reach zero. Unbounded normals can
+    /// (rarely) do so; such samples are counted as failed by the sweep.
+    fn check_positive_bands(&self) -> Result<(), FieldError> {
+        for (p, t) in self.parameters.iter().zip(&self.targets) {
             let positive = matches!(
                 t,
                 Target::Rate(..) | Target::RateFactor(_) | Target::Mass | Target::Inertia(_)
@@ -363,34 +317,142 @@ impl Tolerances {
                 }
             }
         }
-        if parameters.is_empty() {
+        Ok(())
+    }
+}
+
+/// The mounts one `[[tolerance.mount]]` entry (`f` its key path) applies to: the named
+/// one, or all for `"*"`; its stiffness keys must not conflict.
+fn entry_mounts(
+    f: &str,
+    ms: &MountToleranceSpec,
+    mounts: &[Mount],
+) -> Result<Vec<usize>, FieldError> {
+    let which: Vec<usize> = if ms.name == "*" {
+        (0..mounts.len()).collect()
+    } else {
+        vec![mounts
+            .iter()
+            .position(|m| m.name == ms.name)
+            .ok_or_else(|| {
+                FieldError::new(
+                    format!("{f}.name"),
+                    format!(
+                        "no mount named {:?}; the mounts are {:?} (or \"*\" for all)",
+                        ms.name,
+                        mounts.iter().map(|m| &m.name).collect::<Vec<_>>()
+                    ),
+                )
+            })?]
+    };
+    if ms.stiffness.is_some() && ms.stiffness_factor.is_some() {
+        return Err(FieldError::new(
+            format!("{f}.stiffness_factor"),
+            "give either per-direction `stiffness` or one `stiffness_factor`, not both",
+        ));
+    }
+    if ms.stiffness_correlation.is_some() && ms.stiffness.is_none() {
+        return Err(FieldError::new(
+            format!("{f}.stiffness_correlation"),
+            "needs per-direction `stiffness` tolerances to correlate",
+        ));
+    }
+    Ok(which)
+}
+
+/// The correlation group of a mount's three rates (`names`), all pairs at `r`.
+fn rate_correlation(f: &str, r: f64, names: &[String; 3]) -> Result<CorrelationGroup, FieldError> {
+    if !(-1.0..=1.0).contains(&r) || !r.is_finite() {
+        return Err(FieldError::new(
+            format!("{f}.stiffness_correlation"),
+            format!("expected a correlation in [-1, 1], found {r}"),
+        ));
+    }
+    // Three equal pairwise correlations: PD for −0.5 < ρ < 1.
+    if r >= 1.0 || r <= -0.5 {
+        return Err(FieldError::new(
+            format!("{f}.stiffness_correlation"),
+            format!(
+                "a 3×3 correlation matrix with all pairs at {r} is not positive definite \
+                 (needs −0.5 < ρ < 1); for a common factor use `stiffness_factor`"
+            ),
+        ));
+    }
+    Ok(CorrelationGroup {
+        members: names.to_vec(),
+        matrix: vec![vec![1.0, r, r], vec![r, 1.0, r], vec![r, r, 1.0]],
+    })
+}
+
+/// `tolerance.ked_min_percent` (%) and `tolerance.max_deflection` (in SI, m).
+fn limits(spec: &ToleranceSpec, u: &Units) -> Result<(Option<f64>, Option<f64>), FieldError> {
+    let ked_min_percent = match spec.ked_min_percent {
+        Some(k) if !(0.0..=100.0).contains(&k) => {
+            return Err(FieldError::new(
+                "tolerance.ked_min_percent",
+                format!("expected a share in [0, 100] %, found {k}"),
+            ))
+        }
+        k => k,
+    };
+    let max_deflection_m = match spec.max_deflection {
+        Some(d) if !(d.is_finite() && d > 0.0) => {
+            return Err(FieldError::new(
+                "tolerance.max_deflection",
+                format!("expected a deflection > 0, found {d}"),
+            ))
+        }
+        d => d.map(|d| d * u.length_to_si()),
+    };
+    Ok((ked_min_percent, max_deflection_m))
+}
+
+impl Tolerances {
+    /// Validate the `[tolerance]` section of `problem`.
+    pub fn new(problem: &Problem, spec: &ToleranceSpec) -> Result<Tolerances, FieldError> {
+        let u = &problem.units;
+        let mounts = &problem.layout.mounts;
+        let angles: Vec<(EulerSequence, [f64; 3])> = mounts
+            .iter()
+            .map(|m| match m.orientation_source {
+                OrientationSource::Euler(seq, a) => (seq, a),
+                _ => (
+                    EulerSequence::EulerZxz,
+                    EulerSequence::EulerZxz.angles(&m.axes),
+                ),
+            })
+            .collect();
+        let mut b = Builder::default();
+        let mut seen = vec![false; mounts.len()];
+        for (i, ms) in spec.mounts.iter().enumerate() {
+            let f = format!("tolerance.mount[{i}]");
+            for mi in entry_mounts(&f, ms, mounts)? {
+                if seen[mi] {
+                    return Err(FieldError::new(
+                        format!("{f}.name"),
+                        format!("mount {:?} is toleranced twice", mounts[mi].name),
+                    ));
+                }
+                seen[mi] = true;
+                b.mount(&f, ms, mi, &mounts[mi], &angles[mi], u)?;
+            }
+        }
+        let mass_varies = match &spec.powertrain {
+            Some(p) => b.powertrain(p, &problem.powertrain, u)?,
+            None => false,
+        };
+        b.check_positive_bands()?;
+        if b.parameters.is_empty() {
             return Err(FieldError::new(
                 "tolerance",
                 "no toleranced parameter: add [[tolerance.mount]] or [tolerance.powertrain] entries",
             ));
         }
-        let ked_min_percent = match spec.ked_min_percent {
-            Some(k) if !(0.0..=100.0).contains(&k) => {
-                return Err(FieldError::new(
-                    "tolerance.ked_min_percent",
-                    format!("expected a share in [0, 100] %, found {k}"),
-                ))
-            }
-            k => k,
-        };
-        let max_deflection_m = match spec.max_deflection {
-            Some(d) if !(d.is_finite() && d > 0.0) => {
-                return Err(FieldError::new(
-                    "tolerance.max_deflection",
-                    format!("expected a deflection > 0, found {d}"),
-                ))
-            }
-            d => d.map(|d| d * u.length_to_si()),
-        };
+        let (ked_min_percent, max_deflection_m) = limits(spec, u)?;
         Ok(Tolerances {
-            parameters,
-            targets,
-            correlations,
+            parameters: b.parameters,
+            targets: b.targets,
+            correlations: b.correlations,
             angles,
             mass_varies,
             ked_min_percent,
