@@ -23,8 +23,9 @@
 
 use crate::error::FieldError;
 use crate::geometry::EulerSequence;
-use crate::model::{MountLayout, OrientationSource, Problem};
-use crate::problem::raw_optimize::{BoundsSpec, MirrorSpec, OptimizeSpec, Scale};
+use crate::model::{Mount, MountLayout, OrientationSource, Problem};
+use crate::problem::raw_optimize::{BoundsSpec, MirrorSpec, MountDesignSpec, OptimizeSpec, Scale};
+use crate::units::Units;
 use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
 use std::path::Path;
@@ -334,6 +335,232 @@ pub fn read_catalogue(path: &Path, stiffness_to_si: f64) -> Result<Catalogue, St
     Ok(Catalogue { path: shown, parts })
 }
 
+/// The index of the mount called `name`; `field` names the key in errors.
+fn mount_index(problem: &Problem, field: &str, name: &str) -> Result<usize, FieldError> {
+    let mounts = &problem.layout.mounts;
+    mounts.iter().position(|m| m.name == name).ok_or_else(|| {
+        FieldError::new(
+            field,
+            format!(
+                "no mount named {name:?}; the mounts are {:?}",
+                mounts.iter().map(|m| &m.name).collect::<Vec<_>>()
+            ),
+        )
+    })
+}
+
+/// `[[optimize.mirror]]`: the pairs, each mirrored once, never of itself or of a
+/// mirrored mount.
+fn mirrors(problem: &Problem, spec: &OptimizeSpec) -> Result<Vec<Mirror>, FieldError> {
+    let length_to_si = problem.units.length_to_si();
+    let mut mirrors = Vec::new();
+    for (i, ms) in spec.mirrors.iter().enumerate() {
+        let field = format!("optimize.mirror[{i}]");
+        let mount = mount_index(problem, &format!("{field}.mount"), &ms.mount)?;
+        let source = mount_index(problem, &format!("{field}.source"), &ms.source)?;
+        mirrors.push(mirror(&field, ms, mount, source, length_to_si)?);
+    }
+    for (i, a) in mirrors.iter().enumerate() {
+        if a.mount == a.source {
+            return Err(FieldError::new(
+                format!("optimize.mirror[{i}]"),
+                "a mount cannot mirror itself",
+            ));
+        }
+        for b in &mirrors[..i] {
+            if b.mount == a.mount {
+                return Err(FieldError::new(
+                    format!("optimize.mirror[{i}].mount"),
+                    "this mount is already mirrored by an earlier entry",
+                ));
+            }
+        }
+        if mirrors.iter().any(|b| b.mount == a.source) {
+            return Err(FieldError::new(
+                format!("optimize.mirror[{i}].source"),
+                "the source is itself a mirrored mount; mirror the original instead",
+            ));
+        }
+    }
+    Ok(mirrors)
+}
+
+/// The design space's per-mount parts as `[[optimize.mount]]` entries are read.
+struct SpaceBuilder {
+    variables: Vec<Variable>,
+    catalogues: Vec<Option<Catalogue>>,
+    angles_free: Vec<bool>,
+    angle_vars: Vec<[Option<usize>; 3]>,
+    ratio_limits: Vec<RatioLimit>,
+}
+
+impl SpaceBuilder {
+    fn new(n: usize) -> Self {
+        Self {
+            variables: Vec::new(),
+            catalogues: vec![None; n],
+            angles_free: vec![false; n],
+            angle_vars: vec![[None; 3]; n],
+            ratio_limits: Vec::new(),
+        }
+    }
+
+    /// `catalogue` (one part variable) or `stiffness` bounds of mount `mi`.
+    fn rates(
+        &mut self,
+        field: &str,
+        ds: &MountDesignSpec,
+        mi: usize,
+        mount: &Mount,
+        units: &Units,
+        base_dir: &Path,
+    ) -> Result<(), FieldError> {
+        let name = &mount.name;
+        match (&ds.catalogue, &ds.stiffness) {
+            (Some(_), Some(_)) => {
+                return Err(FieldError::new(
+                    format!("{field}.catalogue"),
+                    "give either `catalogue` or `stiffness` bounds, not both",
+                ))
+            }
+            (Some(path), None) => {
+                let full = base_dir.join(path);
+                let cat = read_catalogue(&full, units.stiffness_to_si())
+                    .map_err(|m| FieldError::new(format!("{field}.catalogue"), m))?;
+                self.variables.push(Variable {
+                    mount: mi,
+                    param: Param::Part,
+                    lo: 0.0,
+                    hi: cat.parts.len() as f64,
+                    scale: Scale::Linear,
+                    label: format!("{name}.part"),
+                });
+                self.catalogues[mi] = Some(cat);
+            }
+            (None, Some(b)) => {
+                let f = format!("{field}.stiffness");
+                let nominal: [f64; 3] = mount.rates.into();
+                let bs = bounds3(&f, b, nominal, units.stiffness_to_si(), true)?;
+                let scale = b.scale.unwrap_or(Scale::Log);
+                for (a, &(lo, hi)) in bs.iter().enumerate() {
+                    if lo < 0.0 {
+                        return Err(FieldError::new(
+                            &f,
+                            format!("rates must stay >= 0; {} would reach {lo}", RATE[a]),
+                        ));
+                    }
+                    if lo == hi {
+                        continue;
+                    }
+                    if scale == Scale::Log && lo <= 0.0 {
+                        return Err(FieldError::new(
+                            &f,
+                            "a log scale needs lower bounds > 0; set scale = \"linear\"",
+                        ));
+                    }
+                    self.variables.push(Variable {
+                        mount: mi,
+                        param: Param::Rate(a),
+                        lo,
+                        hi,
+                        scale,
+                        label: format!("{name}.{}", RATE[a]),
+                    });
+                }
+            }
+            (None, None) => {}
+        }
+        Ok(())
+    }
+
+    /// `angles` bounds of mount `mi` (its own Euler sequence `angles`, linear).
+    fn angles(
+        &mut self,
+        f: &str,
+        b: &BoundsSpec,
+        mi: usize,
+        name: &str,
+        angles: &(EulerSequence, [f64; 3]),
+        angle_to_si: f64,
+    ) -> Result<(), FieldError> {
+        if b.scale == Some(Scale::Log) {
+            return Err(FieldError::new(f, "angles map linearly only"));
+        }
+        let bs = bounds3(f, b, angles.1, angle_to_si, false)?;
+        for (a, &(lo, hi)) in bs.iter().enumerate() {
+            if lo == hi {
+                continue;
+            }
+            self.angles_free[mi] = true;
+            self.angle_vars[mi][a] = Some(self.variables.len());
+            self.variables.push(Variable {
+                mount: mi,
+                param: Param::Angle(a),
+                lo,
+                hi,
+                scale: Scale::Linear,
+                label: format!("{name}.{}[{a}]", angles.0.key()),
+            });
+        }
+        Ok(())
+    }
+
+    /// `position` bounds of mount `mi` (linear).
+    fn position(
+        &mut self,
+        f: &str,
+        b: &BoundsSpec,
+        mi: usize,
+        mount: &Mount,
+        length_to_si: f64,
+    ) -> Result<(), FieldError> {
+        if b.scale == Some(Scale::Log) {
+            return Err(FieldError::new(f, "positions map linearly only"));
+        }
+        let bs = bounds3(f, b, mount.position.into(), length_to_si, false)?;
+        for (a, &(lo, hi)) in bs.iter().enumerate() {
+            if lo == hi {
+                continue;
+            }
+            self.variables.push(Variable {
+                mount: mi,
+                param: Param::Position(a),
+                lo,
+                hi,
+                scale: Scale::Linear,
+                label: format!("{}.{}", mount.name, AXIS[a]),
+            });
+        }
+        Ok(())
+    }
+
+    /// `ratio_uv`, `ratio_uw`, `ratio_vw` limits of mount `mi`.
+    fn ratios(&mut self, field: &str, ds: &MountDesignSpec, mi: usize) -> Result<(), FieldError> {
+        for (key, lim, a, b) in [
+            ("ratio_uv", ds.ratio_uv, 0, 1),
+            ("ratio_uw", ds.ratio_uw, 0, 2),
+            ("ratio_vw", ds.ratio_vw, 1, 2),
+        ] {
+            if let Some([lo, hi]) = lim {
+                if !(lo.is_finite() && hi.is_finite()) || lo < 0.0 || lo > hi {
+                    return Err(FieldError::new(
+                        format!("{field}.{key}"),
+                        format!("expected 0 <= lo <= hi, found [{lo}, {hi}]"),
+                    ));
+                }
+                self.ratio_limits.push(RatioLimit {
+                    mount: mi,
+                    a,
+                    b,
+                    lo,
+                    hi,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
 impl DesignSpace {
     /// Validate the `[optimize]` mounts and mirrors of `problem`. `base_dir` resolves
     /// catalogue paths (the problem file's directory).
@@ -344,27 +571,6 @@ impl DesignSpace {
     ) -> Result<Self, FieldError> {
         let units = &problem.units;
         let n = problem.layout.mounts.len();
-        let find = |field: &str, name: &str| -> Result<usize, FieldError> {
-            problem
-                .layout
-                .mounts
-                .iter()
-                .position(|m| m.name == name)
-                .ok_or_else(|| {
-                    FieldError::new(
-                        field,
-                        format!(
-                            "no mount named {name:?}; the mounts are {:?}",
-                            problem
-                                .layout
-                                .mounts
-                                .iter()
-                                .map(|m| &m.name)
-                                .collect::<Vec<_>>()
-                        ),
-                    )
-                })
-        };
         let angles: Vec<(EulerSequence, [f64; 3])> = problem
             .layout
             .mounts
@@ -379,45 +585,12 @@ impl DesignSpace {
             .collect();
 
         // Mirrors first: a mirrored mount may not have variables of its own.
-        let mut mirrors = Vec::new();
-        for (i, ms) in spec.mirrors.iter().enumerate() {
-            let field = format!("optimize.mirror[{i}]");
-            let mount = find(&format!("{field}.mount"), &ms.mount)?;
-            let source = find(&format!("{field}.source"), &ms.source)?;
-            mirrors.push(mirror(&field, ms, mount, source, units.length_to_si())?);
-        }
-        for (i, a) in mirrors.iter().enumerate() {
-            if a.mount == a.source {
-                return Err(FieldError::new(
-                    format!("optimize.mirror[{i}]"),
-                    "a mount cannot mirror itself",
-                ));
-            }
-            for b in &mirrors[..i] {
-                if b.mount == a.mount {
-                    return Err(FieldError::new(
-                        format!("optimize.mirror[{i}].mount"),
-                        "this mount is already mirrored by an earlier entry",
-                    ));
-                }
-            }
-            if mirrors.iter().any(|b| b.mount == a.source) {
-                return Err(FieldError::new(
-                    format!("optimize.mirror[{i}].source"),
-                    "the source is itself a mirrored mount; mirror the original instead",
-                ));
-            }
-        }
-
-        let mut variables = Vec::new();
-        let mut catalogues: Vec<Option<Catalogue>> = vec![None; n];
-        let mut angles_free = vec![false; n];
-        let mut angle_vars = vec![[None; 3]; n];
-        let mut ratio_limits = Vec::new();
+        let mirrors = mirrors(problem, spec)?;
+        let mut b = SpaceBuilder::new(n);
         let mut seen = vec![false; n];
         for (i, ds) in spec.mounts.iter().enumerate() {
             let field = format!("optimize.mount[{i}]");
-            let mi = find(&format!("{field}.name"), &ds.name)?;
+            let mi = mount_index(problem, &format!("{field}.name"), &ds.name)?;
             if seen[mi] {
                 return Err(FieldError::new(
                     format!("{field}.name"),
@@ -435,140 +608,32 @@ impl DesignSpace {
                 ));
             }
             let mount = &problem.layout.mounts[mi];
-            let name = &mount.name;
-            match (&ds.catalogue, &ds.stiffness) {
-                (Some(_), Some(_)) => {
-                    return Err(FieldError::new(
-                        format!("{field}.catalogue"),
-                        "give either `catalogue` or `stiffness` bounds, not both",
-                    ))
-                }
-                (Some(path), None) => {
-                    let full = base_dir.join(path);
-                    let cat = read_catalogue(&full, units.stiffness_to_si())
-                        .map_err(|m| FieldError::new(format!("{field}.catalogue"), m))?;
-                    variables.push(Variable {
-                        mount: mi,
-                        param: Param::Part,
-                        lo: 0.0,
-                        hi: cat.parts.len() as f64,
-                        scale: Scale::Linear,
-                        label: format!("{name}.part"),
-                    });
-                    catalogues[mi] = Some(cat);
-                }
-                (None, Some(b)) => {
-                    let f = format!("{field}.stiffness");
-                    let nominal: [f64; 3] = mount.rates.into();
-                    let bs = bounds3(&f, b, nominal, units.stiffness_to_si(), true)?;
-                    let scale = b.scale.unwrap_or(Scale::Log);
-                    for (a, &(lo, hi)) in bs.iter().enumerate() {
-                        if lo < 0.0 {
-                            return Err(FieldError::new(
-                                &f,
-                                format!("rates must stay >= 0; {} would reach {lo}", RATE[a]),
-                            ));
-                        }
-                        if lo == hi {
-                            continue;
-                        }
-                        if scale == Scale::Log && lo <= 0.0 {
-                            return Err(FieldError::new(
-                                &f,
-                                "a log scale needs lower bounds > 0; set scale = \"linear\"",
-                            ));
-                        }
-                        variables.push(Variable {
-                            mount: mi,
-                            param: Param::Rate(a),
-                            lo,
-                            hi,
-                            scale,
-                            label: format!("{name}.{}", RATE[a]),
-                        });
-                    }
-                }
-                (None, None) => {}
-            }
-            if let Some(b) = &ds.angles {
+            b.rates(&field, ds, mi, mount, units, base_dir)?;
+            if let Some(bs) = &ds.angles {
                 let f = format!("{field}.angles");
-                if b.scale == Some(Scale::Log) {
-                    return Err(FieldError::new(&f, "angles map linearly only"));
-                }
-                let bs = bounds3(&f, b, angles[mi].1, units.angle_to_si(), false)?;
-                for (a, &(lo, hi)) in bs.iter().enumerate() {
-                    if lo == hi {
-                        continue;
-                    }
-                    angles_free[mi] = true;
-                    angle_vars[mi][a] = Some(variables.len());
-                    variables.push(Variable {
-                        mount: mi,
-                        param: Param::Angle(a),
-                        lo,
-                        hi,
-                        scale: Scale::Linear,
-                        label: format!("{name}.{}[{a}]", angles[mi].0.key()),
-                    });
-                }
+                b.angles(&f, bs, mi, &mount.name, &angles[mi], units.angle_to_si())?;
             }
-            if let Some(b) = &ds.position {
+            if let Some(bs) = &ds.position {
                 let f = format!("{field}.position");
-                if b.scale == Some(Scale::Log) {
-                    return Err(FieldError::new(&f, "positions map linearly only"));
-                }
-                let bs = bounds3(&f, b, mount.position.into(), units.length_to_si(), false)?;
-                for (a, &(lo, hi)) in bs.iter().enumerate() {
-                    if lo == hi {
-                        continue;
-                    }
-                    variables.push(Variable {
-                        mount: mi,
-                        param: Param::Position(a),
-                        lo,
-                        hi,
-                        scale: Scale::Linear,
-                        label: format!("{name}.{}", AXIS[a]),
-                    });
-                }
+                b.position(&f, bs, mi, mount, units.length_to_si())?;
             }
-            for (key, lim, a, b) in [
-                ("ratio_uv", ds.ratio_uv, 0, 1),
-                ("ratio_uw", ds.ratio_uw, 0, 2),
-                ("ratio_vw", ds.ratio_vw, 1, 2),
-            ] {
-                if let Some([lo, hi]) = lim {
-                    if !(lo.is_finite() && hi.is_finite()) || lo < 0.0 || lo > hi {
-                        return Err(FieldError::new(
-                            format!("{field}.{key}"),
-                            format!("expected 0 <= lo <= hi, found [{lo}, {hi}]"),
-                        ));
-                    }
-                    ratio_limits.push(RatioLimit {
-                        mount: mi,
-                        a,
-                        b,
-                        lo,
-                        hi,
-                    });
-                }
-            }
+            b.ratios(&field, ds, mi)?;
         }
-        if variables.is_empty() {
+        if b.variables.is_empty() {
             return Err(FieldError::new(
                 "optimize.mount",
                 "the design space is empty: give at least one free stiffness, angle, position or catalogue in [[optimize.mount]]",
             ));
         }
         let mut space = DesignSpace {
-            variables,
+            variables: b.variables,
             nominal: problem.layout.clone(),
             angles,
-            angles_free,
-            angle_vars,
-            catalogues,
+            angles_free: b.angles_free,
+            angle_vars: b.angle_vars,
+            catalogues: b.catalogues,
             mirrors,
-            ratio_limits,
+            ratio_limits: b.ratio_limits,
         };
         // The nominal layout with mirrors applied (what u = encode(nominal) decodes to).
         let mut nominal = space.nominal.clone();
