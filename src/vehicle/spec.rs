@@ -11,12 +11,12 @@
 //! elastic centre `p`: `u_p = u_n + θ_n × (p − x_n)` (exact small-rotation rigid link).
 
 use super::beam::{BeamTheory, TorsionalMass};
-use super::frame::{Dof, FrameError, FrameSpec, Material, Member, Node};
+use super::frame::{Dof, FrameError, FrameModel, FrameSpec, Material, Member, Node};
 use super::section::Section;
-use crate::model::Problem;
+use crate::model::{Mount, Problem};
 use crate::problem::raw_vehicle::{
     AxisName, BeamTheorySpec, FrameVariant, MaterialSpec, SectionSpec, TorsionalMassSpec,
-    VehicleSpec,
+    TransmissibilitySpec, VehicleSpec,
 };
 use crate::problem::LoadedProblem;
 use nalgebra::Vector3;
@@ -191,6 +191,186 @@ fn non_negative(what: String, value: f64) -> Result<(), VehicleError> {
     }
 }
 
+/// `[vehicle]`'s frame in SI: nodes, members (their section and material, or the
+/// defaults), the beam theory and torsional-mass convention.
+fn frame_spec(spec: &VehicleSpec, up_axis: &Vector3<f64>, l: f64) -> FrameSpec {
+    let torsional_mass = match spec.torsional_mass {
+        TorsionalMassSpec::PolarMoment => TorsionalMass::PolarMoment,
+        TorsionalMassSpec::TorsionConstant => TorsionalMass::TorsionConstant,
+    };
+    let theory = match spec.beam_theory {
+        BeamTheorySpec::EulerBernoulli => BeamTheory::EulerBernoulli,
+        BeamTheorySpec::Timoshenko => BeamTheory::Timoshenko,
+    };
+    FrameSpec {
+        nodes: spec
+            .nodes
+            .iter()
+            .map(|n| Node {
+                name: n.name.clone(),
+                position: n.position.map(|x| x * l),
+            })
+            .collect(),
+        members: spec
+            .members
+            .iter()
+            .map(|mb| Member {
+                name: mb.name.clone(),
+                start: mb.start.clone(),
+                end: mb.end.clone(),
+                section: section(mb.section.as_ref().unwrap_or(&spec.section), l),
+                material: material(mb.material.as_ref().unwrap_or(&spec.material)),
+                up: mb.up.unwrap_or([up_axis.x, up_axis.y, up_axis.z]),
+                torsional_mass,
+                theory,
+            })
+            .collect(),
+        max_element_length: spec.max_element_length * l,
+        point_masses: vec![],
+        ground_springs: vec![],
+        wheels: vec![],
+        supports: vec![],
+    }
+}
+
+/// `[[vehicle.attachment]]`: the frame node of each mount, exactly one per mount.
+fn attachments(
+    spec: &VehicleSpec,
+    mounts: &[Mount],
+    model: &FrameModel,
+) -> Result<Vec<String>, VehicleError> {
+    let mut attachments: Vec<Option<String>> = vec![None; mounts.len()];
+    for (index, a) in spec.attachments.iter().enumerate() {
+        let i = mounts
+            .iter()
+            .position(|mt| mt.name == a.mount)
+            .ok_or_else(|| VehicleError::UnknownMount {
+                index,
+                mount: a.mount.clone(),
+            })?;
+        model.node(&a.node).map_err(|_| VehicleError::UnknownNode {
+            by: format!("vehicle.attachment[{index}] (mount {:?})", a.mount),
+            node: a.node.clone(),
+        })?;
+        if attachments[i].replace(a.node.clone()).is_some() {
+            return Err(VehicleError::Attachment {
+                mount: a.mount.clone(),
+                problem: "has two [[vehicle.attachment]] entries",
+            });
+        }
+    }
+    attachments
+        .into_iter()
+        .zip(mounts)
+        .map(|(a, mt)| {
+            a.ok_or_else(|| VehicleError::Attachment {
+                mount: mt.name.clone(),
+                problem: "has no [[vehicle.attachment]]: say which frame node carries it",
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()
+}
+
+/// `[[vehicle.corner]]`: the suspension corners in SI (`k`, `m` the stiffness and mass
+/// factors to SI).
+fn corners(
+    spec: &VehicleSpec,
+    model: &FrameModel,
+    up_axis: &Vector3<f64>,
+    k: f64,
+    m: f64,
+) -> Result<Vec<Corner>, VehicleError> {
+    if spec.corners.is_empty() {
+        return Err(VehicleError::NoSuspension);
+    }
+    let vertical = vertical_dof(up_axis);
+    let mut corners = Vec::new();
+    for (i, c) in spec.corners.iter().enumerate() {
+        model.node(&c.node).map_err(|_| VehicleError::UnknownNode {
+            by: format!("vehicle.corner[{i}] ({:?})", c.name),
+            node: c.node.clone(),
+        })?;
+        let p = |key: &str| format!("vehicle.corner[{i}].{key}");
+        positive(p("spring_rate"), c.spring_rate)?;
+        positive(p("unsprung_mass"), c.unsprung_mass)?;
+        non_negative(p("tyre_rate"), c.tyre_rate)?;
+        let damping = c.damping_n_s_per_m.unwrap_or(0.0);
+        non_negative(p("damping_n_s_per_m"), damping)?;
+        let direction = c.direction.map(axis_dof).unwrap_or(vertical);
+        let restrained: Vec<Dof> = c.restrained.iter().map(|&a| axis_dof(a)).collect();
+        if restrained.contains(&direction) {
+            return Err(VehicleError::BadValue {
+                what: p("restrained"),
+                value: f64::NAN,
+                rule: "must not hold the spring direction",
+            });
+        }
+        corners.push(Corner {
+            name: c.name.clone(),
+            node: c.node.clone(),
+            direction,
+            spring_rate: c.spring_rate * k,
+            damping,
+            unsprung_mass: c.unsprung_mass * m,
+            tyre_rate: c.tyre_rate * k,
+            restrained,
+        });
+    }
+    Ok(corners)
+}
+
+/// `[vehicle.transmissibility]` in SI; the force point defaults to the powertrain CG `cg`.
+fn transmissibility(
+    t: &TransmissibilitySpec,
+    cg: &Vector3<f64>,
+    up_axis: &Vector3<f64>,
+    l: f64,
+) -> Result<TransmissibilitySettings, VehicleError> {
+    let force_point = t.force_point.map(|p| Vector3::from(p) * l).unwrap_or(*cg);
+    let dir = t.force_direction.map(Vector3::from).unwrap_or(-up_axis);
+    let norm = dir.norm();
+    positive(
+        "vehicle.transmissibility.force_direction (length)".into(),
+        norm,
+    )?;
+    let amplitude_n = t.amplitude_n.unwrap_or(10.0);
+    positive("vehicle.transmissibility.amplitude_n".into(), amplitude_n)?;
+    let [from_hz, to_hz] = t.frequency_range_hz.unwrap_or([1.0, 100.0]);
+    positive(
+        "vehicle.transmissibility.frequency_range_hz[0]".into(),
+        from_hz,
+    )?;
+    if !(to_hz.is_finite() && to_hz > from_hz) {
+        return Err(VehicleError::BadValue {
+            what: "vehicle.transmissibility.frequency_range_hz[1]".into(),
+            value: to_hz,
+            rule: "must be finite and above the start",
+        });
+    }
+    let points = t.points.unwrap_or(991);
+    positive("vehicle.transmissibility.points".into(), points as f64)?;
+    let modal_damping = t.modal_damping.unwrap_or(0.05);
+    non_negative(
+        "vehicle.transmissibility.modal_damping".into(),
+        modal_damping,
+    )?;
+    let mount_loss_factor = t.mount_loss_factor.unwrap_or(0.0);
+    non_negative(
+        "vehicle.transmissibility.mount_loss_factor".into(),
+        mount_loss_factor,
+    )?;
+    Ok(TransmissibilitySettings {
+        force_point,
+        force_direction: dir / norm,
+        amplitude_n,
+        from_hz,
+        to_hz,
+        points,
+        modal_damping,
+        mount_loss_factor,
+    })
+}
+
 /// The file's section (length `l` to SI: dimensions × l, areas × l², second moments × l⁴).
 fn section(s: &SectionSpec, l: f64) -> Section {
     let file_units = match *s {
@@ -282,151 +462,14 @@ impl VehicleModel {
             units.mass_to_si(),
         );
         let up_axis = problem.axes.vertical.into_inner();
-        let torsional_mass = match spec.torsional_mass {
-            TorsionalMassSpec::PolarMoment => TorsionalMass::PolarMoment,
-            TorsionalMassSpec::TorsionConstant => TorsionalMass::TorsionConstant,
-        };
-        let theory = match spec.beam_theory {
-            BeamTheorySpec::EulerBernoulli => BeamTheory::EulerBernoulli,
-            BeamTheorySpec::Timoshenko => BeamTheory::Timoshenko,
-        };
         let rigid_factor = spec.rigid_factor.unwrap_or(1e4);
         positive("vehicle.rigid_factor".into(), rigid_factor)?;
-        let frame = FrameSpec {
-            nodes: spec
-                .nodes
-                .iter()
-                .map(|n| Node {
-                    name: n.name.clone(),
-                    position: n.position.map(|x| x * l),
-                })
-                .collect(),
-            members: spec
-                .members
-                .iter()
-                .map(|mb| Member {
-                    name: mb.name.clone(),
-                    start: mb.start.clone(),
-                    end: mb.end.clone(),
-                    section: section(mb.section.as_ref().unwrap_or(&spec.section), l),
-                    material: material(mb.material.as_ref().unwrap_or(&spec.material)),
-                    up: mb.up.unwrap_or([up_axis.x, up_axis.y, up_axis.z]),
-                    torsional_mass,
-                    theory,
-                })
-                .collect(),
-            max_element_length: spec.max_element_length * l,
-            point_masses: vec![],
-            ground_springs: vec![],
-            wheels: vec![],
-            supports: vec![],
-        };
+        let frame = frame_spec(spec, &up_axis, l);
         let model = frame.build()?;
-        // attachments: exactly one per mount
-        let mounts = &problem.layout.mounts;
-        let mut attachments: Vec<Option<String>> = vec![None; mounts.len()];
-        for (index, a) in spec.attachments.iter().enumerate() {
-            let i = mounts
-                .iter()
-                .position(|mt| mt.name == a.mount)
-                .ok_or_else(|| VehicleError::UnknownMount {
-                    index,
-                    mount: a.mount.clone(),
-                })?;
-            model.node(&a.node).map_err(|_| VehicleError::UnknownNode {
-                by: format!("vehicle.attachment[{index}] (mount {:?})", a.mount),
-                node: a.node.clone(),
-            })?;
-            if attachments[i].replace(a.node.clone()).is_some() {
-                return Err(VehicleError::Attachment {
-                    mount: a.mount.clone(),
-                    problem: "has two [[vehicle.attachment]] entries",
-                });
-            }
-        }
-        let attachments = attachments
-            .into_iter()
-            .zip(mounts)
-            .map(|(a, mt)| {
-                a.ok_or_else(|| VehicleError::Attachment {
-                    mount: mt.name.clone(),
-                    problem: "has no [[vehicle.attachment]]: say which frame node carries it",
-                })
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        if spec.corners.is_empty() {
-            return Err(VehicleError::NoSuspension);
-        }
-        let vertical = vertical_dof(&up_axis);
-        let mut corners = Vec::new();
-        for (i, c) in spec.corners.iter().enumerate() {
-            model.node(&c.node).map_err(|_| VehicleError::UnknownNode {
-                by: format!("vehicle.corner[{i}] ({:?})", c.name),
-                node: c.node.clone(),
-            })?;
-            let p = |key: &str| format!("vehicle.corner[{i}].{key}");
-            positive(p("spring_rate"), c.spring_rate)?;
-            positive(p("unsprung_mass"), c.unsprung_mass)?;
-            non_negative(p("tyre_rate"), c.tyre_rate)?;
-            let damping = c.damping_n_s_per_m.unwrap_or(0.0);
-            non_negative(p("damping_n_s_per_m"), damping)?;
-            let direction = c.direction.map(axis_dof).unwrap_or(vertical);
-            let restrained: Vec<Dof> = c.restrained.iter().map(|&a| axis_dof(a)).collect();
-            if restrained.contains(&direction) {
-                return Err(VehicleError::BadValue {
-                    what: p("restrained"),
-                    value: f64::NAN,
-                    rule: "must not hold the spring direction",
-                });
-            }
-            corners.push(Corner {
-                name: c.name.clone(),
-                node: c.node.clone(),
-                direction,
-                spring_rate: c.spring_rate * k,
-                damping,
-                unsprung_mass: c.unsprung_mass * m,
-                tyre_rate: c.tyre_rate * k,
-                restrained,
-            });
-        }
-        let t = &spec.transmissibility;
-        let force_point = t
-            .force_point
-            .map(|p| Vector3::from(p) * l)
-            .unwrap_or(problem.powertrain.cg);
-        let dir = t.force_direction.map(Vector3::from).unwrap_or(-up_axis);
-        let norm = dir.norm();
-        positive(
-            "vehicle.transmissibility.force_direction (length)".into(),
-            norm,
-        )?;
-        let amplitude_n = t.amplitude_n.unwrap_or(10.0);
-        positive("vehicle.transmissibility.amplitude_n".into(), amplitude_n)?;
-        let [from_hz, to_hz] = t.frequency_range_hz.unwrap_or([1.0, 100.0]);
-        positive(
-            "vehicle.transmissibility.frequency_range_hz[0]".into(),
-            from_hz,
-        )?;
-        if !(to_hz.is_finite() && to_hz > from_hz) {
-            return Err(VehicleError::BadValue {
-                what: "vehicle.transmissibility.frequency_range_hz[1]".into(),
-                value: to_hz,
-                rule: "must be finite and above the start",
-            });
-        }
-        let points = t.points.unwrap_or(991);
-        positive("vehicle.transmissibility.points".into(), points as f64)?;
-        let modal_damping = t.modal_damping.unwrap_or(0.05);
-        non_negative(
-            "vehicle.transmissibility.modal_damping".into(),
-            modal_damping,
-        )?;
-        let mount_loss_factor = t.mount_loss_factor.unwrap_or(0.0);
-        non_negative(
-            "vehicle.transmissibility.mount_loss_factor".into(),
-            mount_loss_factor,
-        )?;
+        let attachments = attachments(spec, &problem.layout.mounts, &model)?;
+        let corners = corners(spec, &model, &up_axis, k, m)?;
+        let transmissibility =
+            transmissibility(&spec.transmissibility, &problem.powertrain.cg, &up_axis, l)?;
         let modes_up_to_hz = spec.modes_up_to_hz.unwrap_or(100.0);
         positive("vehicle.modes_up_to_hz".into(), modes_up_to_hz)?;
         Ok(VehicleModel {
@@ -436,16 +479,7 @@ impl VehicleModel {
             attachments,
             corners,
             modes_up_to_hz,
-            transmissibility: TransmissibilitySettings {
-                force_point,
-                force_direction: dir / norm,
-                amplitude_n,
-                from_hz,
-                to_hz,
-                points,
-                modal_damping,
-                mount_loss_factor,
-            },
+            transmissibility,
         })
     }
 
