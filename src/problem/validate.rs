@@ -51,7 +51,7 @@ pub fn validate(file: &ProblemFile) -> Result<Problem, FieldError> {
     let problem = Problem {
         name: file.name.clone(),
         description: file.description.clone(),
-        units: file.units.clone(),
+        units: file.units,
         axes: Axes {
             vertical,
             crank,
@@ -67,11 +67,14 @@ pub fn validate(file: &ProblemFile) -> Result<Problem, FieldError> {
     Ok(problem)
 }
 
+/// A unit direction in vehicle axes.
+type Direction = Unit<Vector3<f64>>;
+
 /// `[axes]`: the vertical and crank directions (distinct, the crank near horizontal).
 fn axes(
     file: &ProblemFile,
     warnings: &mut Vec<String>,
-) -> Result<(Unit<Vector3<f64>>, Unit<Vector3<f64>>), FieldError> {
+) -> Result<(Direction, Direction), FieldError> {
     let vertical =
         file.axes.vertical.direction().ok_or_else(|| {
             FieldError::new("axes.vertical", "expected a non-zero, finite direction")
