@@ -1,10 +1,12 @@
 //! Human-readable and CSV renderings of an [`Analysis`].
 //!
 //! The text report shows frequencies in Hz, KED in %, deflections in mm and forces in N
-//! (stated in each header); the JSON form (serde) stays in SI.
+//! (stated in each header); the JSON form (serde) stays in SI. [`outputs`] gives the
+//! files of `mountopt analyze --out`: `analysis.json` and `modes.csv`.
 
 use crate::analysis::Analysis;
 use crate::frames::COORDINATE_NAMES;
+use crate::io::{Output, OutputError};
 use crate::ked::KedTable;
 use crate::statics::StaticCase;
 use std::fmt::Write;
@@ -61,15 +63,33 @@ fn static_case(out: &mut String, title: &str, c: &StaticCase) {
     }
 }
 
-/// The text report printed by `mountopt analyze`.
+/// The text report printed by `mountopt analyze`: header, modes, the three KED tables,
+/// TRA / inertia / elastic centre, the static cases, the verdicts and the warnings.
 pub fn text(a: &Analysis) -> String {
     let mut out = String::new();
+    header(&mut out, a);
+    modes_table(&mut out, a);
+    ked_tables(&mut out, a);
+    axes_and_centre(&mut out, a);
+    static_cases(&mut out, a);
+    verdicts(&mut out, a);
+    for w in &a.warnings {
+        let _ = writeln!(out, "warning: {w}");
+    }
+    out
+}
+
+fn header(out: &mut String, a: &Analysis) {
     let _ = writeln!(out, "mountopt analysis: {}", a.name);
     let _ = writeln!(
         out,
         "idle firing frequency {:.2} Hz; upper limit {:.3} x idle = {:.2} Hz",
         a.firing_frequency_hz, a.upper_limit_factor, a.upper_limit_hz
     );
+}
+
+/// One line per mode: frequency, dominant DOF and its KED share, principal and TRA DOFs.
+fn modes_table(out: &mut String, a: &Analysis) {
     let _ = writeln!(out, "\nModes (KED in vehicle axes)");
     let _ = writeln!(
         out,
@@ -88,14 +108,16 @@ pub fn text(a: &Analysis) -> String {
             m.dominant_tra
         );
     }
-    ked_table(&mut out, "KED, vehicle axes (%)", &a.ked.vehicle);
-    ked_table(
-        &mut out,
-        "KED, principal inertia axes (%)",
-        &a.ked.principal,
-    );
-    ked_table(&mut out, "KED, torque-roll-axis frame (%)", &a.ked.tra);
+}
 
+fn ked_tables(out: &mut String, a: &Analysis) {
+    ked_table(out, "KED, vehicle axes (%)", &a.ked.vehicle);
+    ked_table(out, "KED, principal inertia axes (%)", &a.ked.principal);
+    ked_table(out, "KED, torque-roll-axis frame (%)", &a.ked.tra);
+}
+
+/// Torque roll axis and its closest mode, principal moments of inertia, elastic centre.
+fn axes_and_centre(out: &mut String, a: &Analysis) {
     let t = &a.tra;
     let _ = writeln!(
         out,
@@ -131,16 +153,23 @@ pub fn text(a: &Analysis) -> String {
             e.residual
         );
     }
-    static_case(&mut out, "Static, gravity", &a.statics.gravity);
+}
+
+fn static_cases(out: &mut String, a: &Analysis) {
+    static_case(out, "Static, gravity", &a.statics.gravity);
     if let Some(c) = &a.statics.torque_reaction {
         let m = c.applied;
         let tq = (m[3] * m[3] + m[4] * m[4] + m[5] * m[5]).sqrt();
         static_case(
-            &mut out,
+            out,
             &format!("Static, torque reaction {tq:.1} N*m about the crank axis"),
             c,
         );
     }
+}
+
+/// Pass/fail of the frequency limits and the mode separation.
+fn verdicts(out: &mut String, a: &Analysis) {
     let v = &a.verdicts;
     let _ = writeln!(out, "\nVerdicts");
     let _ = writeln!(
@@ -178,10 +207,6 @@ pub fn text(a: &Analysis) -> String {
             format!("; too close: {}", pairs.join(", "))
         }
     );
-    for w in &a.warnings {
-        let _ = writeln!(out, "warning: {w}");
-    }
-    out
 }
 
 /// `modes.csv`: one row per mode with frequency, dominant DOFs and the vehicle-axes KED.
@@ -214,4 +239,13 @@ pub fn modes_csv(a: &Analysis) -> Result<Vec<u8>, csv::Error> {
         w.write_record(&row)?;
     }
     w.into_inner().map_err(|e| e.into_error().into())
+}
+
+/// The files of `mountopt analyze --out DIR`: `analysis.json` (the JSON contract, SI)
+/// and `modes.csv`.
+pub fn outputs(a: &Analysis) -> Result<Vec<Output>, OutputError> {
+    Ok(vec![
+        Output::json("analysis.json", a)?,
+        Output::new("modes.csv", modes_csv(a)?),
+    ])
 }

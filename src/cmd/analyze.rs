@@ -14,18 +14,12 @@ pub fn analyze(file: &Path, json: bool, out: Option<&Path>) -> anyhow::Result<()
     for w in &analysis.warnings {
         eprintln!("warning: {w}");
     }
-    let json_text = serde_json::to_string_pretty(&analysis)?;
     if let Some(dir) = out {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("creating output directory {}", dir.display()))?;
-        let csv = mountopt::report::modes_csv(&analysis)?;
-        mountopt::io::write_atomic(&dir.join("analysis.json"), json_text.as_bytes())
-            .with_context(|| format!("writing {}", dir.join("analysis.json").display()))?;
-        mountopt::io::write_atomic(&dir.join("modes.csv"), &csv)
-            .with_context(|| format!("writing {}", dir.join("modes.csv").display()))?;
+        let files = mountopt::report::outputs(&analysis)?;
+        mountopt::io::write_outputs(dir, &files)?;
     }
     if json {
-        println!("{json_text}");
+        println!("{}", serde_json::to_string_pretty(&analysis)?);
     } else {
         let text = mountopt::report::text(&analysis);
         // Warnings already went to stderr; keep stdout to the report proper.
