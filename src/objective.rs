@@ -22,7 +22,9 @@ use crate::error::FieldError;
 use crate::frames::{Frame, FrameKind, COORDINATE_NAMES};
 use crate::ked::ked_fractions;
 use crate::model::{MountLayout, Problem};
-use crate::problem::raw_optimize::{DecouplingForm, FrameName, ObjectiveSpec};
+use crate::problem::raw_optimize::{
+    DecouplingForm, FrameName, ObjectiveSpec, StaticLimitSpec, TargetSpec,
+};
 use crate::tra::tra_direction;
 use nalgebra::{Matrix3, Matrix6, Vector6};
 use serde::Serialize;
@@ -101,10 +103,11 @@ pub struct Objective {
     /// Mass matrix in vehicle axes.
     mass: Matrix6<f64>,
     /// Per frame (vehicle, principal, tra): axes `Q`, and `M' = T M Tᵀ`.
-    frames: [(Matrix3<f64>, Matrix6<f64>); 3],
+    frames: FrameMasses,
 }
 
-/// Objective terms of one design (already weighted).
+/// Objective terms of one design (already weighted); enumerate them with [`Term::ALL`]
+/// and [`Terms::get`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
 pub struct Terms {
     /// Decoupling term.
@@ -121,6 +124,79 @@ pub struct Terms {
     pub ratio: f64,
     /// Sum (the cost), finite.
     pub total: f64,
+}
+
+/// One objective term: the enumerable table of [`Terms`]' parts, in the order they are
+/// summed into the total and listed in every table. A new term is a field of [`Terms`], a
+/// variant here (with its name and accessor arms) and its evaluation, all in this file;
+/// the writers iterate [`Term::ALL`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Term {
+    /// Decoupling (KE shares of the modes).
+    Decoupling,
+    /// Target DOF per mode.
+    Targets,
+    /// Frequency band.
+    Band,
+    /// Adjacent-mode separation.
+    Separation,
+    /// Static deflection and load limits.
+    Statics,
+    /// Rate-ratio limits.
+    Ratio,
+}
+
+impl Term {
+    /// Every term, in summation and table order.
+    pub const ALL: [Term; 6] = [
+        Term::Decoupling,
+        Term::Targets,
+        Term::Band,
+        Term::Separation,
+        Term::Statics,
+        Term::Ratio,
+    ];
+
+    /// The term's name in every output (the field name of [`Terms`] in JSON).
+    pub const fn name(self) -> &'static str {
+        match self {
+            Term::Decoupling => "decoupling",
+            Term::Targets => "targets",
+            Term::Band => "band",
+            Term::Separation => "separation",
+            Term::Statics => "statics",
+            Term::Ratio => "ratio",
+        }
+    }
+
+    /// The term called `name`, if any.
+    pub fn from_name(name: &str) -> Option<Term> {
+        Term::ALL.into_iter().find(|t| t.name() == name)
+    }
+}
+
+impl Terms {
+    /// The value of term `t`.
+    #[inline]
+    pub fn get(&self, t: Term) -> f64 {
+        match t {
+            Term::Decoupling => self.decoupling,
+            Term::Targets => self.targets,
+            Term::Band => self.band,
+            Term::Separation => self.separation,
+            Term::Statics => self.statics,
+            Term::Ratio => self.ratio,
+        }
+    }
+
+    /// The sum of every term, in [`Term::ALL`] order (not yet made finite: see
+    /// [`Objective::finish`]).
+    #[inline]
+    pub fn sum(&self) -> f64 {
+        let (first, rest) = Term::ALL.split_first().unwrap_or((&Term::Decoupling, &[]));
+        rest.iter()
+            .fold(self.get(*first), |acc, &t| acc + self.get(t))
+    }
 }
 
 /// How far a design is from each constraint (0 = satisfied).
@@ -175,6 +251,111 @@ fn rotate_mass(m: &Matrix6<f64>, q: &Matrix3<f64>) -> Matrix6<f64> {
     t * m * t.transpose()
 }
 
+/// `separation_hz` or `separation_ratio` (not both); default the criteria's gap.
+fn separation(problem: &Problem, spec: &ObjectiveSpec) -> Result<Separation, FieldError> {
+    let f = "optimize.objective";
+    Ok(match (spec.separation_hz, spec.separation_ratio) {
+        (Some(_), Some(_)) => {
+            return Err(FieldError::new(
+                format!("{f}.separation_ratio"),
+                "give separation_hz or separation_ratio, not both",
+            ))
+        }
+        (None, Some(r)) => Separation::Ratio(positive(&format!("{f}.separation_ratio"), r)?),
+        (Some(h), None) => Separation::Hz(positive(&format!("{f}.separation_hz"), h)?),
+        (None, None) => Separation::Hz(problem.criteria.min_separation_hz),
+    })
+}
+
+/// One `[[optimize.objective.target]]` (field path `tf`).
+fn target(tf: &str, t: &TargetSpec) -> Result<Target, FieldError> {
+    let dof = COORDINATE_NAMES
+        .iter()
+        .position(|n| *n == t.dof)
+        .ok_or_else(|| {
+            FieldError::new(
+                format!("{tf}.dof"),
+                format!("expected one of x, y, z, rx, ry, rz, found {:?}", t.dof),
+            )
+        })?;
+    if let Some(m) = t.mode {
+        if !(1..=6).contains(&m) {
+            return Err(FieldError::new(
+                format!("{tf}.mode"),
+                format!("expected 1 to 6, found {m}"),
+            ));
+        }
+    }
+    let min = positive(&format!("{tf}.min_percent"), t.min_percent)?;
+    if min > 100.0 {
+        return Err(FieldError::new(
+            format!("{tf}.min_percent"),
+            "expected at most 100",
+        ));
+    }
+    Ok(Target {
+        dof,
+        frame: frame_kind(t.frame),
+        mode: t.mode.map(|m| m - 1),
+        min_fraction: min / 100.0,
+        rho: positive(&format!("{tf}.rho"), t.rho.unwrap_or(10.0))?,
+    })
+}
+
+/// `[optimize.objective.static]`: limits in SI and the load cases (gravity, and torque
+/// reaction when given).
+fn static_limits(problem: &Problem, s: &StaticLimitSpec) -> Result<StaticLimits, FieldError> {
+    let sf = "optimize.objective.static";
+    let len = problem.source.units.length_to_si();
+    let max_deflection_m = s
+        .max_deflection
+        .map(|d| positive(&format!("{sf}.max_deflection"), d).map(|d| d * len))
+        .transpose()?;
+    let max_load_n = s
+        .max_load_n
+        .map(|d| positive(&format!("{sf}.max_load_n"), d))
+        .transpose()?;
+    if max_deflection_m.is_none() && max_load_n.is_none() {
+        return Err(FieldError::new(
+            sf,
+            "expected max_deflection and/or max_load_n",
+        ));
+    }
+    let g =
+        -problem.axes.vertical.into_inner() * problem.powertrain.mass * problem.criteria.gravity;
+    let mut loads = vec![Vector6::new(g.x, g.y, g.z, 0.0, 0.0, 0.0)];
+    if let Some(t) = problem.engine.reaction_torque {
+        let m = problem.axes.crank.into_inner() * t;
+        loads.push(Vector6::new(0.0, 0.0, 0.0, m.x, m.y, m.z));
+    }
+    Ok(StaticLimits {
+        max_deflection_m,
+        max_load_n,
+        rho: positive(&format!("{sf}.rho"), s.rho.unwrap_or(10.0))?,
+        loads,
+    })
+}
+
+/// Per frame (vehicle, principal, TRA): its axes `Q` and the mass `T M Tᵀ` in it.
+type FrameMasses = [(Matrix3<f64>, Matrix6<f64>); 3];
+
+/// The mass matrix (vehicle axes) and its [`FrameMasses`].
+fn frames(problem: &Problem) -> (Matrix6<f64>, FrameMasses) {
+    let mass = problem.mass_matrix();
+    let (principal, _) = Frame::principal(&problem.powertrain.inertia);
+    let tra = Frame::tra(
+        &tra_direction(&problem.powertrain.inertia, &problem.axes.crank),
+        &problem.axes.crank,
+        &problem.axes.vertical,
+    );
+    let frames = [
+        (Matrix3::identity(), mass),
+        (principal.axes, rotate_mass(&mass, &principal.axes)),
+        (tra.axes, rotate_mass(&mass, &tra.axes)),
+    ];
+    (mass, frames)
+}
+
 impl Objective {
     /// Validate `[optimize.objective]` for `problem`.
     pub fn new(
@@ -202,99 +383,19 @@ impl Objective {
                 format!("expected f_lo < f_hi, found {f_lo} Hz >= {f_hi} Hz"),
             ));
         }
-        let separation = match (spec.separation_hz, spec.separation_ratio) {
-            (Some(_), Some(_)) => {
-                return Err(FieldError::new(
-                    format!("{f}.separation_ratio"),
-                    "give separation_hz or separation_ratio, not both",
-                ))
-            }
-            (None, Some(r)) => Separation::Ratio(positive(&format!("{f}.separation_ratio"), r)?),
-            (Some(h), None) => Separation::Hz(positive(&format!("{f}.separation_hz"), h)?),
-            (None, None) => Separation::Hz(problem.criteria.min_separation_hz),
-        };
-        let mut targets = Vec::new();
-        for (i, t) in spec.targets.iter().enumerate() {
-            let tf = format!("{f}.target[{i}]");
-            let dof = COORDINATE_NAMES
-                .iter()
-                .position(|n| *n == t.dof)
-                .ok_or_else(|| {
-                    FieldError::new(
-                        format!("{tf}.dof"),
-                        format!("expected one of x, y, z, rx, ry, rz, found {:?}", t.dof),
-                    )
-                })?;
-            if let Some(m) = t.mode {
-                if !(1..=6).contains(&m) {
-                    return Err(FieldError::new(
-                        format!("{tf}.mode"),
-                        format!("expected 1 to 6, found {m}"),
-                    ));
-                }
-            }
-            let min = positive(&format!("{tf}.min_percent"), t.min_percent)?;
-            if min > 100.0 {
-                return Err(FieldError::new(
-                    format!("{tf}.min_percent"),
-                    "expected at most 100",
-                ));
-            }
-            targets.push(Target {
-                dof,
-                frame: frame_kind(t.frame),
-                mode: t.mode.map(|m| m - 1),
-                min_fraction: min / 100.0,
-                rho: positive(&format!("{tf}.rho"), t.rho.unwrap_or(10.0))?,
-            });
-        }
-        let statics = match &spec.statics {
-            None => None,
-            Some(s) => {
-                let sf = format!("{f}.static");
-                let len = problem.source.units.length_to_si();
-                let max_deflection_m = s
-                    .max_deflection
-                    .map(|d| positive(&format!("{sf}.max_deflection"), d).map(|d| d * len))
-                    .transpose()?;
-                let max_load_n = s
-                    .max_load_n
-                    .map(|d| positive(&format!("{sf}.max_load_n"), d))
-                    .transpose()?;
-                if max_deflection_m.is_none() && max_load_n.is_none() {
-                    return Err(FieldError::new(
-                        sf,
-                        "expected max_deflection and/or max_load_n",
-                    ));
-                }
-                let g = -problem.axes.vertical.into_inner()
-                    * problem.powertrain.mass
-                    * problem.criteria.gravity;
-                let mut loads = vec![Vector6::new(g.x, g.y, g.z, 0.0, 0.0, 0.0)];
-                if let Some(t) = problem.engine.reaction_torque {
-                    let m = problem.axes.crank.into_inner() * t;
-                    loads.push(Vector6::new(0.0, 0.0, 0.0, m.x, m.y, m.z));
-                }
-                Some(StaticLimits {
-                    max_deflection_m,
-                    max_load_n,
-                    rho: positive(&format!("{sf}.rho"), s.rho.unwrap_or(10.0))?,
-                    loads,
-                })
-            }
-        };
-        let mass = problem.mass_matrix();
-        let (principal, _) = Frame::principal(&problem.powertrain.inertia);
-        let tra = Frame::tra(
-            &tra_direction(&problem.powertrain.inertia, &problem.axes.crank),
-            &problem.axes.crank,
-            &problem.axes.vertical,
-        );
-        let frames = [
-            (Matrix3::identity(), mass),
-            (principal.axes, rotate_mass(&mass, &principal.axes)),
-            (tra.axes, rotate_mass(&mass, &tra.axes)),
-        ];
+        let separation = separation(problem, spec)?;
+        let targets = spec
+            .targets
+            .iter()
+            .enumerate()
+            .map(|(i, t)| target(&format!("{f}.target[{i}]"), t))
+            .collect::<Result<Vec<_>, _>>()?;
+        let statics = spec
+            .statics
+            .as_ref()
+            .map(|s| static_limits(problem, s))
+            .transpose()?;
+        let (mass, frames) = frames(problem);
         Ok(Objective {
             frame: frame_kind(spec.frame),
             weights,
@@ -357,7 +458,7 @@ impl Objective {
     /// Sum the terms into `total` (finite) and set the feasible flag.
     #[inline]
     pub fn finish(&self, t: &mut Terms, v: &mut Violations) {
-        t.total = t.decoupling + t.targets + t.band + t.separation + t.statics + t.ratio;
+        t.total = t.sum();
         if !t.total.is_finite() {
             t.total = NON_FINITE_COST;
         }

@@ -902,7 +902,7 @@ fn stop_before_the_first_iteration_reports_the_nominal_design() {
     let o = run::optimize(&ev, None, config, &dir, false, Some(&stop), None).unwrap();
     assert!(o.result.interrupted);
     assert_eq!(o.result.evaluations, 0);
-    run::write_outputs(&ev, &o, &dir).unwrap();
+    mountopt::io::write_outputs(&dir, &run::outputs(&ev, &o).unwrap()).unwrap();
     let s = summary(&dir);
     assert_eq!(s["interrupted"], Value::Bool(true));
     // Nothing was searched: the best so far is the nominal design, stated as numbers.

@@ -136,7 +136,7 @@ pub fn optimize(
     if let Some(b) = &reporter.bar {
         b.finish_and_clear();
     }
-    run::write_outputs(&ev, &outcome, &dir)?;
+    mountopt::io::write_outputs(&dir, &run::outputs(&ev, &outcome)?)?;
     println!(
         "{}",
         mountopt::optimize::output::before_after(&ev, &outcome.before, &outcome.after)

@@ -5,31 +5,34 @@ use super::{check_out_dir, InputError};
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use mountopt::error::ProblemError;
-use mountopt::io::write_atomic;
-use mountopt::robust::{merge_partials, sweep_blocks, Method, Partial, Shard, SweepOptions};
-use mountopt::tolerance::sweep::{
-    report, summary_table, SweepMeta, ToleranceSweep, BLOCK, DEFAULT_SAMPLES, OUTPUTS,
-};
+use mountopt::io::{write_atomic_with, write_outputs};
+use mountopt::robust::{Method, Shard};
+use mountopt::tolerance::run::{self, Overrides, RunOutcome, ToleranceRun, ToleranceRunError};
+use mountopt::tolerance::sweep::summary_table;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 static STOP: AtomicBool = AtomicBool::new(false);
 
-/// Samples per chunk (a unit of parallel work and of in-order accumulation). Fixed: the
-/// same for every shard, so merged results equal one run.
-const CHUNK: u64 = 4096;
-
-fn invalid(file: &Path, error: mountopt::error::FieldError) -> InputError {
-    InputError::Problem(ProblemError::Invalid {
-        path: file.to_path_buf(),
-        error,
-    })
+/// The library's error with the binary's exit code: bad input is an [`InputError`].
+fn input(file: &Path, e: ToleranceRunError) -> anyhow::Error {
+    match e {
+        ToleranceRunError::Field(error) => InputError::Problem(ProblemError::Invalid {
+            path: file.to_path_buf(),
+            error,
+        })
+        .into(),
+        e @ (ToleranceRunError::Input(_) | ToleranceRunError::Sweep(_)) => {
+            InputError::Argument(e.to_string()).into()
+        }
+        e => e.into(),
+    }
 }
 
-fn write_json<T: serde::Serialize>(path: &Path, v: &T) -> anyhow::Result<()> {
-    let text = serde_json::to_string_pretty(v)?;
-    write_atomic(path, text.as_bytes()).with_context(|| format!("writing {}", path.display()))
+fn write_run(dir: &Path, o: &RunOutcome) -> anyhow::Result<()> {
+    write_outputs(dir, &run::outputs(o)?)?;
+    Ok(())
 }
 
 /// Options of `mountopt robust`.
@@ -63,33 +66,29 @@ pub fn robust(a: &RobustArgs) -> anyhow::Result<bool> {
         })?,
         None => Shard::WHOLE,
     };
+    let method = a
+        .method
+        .map(|m| {
+            m.parse::<Method>()
+                .map_err(|e| InputError::Argument(format!("--method {m:?}: {e}")))
+        })
+        .transpose()?;
     let problem = mountopt::problem::load(a.file).map_err(InputError::Problem)?;
-    let sw = ToleranceSweep::new(&problem).map_err(|e| invalid(a.file, e))?;
-    let tol = problem.source.tolerance.as_ref();
-    let samples = a
-        .samples
-        .or(tol.and_then(|t| t.samples))
-        .unwrap_or(DEFAULT_SAMPLES);
-    if samples == 0 {
-        return Err(InputError::Argument("--samples: expected at least 1 sample".into()).into());
-    }
-    let seed = a.seed.or(tol.and_then(|t| t.seed)).unwrap_or(0);
-    let method = match a.method {
-        Some(m) => m
-            .parse::<Method>()
-            .map_err(|e| InputError::Argument(format!("--method {m:?}: {e}")))?,
-        None => tol.and_then(|t| t.method).unwrap_or_default(),
+    let cli = Overrides {
+        samples: a.samples,
+        seed: a.seed,
+        method,
     };
+    let job = ToleranceRun::new(&problem, cli, shard).map_err(|e| input(a.file, e))?;
     for w in &problem.warnings {
         eprintln!("warning: {w}");
     }
-    let spec = sw.spec(samples, seed, method);
     let dir: PathBuf = match a.out {
         Some(d) => d.to_path_buf(),
         None => Path::new("results").join(format!("{}-robust", problem.name)),
     };
     let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst));
-    let range = shard.range(samples);
+    let range = job.range();
     let bar = (!a.quiet && std::io::stderr().is_terminal()).then(|| {
         let b = ProgressBar::new(range.end - range.start);
         b.set_style(
@@ -105,49 +104,36 @@ pub fn robust(a: &RobustArgs) -> anyhow::Result<bool> {
             b.set_position(done);
         }
     };
-    let options = SweepOptions {
-        progress: Some(&progress),
-        stop: Some(&STOP),
-        chunk_size: CHUNK,
-    };
     let start = std::time::Instant::now();
-    let partial = sweep_blocks(
-        &spec,
-        shard,
-        || sw.state(),
-        |s, p, out, n| sw.evaluate_block(s, p, out, n),
-        BLOCK,
-        &options,
-    )
-    .map_err(|e| InputError::Argument(format!("tolerance sweep: {e}")))?;
+    let outcome = job
+        .run(Some(&progress), Some(&STOP))
+        .map_err(|e| input(a.file, e))?;
     let secs = start.elapsed().as_secs_f64();
     if let Some(b) = &bar {
         b.finish_and_clear();
     }
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let meta = sw.meta();
-    write_json(&dir.join("meta.json"), &meta)?;
-    write_atomic(&dir.join("partial.json"), partial.to_json().as_bytes())
-        .with_context(|| format!("writing {}", dir.join("partial.json").display()))?;
+    write_run(&dir, &outcome)?;
     if a.keep_samples {
-        write_samples(&sw, &spec, range.clone(), &dir.join("samples.csv"))?;
+        let path = dir.join("samples.csv");
+        write_atomic_with(&path, |w| {
+            job.write_samples(w).map_err(std::io::Error::other)
+        })
+        .with_context(|| format!("writing {}", path.display()))?;
     }
-    if !partial.complete {
+    if !outcome.partial.complete {
         eprintln!(
             "interrupted: partial statistics of the samples done so far are in {}",
             dir.display()
         );
         return Ok(true);
     }
-    if shard == Shard::WHOLE {
-        let r = report(&partial, &meta);
-        write_json(&dir.join("robust.json"), &r)?;
-        print!("{}", summary_table(&r));
-    } else {
-        println!(
+    let samples = job.spec.sampling.samples;
+    match &outcome.report {
+        Some(r) => print!("{}", summary_table(r)),
+        None => println!(
             "shard {}/{}: samples {}..{} of {} done; merge the shard directories with `mountopt merge`",
             shard.index, shard.count, range.start, range.end, samples
-        );
+        ),
     }
     let n = range.end - range.start;
     println!(
@@ -158,85 +144,17 @@ pub fn robust(a: &RobustArgs) -> anyhow::Result<bool> {
     Ok(false)
 }
 
-/// Write each sample's parameters and outputs (a sequential second pass, so rows are in
-/// sample order whatever the thread count).
-fn write_samples(
-    sw: &ToleranceSweep,
-    spec: &mountopt::robust::SweepSpec,
-    range: std::ops::Range<u64>,
-    path: &Path,
-) -> anyhow::Result<()> {
-    let sampler = mountopt::robust::Sampler::new(&spec.sampling)?;
-    let mut scratch = sampler.scratch();
-    let mut values = vec![0.0; sampler.dimension()];
-    let mut out = vec![f64::NAN; OUTPUTS];
-    let mut state = sw.state();
-    let tmp = tempfile::NamedTempFile::new_in(path.parent().unwrap_or(Path::new(".")))?;
-    {
-        let mut w = csv::Writer::from_writer(std::io::BufWriter::new(tmp.as_file()));
-        let mut header = vec!["sample".to_string()];
-        header.extend(spec.sampling.parameters.iter().map(|p| p.name.clone()));
-        header.extend(spec.outputs.iter().map(|o| o.name.clone()));
-        w.write_record(&header)?;
-        for k in range {
-            sampler.sample(k, &mut scratch, &mut values);
-            out.fill(f64::NAN);
-            sw.evaluate(&mut state, &values, &mut out);
-            let mut row = vec![k.to_string()];
-            row.extend(values.iter().map(|v| format!("{v:e}")));
-            row.extend(out.iter().map(|v| format!("{v:e}")));
-            w.write_record(&row)?;
-        }
-        w.flush()?;
-    }
-    tmp.persist(path).map_err(|e| e.error)?;
-    Ok(())
-}
-
 /// Merge shard directories into one result.
 pub fn merge(dirs: &[PathBuf], out: &Path) -> anyhow::Result<()> {
     check_out_dir(Some(out))?;
-    if dirs.is_empty() {
-        return Err(
-            InputError::Argument("merge: give the shard directories to merge".into()).into(),
-        );
+    let merged = run::merge(dirs).map_err(|e| match e {
+        ToleranceRunError::Input(m) => InputError::Argument(m).into(),
+        e => anyhow::Error::new(e),
+    })?;
+    write_run(out, &merged)?;
+    if let Some(r) = &merged.report {
+        print!("{}", summary_table(r));
     }
-    let mut parts = Vec::new();
-    let mut meta: Option<SweepMeta> = None;
-    for d in dirs {
-        let p = Partial::read_json(&d.join("partial.json"))
-            .map_err(|e| InputError::Argument(format!("merge: `{}`: {e}", d.display())))?;
-        let text = std::fs::read_to_string(d.join("meta.json")).map_err(|e| {
-            InputError::Argument(format!(
-                "merge: `{}`: cannot read meta.json: {e}",
-                d.display()
-            ))
-        })?;
-        let m: SweepMeta = serde_json::from_str(&text).map_err(|e| {
-            InputError::Argument(format!("merge: `{}/meta.json`: {e}", d.display()))
-        })?;
-        if let Some(first) = &meta {
-            if *first != m {
-                return Err(InputError::Argument(format!(
-                    "merge: `{}` comes from a different problem or design than `{}`; merge never mixes runs",
-                    d.display(),
-                    dirs[0].display()
-                ))
-                .into());
-            }
-        } else {
-            meta = Some(m);
-        }
-        parts.push(p);
-    }
-    let merged = merge_partials(&parts).map_err(|e| InputError::Argument(format!("merge: {e}")))?;
-    let meta = meta.unwrap_or_else(|| unreachable!("at least one directory"));
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let r = report(&merged, &meta);
-    write_json(&out.join("meta.json"), &meta)?;
-    write_atomic(&out.join("partial.json"), merged.to_json().as_bytes())?;
-    write_json(&out.join("robust.json"), &r)?;
-    print!("{}", summary_table(&r));
-    println!("merged {} shards into {}", parts.len(), out.display());
+    println!("merged {} shards into {}", dirs.len(), out.display());
     Ok(())
 }

@@ -3,7 +3,6 @@
 //! free rigid-body mode) is an [`InputError`] (exit 2).
 
 use super::{check_out_dir, InputError};
-use anyhow::Context;
 use mountopt::vehicle::report;
 use mountopt::vehicle::spec::{VehicleError, VehicleModel};
 use std::path::Path;
@@ -30,38 +29,12 @@ pub fn vehicle(file: &Path, stages: bool, json: bool, out: Option<&Path>) -> any
     }
     let v = VehicleModel::from_problem(&problem).map_err(|e| input(file, e))?;
     let rep = report::evaluate(&problem, &v, stages).map_err(|e| input(file, e))?;
-    let json_text = serde_json::to_string_pretty(&rep)?;
     if let Some(dir) = out {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("creating output directory {}", dir.display()))?;
-        let write = |name: &str, text: &[u8]| {
-            mountopt::io::write_atomic(&dir.join(name), text)
-                .with_context(|| format!("writing {}", dir.join(name).display()))
-        };
-        write("vehicle.json", json_text.as_bytes())?;
-        write("stages.csv", report::stages_csv(&rep).as_bytes())?;
-        write("modes.csv", report::modes_csv(&rep).as_bytes())?;
-        let chosen = mountopt::vehicle::coupled::variant_name(v.variant);
-        for t in &rep.transmissibility {
-            let ratio = report::sweep_csv(t, false);
-            if t.frame == chosen {
-                write("transmissibility.csv", ratio.as_bytes())?;
-            }
-            write(
-                &format!("transmissibility_{}.csv", t.frame),
-                ratio.as_bytes(),
-            )?;
-            write(
-                &format!("transmitted_force_{}.csv", t.frame),
-                report::sweep_csv(t, true).as_bytes(),
-            )?;
-            let svg = dir.join(format!("transmissibility_{}.svg", t.frame));
-            report::plot_svg(t, rep.idle_firing_hz, rep.isolation_limit_hz, &svg)
-                .map_err(|e| anyhow::anyhow!("plotting {}: {e}", svg.display()))?;
-        }
+        let files = report::outputs(&rep, v.variant)?;
+        mountopt::io::write_outputs(dir, &files)?;
     }
     if json {
-        println!("{json_text}");
+        println!("{}", serde_json::to_string_pretty(&rep)?);
     } else {
         print!("{}", report::text(&rep));
     }

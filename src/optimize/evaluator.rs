@@ -15,8 +15,8 @@
 //! reduced vehicle's six powertrain frequencies for the band and separation terms; the
 //! rigid-base path above is unchanged (one branch per batch).
 
-use super::vehicle::VehicleStep;
-use crate::design::DesignSpace;
+use super::vehicle_step::VehicleStep;
+use crate::design::{DesignSpace, Param};
 use crate::eigen6::lanes::{pack_lane, solve_lanes, GenEigenLanes, KLanes, MassLanes, LANES};
 use crate::eigen6::MassFactor6;
 use crate::error::FieldError;
@@ -104,6 +104,26 @@ impl DesignEvaluator {
             cg: problem.powertrain.cg,
             vehicle,
         })
+    }
+
+    /// Labels and values of the design variables at `u`, in file units.
+    pub fn variable_values(&self, u: &[f64]) -> Vec<(String, f64)> {
+        let units = &self.problem.source.units;
+        self.space
+            .variables
+            .iter()
+            .zip(u)
+            .map(|(v, &x)| {
+                let val = v.value(x);
+                let shown = match v.param {
+                    Param::Rate(_) => val / units.stiffness_to_si(),
+                    Param::Angle(_) => val / units.angle_to_si(),
+                    Param::Position(_) => val / units.length_to_si(),
+                    Param::Part => (x.clamp(0.0, 1.0) * v.hi).floor().min(v.hi - 1.0),
+                };
+                (v.label.clone(), shown)
+            })
+            .collect()
     }
 
     /// The full-vehicle step (`[optimize.vehicle]`), if any.

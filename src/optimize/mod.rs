@@ -6,5 +6,6 @@ pub mod output;
 pub mod robust;
 pub mod run;
 pub mod vehicle;
+pub mod vehicle_step;
 
 pub use evaluator::{Assessment, DesignEvaluator};

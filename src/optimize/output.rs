@@ -7,11 +7,11 @@
 
 use super::evaluator::{Assessment, DesignEvaluator};
 use super::vehicle::{Candidate, Figures, VehicleOutcome};
-use crate::design::Param;
 use crate::frames::COORDINATE_NAMES;
 use crate::geometry::EulerSequence;
 use crate::ked::ked_percent;
 use crate::model::OrientationSource;
+use crate::objective::Term;
 use crate::problem::raw::{OrientationSpec, ProblemFile};
 use crate::problem::raw_optimize::VehicleEvaluate;
 use crate::search::HistoryRow;
@@ -166,23 +166,10 @@ pub fn before_after(ev: &DesignEvaluator, before: &Assessment, after: &Assessmen
     for j in 0..6 {
         let _ = writeln!(out, "{:<6}{:>26}   {:>26}", j + 1, b[j], a[j]);
     }
-    let rows = [
-        (
-            "decoupling",
-            before.terms.decoupling,
-            after.terms.decoupling,
-        ),
-        ("targets", before.terms.targets, after.terms.targets),
-        ("band", before.terms.band, after.terms.band),
-        (
-            "separation",
-            before.terms.separation,
-            after.terms.separation,
-        ),
-        ("statics", before.terms.statics, after.terms.statics),
-        ("ratio", before.terms.ratio, after.terms.ratio),
-        ("objective J", before.terms.total, after.terms.total),
-    ];
+    let rows = Term::ALL
+        .iter()
+        .map(|&t| (t.name(), before.terms.get(t), after.terms.get(t)))
+        .chain([("objective J", before.terms.total, after.terms.total)]);
     for (name, x, y) in rows {
         let _ = writeln!(out, "{name:<12}{x:>20.6}   {y:>26.6}");
     }
@@ -195,26 +182,6 @@ pub fn before_after(ev: &DesignEvaluator, before: &Assessment, after: &Assessmen
         f(after.violations.feasible)
     );
     out
-}
-
-/// Labels and values of the design variables at `u`, in file units.
-pub fn variable_values(ev: &DesignEvaluator, u: &[f64]) -> Vec<(String, f64)> {
-    let units = &ev.problem.source.units;
-    ev.space
-        .variables
-        .iter()
-        .zip(u)
-        .map(|(v, &x)| {
-            let val = v.value(x);
-            let shown = match v.param {
-                Param::Rate(_) => val / units.stiffness_to_si(),
-                Param::Angle(_) => val / units.angle_to_si(),
-                Param::Position(_) => val / units.length_to_si(),
-                Param::Part => (x.clamp(0.0, 1.0) * v.hi).floor().min(v.hi - 1.0),
-            };
-            (v.label.clone(), shown)
-        })
-        .collect()
 }
 
 fn figures_row(out: &mut String, lead: &str, f: &Figures) {

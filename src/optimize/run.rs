@@ -1,6 +1,7 @@
 //! The optimization run: search settings from the problem and the command line, the
 //! run record that ties a checkpoint to its problem and seed, checkpointed search with
-//! stop flag and progress, and the writing of every output file (atomically).
+//! stop flag and progress, and the result files as named outputs ([`outputs`]; the
+//! binary writes them with [`crate::io::write_outputs`]).
 //!
 //! Files in the output directory: `checkpoint.json` (search state, rewritten every
 //! `checkpoint_seconds`), `run.json` (hash of the problem file and its catalogues, seed,
@@ -16,7 +17,7 @@ use super::output;
 use super::robust::{RobustFigures, RobustObjective, RobustSettings};
 use super::vehicle::{after_search, VehicleOutcome};
 use crate::error::FieldError;
-use crate::io::write_atomic;
+use crate::io::{write_atomic, Output};
 use crate::problem::raw::ProblemFile;
 use crate::robust::fnv1a64_hex;
 use crate::search::{
@@ -377,8 +378,10 @@ pub struct Summary<'a> {
     pub vehicle: Option<&'a VehicleOutcome>,
 }
 
-/// Write `best.toml`, `summary.json`, `history.csv` and `mounts.csv` into `dir`.
-pub fn write_outputs(ev: &DesignEvaluator, o: &Outcome, dir: &Path) -> Result<(), OptimizeError> {
+/// The result files of a run: `best.toml`, `summary.json`, `history.csv` and
+/// `mounts.csv`, for [`crate::io::write_outputs`] (the run itself keeps `run.json` and
+/// `checkpoint.json` up to date as it goes).
+pub fn outputs(ev: &DesignEvaluator, o: &Outcome) -> Result<Vec<Output>, OptimizeError> {
     let note = format!(
         "best layout of mountopt optimize (seed {}, J = {:.6}{})",
         o.config.seed(),
@@ -424,34 +427,26 @@ pub fn write_outputs(ev: &DesignEvaluator, o: &Outcome, dir: &Path) -> Result<()
         resumed: o.resumed,
         interrupted: o.result.interrupted,
         solver: &o.config,
-        variables: output::variable_values(ev, &o.after.u),
+        variables: ev.variable_values(&o.after.u),
         best_point: &o.after.u,
         phases: &o.result.phases,
         robust: o.robust,
         vehicle: o.vehicle.as_ref(),
     };
-    let files: [(&str, Vec<u8>); 4] = [
-        ("best.toml", format!("{header}{toml_text}").into_bytes()),
-        (
-            "summary.json",
-            serde_json::to_string_pretty(&summary)
-                .map_err(|e| OptimizeError::Input(format!("serialising summary.json: {e}")))?
-                .into_bytes(),
-        ),
-        (
+    let summary_json = serde_json::to_string_pretty(&summary)
+        .map_err(|e| OptimizeError::Input(format!("serialising summary.json: {e}")))?;
+    Ok(vec![
+        Output::new("best.toml", format!("{header}{toml_text}")),
+        Output::new("summary.json", summary_json),
+        Output::new(
             "history.csv",
             output::history_csv(&o.result.history)
                 .map_err(|e| OptimizeError::Input(format!("history.csv: {e}")))?,
         ),
-        (
+        Output::new(
             "mounts.csv",
             output::mounts_csv(ev, &o.after)
                 .map_err(|e| OptimizeError::Input(format!("mounts.csv: {e}")))?,
         ),
-    ];
-    for (name, bytes) in files {
-        let p = dir.join(name);
-        write_atomic(&p, &bytes).map_err(io_err(&p))?;
-    }
-    Ok(())
+    ])
 }

@@ -275,75 +275,133 @@ where
     let sampler = Sampler::new(&spec.sampling)?;
     validate_outputs(spec)?;
     let b = block.max(1) as u64;
+    let runner = BlockRunner {
+        sampler: &sampler,
+        eval_block: &eval_block,
+        block: b,
+        n_total: spec.sampling.samples,
+        n_out: spec.outputs.len(),
+    };
     let chunk = options.chunk_size.clamp(1, MAX_CHUNK / 2).div_ceil(b) * b;
-    let n_total = spec.sampling.samples;
-    let dim = sampler.dimension();
-    let n_out = spec.outputs.len();
-    // Evaluate the aligned blocks covering `r` and hand each sample in `r` to `sink`.
-    // `sink` gets consecutive samples' outputs, row-major.
-    let run = |r: Range<u64>, state: &mut S, sink: &mut dyn FnMut(&[f64])| {
+    let (lo, hi) = pilot_extremes(spec, &runner, &init, chunk);
+    let template = accumulators(spec, &lo, &hi)?;
+    let range = shard.range(spec.sampling.samples);
+    let (outputs, done_end) = accumulate(&runner, &init, &template, range.clone(), chunk, options);
+    Ok(Partial {
+        format: PARTIAL_FORMAT,
+        identity: spec.identity(),
+        shard,
+        range: range.start..done_end,
+        complete: done_end == range.end,
+        outputs,
+    })
+}
+
+/// Evaluates the aligned blocks covering a sample range (one chunk's work).
+struct BlockRunner<'a, F> {
+    sampler: &'a Sampler,
+    eval_block: &'a F,
+    /// Samples per block `B`.
+    block: u64,
+    /// Samples of the whole run `N`.
+    n_total: u64,
+    /// Outputs per sample.
+    n_out: usize,
+}
+
+impl<F> BlockRunner<'_, F> {
+    /// Evaluate the aligned blocks covering `r` and hand each sample in `r` to `sink`
+    /// (consecutive samples' outputs, row-major).
+    fn run<S>(&self, r: Range<u64>, state: &mut S, sink: &mut dyn FnMut(&[f64]))
+    where
+        F: Fn(&mut S, &[f64], &mut [f64], usize),
+    {
         if r.is_empty() {
             return;
         }
-        let mut scratch = sampler.scratch();
+        let (b, n_out) = (self.block, self.n_out);
+        let dim = self.sampler.dimension();
+        let mut scratch = self.sampler.scratch();
         let mut params = vec![0.0; dim * b as usize];
         let mut out = vec![f64::NAN; n_out * b as usize];
         let mut bs = r.start / b * b;
         while bs < r.end {
-            let be = (bs + b).min(n_total);
+            let be = (bs + b).min(self.n_total);
             let n = (be - bs) as usize;
             for (i, k) in (bs..be).enumerate() {
-                sampler.sample(k, &mut scratch, &mut params[i * dim..(i + 1) * dim]);
+                self.sampler
+                    .sample(k, &mut scratch, &mut params[i * dim..(i + 1) * dim]);
             }
             out.fill(f64::NAN);
-            eval_block(state, &params[..n * dim], &mut out[..n * n_out], n);
+            (self.eval_block)(state, &params[..n * dim], &mut out[..n * n_out], n);
             // The block's samples inside `r` (a contiguous run).
             let (lo, hi) = (bs.max(r.start) - bs, be.min(r.end) - bs);
             sink(&out[lo as usize * n_out..hi as usize * n_out]);
             bs = be;
         }
-    };
-    // Histogram edges: a pilot over [0, min(P, N)) (or fixed ranges).
+    }
+}
+
+/// Finite min and max of every output over the pilot `[0, min(P, N))` (infinite when no
+/// output needs a pilot, or none was finite).
+fn pilot_extremes<S, I, F>(
+    spec: &SweepSpec,
+    runner: &BlockRunner<'_, F>,
+    init: &I,
+    chunk: u64,
+) -> (Vec<f64>, Vec<f64>)
+where
+    I: Fn() -> S + Sync,
+    F: Fn(&mut S, &[f64], &mut [f64], usize) + Sync,
+{
+    let n_out = runner.n_out;
+    let mut lo = vec![f64::INFINITY; n_out];
+    let mut hi = vec![f64::NEG_INFINITY; n_out];
     let needs_pilot = spec
         .outputs
         .iter()
         .any(|o| matches!(o.range, RangeRule::Pilot { .. }));
-    let mut lo = vec![f64::INFINITY; n_out];
-    let mut hi = vec![f64::NEG_INFINITY; n_out];
-    if needs_pilot {
-        let pilot = 0..spec.pilot_samples.min(n_total);
-        let chunks = pilot.end.div_ceil(chunk);
-        let extremes: Vec<(Vec<f64>, Vec<f64>)> = (0..chunks)
-            .into_par_iter()
-            .map(|c| {
-                let mut state = init();
-                let mut mn = vec![f64::INFINITY; n_out];
-                let mut mx = vec![f64::NEG_INFINITY; n_out];
-                run(
-                    chunk_bounds(c, chunk, &pilot),
-                    &mut state,
-                    &mut |rows: &[f64]| {
-                        for row in rows.chunks_exact(n_out) {
-                            for (i, &y) in row.iter().enumerate() {
-                                if y.is_finite() {
-                                    mn[i] = mn[i].min(y);
-                                    mx[i] = mx[i].max(y);
-                                }
+    if !needs_pilot {
+        return (lo, hi);
+    }
+    let pilot = 0..spec.pilot_samples.min(runner.n_total);
+    let chunks = pilot.end.div_ceil(chunk);
+    let extremes: Vec<(Vec<f64>, Vec<f64>)> = (0..chunks)
+        .into_par_iter()
+        .map(|c| {
+            let mut state = init();
+            let mut mn = vec![f64::INFINITY; n_out];
+            let mut mx = vec![f64::NEG_INFINITY; n_out];
+            runner.run(
+                chunk_bounds(c, chunk, &pilot),
+                &mut state,
+                &mut |rows: &[f64]| {
+                    for row in rows.chunks_exact(n_out) {
+                        for (i, &y) in row.iter().enumerate() {
+                            if y.is_finite() {
+                                mn[i] = mn[i].min(y);
+                                mx[i] = mx[i].max(y);
                             }
                         }
-                    },
-                );
-                (mn, mx)
-            })
-            .collect();
-        for (mn, mx) in extremes {
-            for i in 0..n_out {
-                lo[i] = lo[i].min(mn[i]);
-                hi[i] = hi[i].max(mx[i]);
-            }
+                    }
+                },
+            );
+            (mn, mx)
+        })
+        .collect();
+    for (mn, mx) in extremes {
+        for i in 0..n_out {
+            lo[i] = lo[i].min(mn[i]);
+            hi[i] = hi[i].max(mx[i]);
         }
     }
-    let mut template = Vec::with_capacity(n_out);
+    (lo, hi)
+}
+
+/// One empty accumulator per output, its histogram edges fixed (from the pilot's
+/// extremes `lo`, `hi`, or the output's fixed range).
+fn accumulators(spec: &SweepSpec, lo: &[f64], hi: &[f64]) -> Result<Vec<OutputAccumulator>> {
+    let mut template = Vec::with_capacity(spec.outputs.len());
     for (i, o) in spec.outputs.iter().enumerate() {
         let (l, h) = match o.range {
             RangeRule::Fixed { lo, hi } => (lo, hi),
@@ -370,56 +428,66 @@ where
         })?;
         template.push(OutputAccumulator::new(&o.name, h, o.limits)?);
     }
-    // Chunks in waves across threads, folded strictly in chunk order.
-    let range = shard.range(n_total);
+    Ok(template)
+}
+
+/// Accumulate the samples of `range`: chunks in waves across threads, folded strictly in
+/// chunk order. Returns the totals and the end of the samples done (less than
+/// `range.end` when stopped).
+fn accumulate<S, I, F>(
+    runner: &BlockRunner<'_, F>,
+    init: &I,
+    template: &[OutputAccumulator],
+    range: Range<u64>,
+    chunk: u64,
+    options: &SweepOptions,
+) -> (Vec<OutputAccumulator>, u64)
+where
+    I: Fn() -> S + Sync,
+    F: Fn(&mut S, &[f64], &mut [f64], usize) + Sync,
+{
     let mut total: Vec<OutputAccumulator> = template.iter().map(|o| o.empty_like()).collect();
     let mut done_end = range.start;
-    if !range.is_empty() {
-        let first = range.start / chunk;
-        let last = range.end.div_ceil(chunk);
-        let wave = (rayon::current_num_threads() * 4).max(1) as u64;
-        let mut pool: Vec<ChunkStats> = Vec::new();
-        let mut c0 = first;
-        while c0 < last {
-            if options.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
-                break;
-            }
-            let c1 = (c0 + wave).min(last);
-            // One ChunkStats per chunk of the wave, reused from wave to wave (reset, not
-            // reallocated: fresh pages cost more than zeroing).
-            let n_wave = (c1 - c0) as usize;
-            pool.resize_with(n_wave.max(pool.len()), || ChunkStats::new(&template));
-            pool[..n_wave]
-                .par_iter_mut()
-                .enumerate()
-                .for_each(|(i, acc)| {
-                    let c = c0 + i as u64;
-                    acc.reset();
-                    let mut state = init();
-                    run(
-                        chunk_bounds(c, chunk, &range),
-                        &mut state,
-                        &mut |rows: &[f64]| acc.push_rows(rows),
-                    );
-                });
-            for acc in &pool[..n_wave] {
-                acc.fold_into(&mut total);
-            }
-            done_end = chunk_bounds(c1 - 1, chunk, &range).end;
-            if let Some(p) = options.progress {
-                p(done_end - range.start, range.end - range.start);
-            }
-            c0 = c1;
-        }
+    if range.is_empty() {
+        return (total, done_end);
     }
-    Ok(Partial {
-        format: PARTIAL_FORMAT,
-        identity: spec.identity(),
-        shard,
-        range: range.start..done_end,
-        complete: done_end == range.end,
-        outputs: total,
-    })
+    let first = range.start / chunk;
+    let last = range.end.div_ceil(chunk);
+    let wave = (rayon::current_num_threads() * 4).max(1) as u64;
+    let mut pool: Vec<ChunkStats> = Vec::new();
+    let mut c0 = first;
+    while c0 < last {
+        if options.stop.is_some_and(|s| s.load(Ordering::Relaxed)) {
+            break;
+        }
+        let c1 = (c0 + wave).min(last);
+        // One ChunkStats per chunk of the wave, reused from wave to wave (reset, not
+        // reallocated: fresh pages cost more than zeroing).
+        let n_wave = (c1 - c0) as usize;
+        pool.resize_with(n_wave.max(pool.len()), || ChunkStats::new(template));
+        pool[..n_wave]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, acc)| {
+                let c = c0 + i as u64;
+                acc.reset();
+                let mut state = init();
+                runner.run(
+                    chunk_bounds(c, chunk, &range),
+                    &mut state,
+                    &mut |rows: &[f64]| acc.push_rows(rows),
+                );
+            });
+        for acc in &pool[..n_wave] {
+            acc.fold_into(&mut total);
+        }
+        done_end = chunk_bounds(c1 - 1, chunk, &range).end;
+        if let Some(p) = options.progress {
+            p(done_end - range.start, range.end - range.start);
+        }
+        c0 = c1;
+    }
+    (total, done_end)
 }
 
 #[cfg(test)]

@@ -11,6 +11,7 @@
 //! A sample is a vector of parameter values in [`Tolerances::parameters`] order;
 //! [`Tolerances::apply`] writes it into a powertrain and layout (allocation-free).
 
+pub mod run;
 pub mod sweep;
 
 use crate::error::FieldError;

@@ -25,7 +25,7 @@ use crate::eigen6::MassFactor6;
 use crate::error::FieldError;
 use crate::frames::{Frame, FrameKind, COORDINATE_NAMES};
 use crate::model::{MountLayout, Powertrain, Problem};
-use crate::objective::{Objective, Separation, Terms, Violations};
+use crate::objective::{Objective, Separation, Term, Terms, Violations};
 use crate::robust::{
     fnv1a64_hex, Limits, Method, OutputSpec, OutputSummary, Partial, RangeRule, SamplingSpec,
     SweepSpec, DEFAULT_BINS, DEFAULT_PILOT_SAMPLES,
@@ -34,8 +34,109 @@ use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
-/// Number of outputs per sample.
-pub const OUTPUTS: usize = 6 + 6 + 5 + 4 + 1 + 6 + 1;
+/// The objective terms a sweep reports beside `J` (every term is in `J`).
+pub const SWEEP_TERMS: [Term; 3] = [Term::Decoupling, Term::Band, Term::Separation];
+
+/// Number of outputs per sample ([`SweepOutput::ALL`]).
+pub const OUTPUTS: usize = 6 + 6 + 5 + 1 + SWEEP_TERMS.len() + 1 + 6 + 1;
+
+/// One output of a sample: the enumerable table that names and places each of them in a
+/// sample's row (`out[o.index()]`) and in `robust.json`. Modes and gaps count from 0.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SweepOutput {
+    /// Frequency of mode `j`, Hz (`f{j+1}_hz`).
+    Frequency(usize),
+    /// Largest KE share of mode `j` in the objective's frame, % (`ke{j+1}_percent`).
+    KeShare(usize),
+    /// Gap between modes `j` and `j + 1`, Hz (`gap{j+1}{j+2}_hz`).
+    Gap(usize),
+    /// The objective `J` (`objective`).
+    Objective,
+    /// Term `SWEEP_TERMS[i]` of the objective (named after the term).
+    Term(usize),
+    /// Largest static mount deflection under gravity, m (`max_static_deflection_m`).
+    MaxStaticDeflection,
+    /// 1 if mode `j`'s dominant DOF differs from nominal (`switch{j+1}`).
+    Switch(usize),
+    /// 1 if the nominal modes appear in another order (`order_switch`).
+    OrderSwitch,
+}
+
+const TERMS_AT: usize = 18;
+const DEFLECTION_AT: usize = TERMS_AT + SWEEP_TERMS.len();
+const SWITCH_AT: usize = DEFLECTION_AT + 1;
+
+impl SweepOutput {
+    /// Every output, in row order.
+    pub const ALL: [SweepOutput; OUTPUTS] = {
+        let mut all = [SweepOutput::Objective; OUTPUTS];
+        let mut i = 0;
+        while i < OUTPUTS {
+            all[i] = SweepOutput::at(i);
+            i += 1;
+        }
+        all
+    };
+
+    /// The output at row position `i` (`i < OUTPUTS`).
+    const fn at(i: usize) -> SweepOutput {
+        match i {
+            0..=5 => SweepOutput::Frequency(i),
+            6..=11 => SweepOutput::KeShare(i - 6),
+            12..=16 => SweepOutput::Gap(i - 12),
+            17 => SweepOutput::Objective,
+            _ if i < DEFLECTION_AT => SweepOutput::Term(i - TERMS_AT),
+            _ if i == DEFLECTION_AT => SweepOutput::MaxStaticDeflection,
+            _ if i < SWITCH_AT + 6 => SweepOutput::Switch(i - SWITCH_AT),
+            _ => SweepOutput::OrderSwitch,
+        }
+    }
+
+    /// Position in a sample's row of outputs.
+    #[inline]
+    pub const fn index(self) -> usize {
+        match self {
+            SweepOutput::Frequency(j) => j,
+            SweepOutput::KeShare(j) => 6 + j,
+            SweepOutput::Gap(j) => 12 + j,
+            SweepOutput::Objective => 17,
+            SweepOutput::Term(i) => TERMS_AT + i,
+            SweepOutput::MaxStaticDeflection => DEFLECTION_AT,
+            SweepOutput::Switch(j) => SWITCH_AT + j,
+            SweepOutput::OrderSwitch => SWITCH_AT + 6,
+        }
+    }
+
+    /// The output's name in `samples.csv`, `partial.json` and `robust.json`.
+    pub fn name(self) -> String {
+        match self {
+            SweepOutput::Frequency(j) => format!("f{}_hz", j + 1),
+            SweepOutput::KeShare(j) => format!("ke{}_percent", j + 1),
+            SweepOutput::Gap(j) => format!("gap{}{}_hz", j + 1, j + 2),
+            SweepOutput::Objective => "objective".into(),
+            SweepOutput::Term(i) => SWEEP_TERMS[i].name().into(),
+            SweepOutput::MaxStaticDeflection => "max_static_deflection_m".into(),
+            SweepOutput::Switch(j) => format!("switch{}", j + 1),
+            SweepOutput::OrderSwitch => "order_switch".into(),
+        }
+    }
+
+    /// The output called `name`, if any.
+    pub fn from_name(name: &str) -> Option<SweepOutput> {
+        SweepOutput::ALL.into_iter().find(|o| o.name() == name)
+    }
+
+    /// 0/1 indicators (mean = probability; fixed histogram range `[0, 1]`).
+    pub const fn is_indicator(self) -> bool {
+        matches!(self, SweepOutput::Switch(_) | SweepOutput::OrderSwitch)
+    }
+}
+
+/// A `robust.json` could not be assembled: the partial lacks an output the report needs
+/// (e.g. a partial written by another version).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("the sweep's statistics have no output `{0}`")]
+pub struct MissingOutput(pub String);
 
 /// Samples per evaluation block (one SIMD batch of modal solves).
 pub const BLOCK: usize = LANES;
@@ -222,58 +323,18 @@ impl ToleranceSweep {
 
     /// The sweep specification: sampling plus outputs with their limits.
     pub fn spec(&self, samples: u64, seed: u64, method: Method) -> SweepSpec {
-        let o = &self.objective;
-        let mut outputs = Vec::with_capacity(OUTPUTS);
-        let lim = |lower: Option<f64>, upper: Option<f64>| Limits { lower, upper };
-        for j in 1..=6 {
-            outputs.push(OutputSpec {
-                name: format!("f{j}_hz"),
-                limits: lim(Some(o.f_lo), Some(o.f_hi)),
-                range: RangeRule::default(),
-            });
-        }
-        for j in 1..=6 {
-            outputs.push(OutputSpec {
-                name: format!("ke{j}_percent"),
-                limits: lim(self.tolerances.ked_min_percent, None),
-                range: RangeRule::default(),
-            });
-        }
-        for j in 1..=5 {
-            let need = match o.separation {
-                Separation::Hz(d) => Some(d),
-                Separation::Ratio(_) => None,
-            };
-            outputs.push(OutputSpec {
-                name: format!("gap{j}{}_hz", j + 1),
-                limits: lim(need, None),
-                range: RangeRule::default(),
-            });
-        }
-        for name in ["objective", "decoupling", "band", "separation"] {
-            outputs.push(OutputSpec {
-                name: name.into(),
-                limits: lim(None, None),
-                range: RangeRule::default(),
-            });
-        }
-        outputs.push(OutputSpec {
-            name: "max_static_deflection_m".into(),
-            limits: lim(None, self.tolerances.max_deflection_m),
-            range: RangeRule::default(),
-        });
-        for j in 1..=6 {
-            outputs.push(OutputSpec {
-                name: format!("switch{j}"),
-                limits: lim(None, None),
-                range: RangeRule::Fixed { lo: 0.0, hi: 1.0 },
-            });
-        }
-        outputs.push(OutputSpec {
-            name: "order_switch".into(),
-            limits: lim(None, None),
-            range: RangeRule::Fixed { lo: 0.0, hi: 1.0 },
-        });
+        let outputs = SweepOutput::ALL
+            .iter()
+            .map(|&out| OutputSpec {
+                name: out.name(),
+                limits: self.limits(out),
+                range: if out.is_indicator() {
+                    RangeRule::Fixed { lo: 0.0, hi: 1.0 }
+                } else {
+                    RangeRule::default()
+                },
+            })
+            .collect();
         SweepSpec {
             problem_name: self.problem.name.clone(),
             problem_hash: fnv1a64_hex(
@@ -291,6 +352,26 @@ impl ToleranceSweep {
             outputs,
             bins: DEFAULT_BINS,
             pilot_samples: DEFAULT_PILOT_SAMPLES,
+        }
+    }
+
+    /// Limits of an output: the band for frequencies, `ked_min_percent` for KE shares,
+    /// the required gap (when fixed in Hz), `max_deflection`; none for the rest.
+    fn limits(&self, out: SweepOutput) -> Limits {
+        let o = &self.objective;
+        let lim = |lower: Option<f64>, upper: Option<f64>| Limits { lower, upper };
+        match out {
+            SweepOutput::Frequency(_) => lim(Some(o.f_lo), Some(o.f_hi)),
+            SweepOutput::KeShare(_) => lim(self.tolerances.ked_min_percent, None),
+            SweepOutput::Gap(_) => match o.separation {
+                Separation::Hz(d) => lim(Some(d), None),
+                Separation::Ratio(_) => lim(None, None),
+            },
+            SweepOutput::MaxStaticDeflection => lim(None, self.tolerances.max_deflection_m),
+            SweepOutput::Objective
+            | SweepOutput::Term(_)
+            | SweepOutput::Switch(_)
+            | SweepOutput::OrderSwitch => lim(None, None),
         }
     }
 
@@ -349,7 +430,8 @@ impl ToleranceSweep {
         self.objective.frequency_terms(&f, &mut t, &mut v);
         self.objective.finish(&mut t, &mut v);
         self.outputs(&f, &ke, &t, out);
-        out[21] = self.max_static_deflection(&s.layout, &cg, &k);
+        out[SweepOutput::MaxStaticDeflection.index()] =
+            self.max_static_deflection(&s.layout, &cg, &k);
     }
 
     /// Largest mount deflection under gravity, m (NaN if K is singular).
@@ -488,7 +570,8 @@ impl ToleranceSweep {
             self.objective.frequency_terms(&f, t, v);
             self.objective.finish(t, v);
             self.outputs(&f, &ke, t, o);
-            o[21] = self.modal_static_deflection(&modes, &lam, s.offsets.iter().map(|x| &x[lane]));
+            o[SweepOutput::MaxStaticDeflection.index()] =
+                self.modal_static_deflection(&modes, &lam, s.offsets.iter().map(|x| &x[lane]));
         }
     }
 
@@ -522,25 +605,26 @@ impl ToleranceSweep {
         crate::ked::ked_fractions(&(t * m * t.transpose()), &(t * modes))
     }
 
-    /// Fill every output but the static deflection (index 21).
+    /// Fill every output but the static deflection.
     fn outputs(&self, f: &[f64; 6], ke: &Matrix6<f64>, t: &Terms, out: &mut [f64]) {
-        out[..6].copy_from_slice(f);
+        use SweepOutput as O;
         let mut dom = [0usize; 6];
         for j in 0..6 {
+            out[O::Frequency(j).index()] = f[j];
             dom[j] = dominant(ke, j);
-            out[6 + j] = 100.0 * ke[(dom[j], j)];
+            out[O::KeShare(j).index()] = 100.0 * ke[(dom[j], j)];
         }
         for j in 0..5 {
-            out[12 + j] = f[j + 1] - f[j];
+            out[O::Gap(j).index()] = f[j + 1] - f[j];
         }
-        out[17] = t.total;
-        out[18] = t.decoupling;
-        out[19] = t.band;
-        out[20] = t.separation;
+        out[O::Objective.index()] = t.total;
+        for (i, &term) in SWEEP_TERMS.iter().enumerate() {
+            out[O::Term(i).index()] = t.get(term);
+        }
         let mut order = false;
         for j in 0..6 {
             let switched = dom[j] != self.nominal_dominant[j];
-            out[22 + j] = f64::from(u8::from(switched));
+            out[O::Switch(j).index()] = f64::from(u8::from(switched));
             order |= switched;
         }
         // The same set of dominant DOFs in another order: modes swapped places.
@@ -551,7 +635,7 @@ impl ToleranceSweep {
             b.sort_unstable();
             a == b
         };
-        out[28] = f64::from(u8::from(swapped));
+        out[O::OrderSwitch.index()] = f64::from(u8::from(swapped));
     }
 
     /// Metadata for `meta.json`.
@@ -622,27 +706,35 @@ pub struct RobustReport {
     pub mode_order_switch_probability: f64,
 }
 
-/// Assemble `robust.json` from a whole-run partial (single process or merged).
-pub fn report(partial: &Partial, meta: &SweepMeta) -> RobustReport {
+/// Assemble `robust.json` from a whole-run partial (single process or merged). Every
+/// output the report shows is looked up by name; one missing is an error.
+pub fn report(partial: &Partial, meta: &SweepMeta) -> Result<RobustReport, MissingOutput> {
     let s = partial.summaries();
-    let at = |name: &str| -> OutputSummary {
+    let at = |out: SweepOutput| -> Result<OutputSummary, MissingOutput> {
+        let name = out.name();
         s.iter()
             .find(|o| o.name == name)
             .cloned()
-            .unwrap_or_else(|| s[0].clone())
+            .ok_or(MissingOutput(name))
     };
     let modes = (0..6)
-        .map(|j| ModeStats {
-            mode: j + 1,
-            nominal_frequency_hz: meta.nominal_frequencies_hz[j],
-            nominal_dominant: meta.nominal_dominant.get(j).cloned().unwrap_or_default(),
-            frequency_hz: at(&format!("f{}_hz", j + 1)),
-            ke_max_percent: at(&format!("ke{}_percent", j + 1)),
-            dominant_switch_probability: at(&format!("switch{}", j + 1)).mean,
+        .map(|j| {
+            Ok(ModeStats {
+                mode: j + 1,
+                nominal_frequency_hz: meta.nominal_frequencies_hz[j],
+                nominal_dominant: meta.nominal_dominant.get(j).cloned().unwrap_or_default(),
+                frequency_hz: at(SweepOutput::Frequency(j))?,
+                ke_max_percent: at(SweepOutput::KeShare(j))?,
+                dominant_switch_probability: at(SweepOutput::Switch(j))?.mean,
+            })
         })
-        .collect();
+        .collect::<Result<_, MissingOutput>>()?;
     let failed = s.iter().map(|o| o.non_finite).max().unwrap_or(0);
-    RobustReport {
+    let objective = std::iter::once(SweepOutput::Objective)
+        .chain((0..SWEEP_TERMS.len()).map(SweepOutput::Term))
+        .map(at)
+        .collect::<Result<_, _>>()?;
+    Ok(RobustReport {
         problem: meta.problem.clone(),
         version: env!("CARGO_PKG_VERSION").to_string(),
         samples: partial.samples(),
@@ -652,16 +744,13 @@ pub fn report(partial: &Partial, meta: &SweepMeta) -> RobustReport {
         units: "frequencies Hz, KE shares %, deflections m, objective terms dimensionless",
         parameters: meta.parameters.clone(),
         modes,
-        separations: (1..=5)
-            .map(|j| at(&format!("gap{j}{}_hz", j + 1)))
-            .collect(),
-        objective: ["objective", "decoupling", "band", "separation"]
-            .iter()
-            .map(|n| at(n))
-            .collect(),
-        max_static_deflection_m: at("max_static_deflection_m"),
-        mode_order_switch_probability: at("order_switch").mean,
-    }
+        separations: (0..5)
+            .map(|j| at(SweepOutput::Gap(j)))
+            .collect::<Result<_, _>>()?,
+        objective,
+        max_static_deflection_m: at(SweepOutput::MaxStaticDeflection)?,
+        mode_order_switch_probability: at(SweepOutput::OrderSwitch)?.mean,
+    })
 }
 
 fn cap(o: &OutputSummary) -> String {
@@ -824,7 +913,7 @@ mod tests {
             let g = MassFactor6::new(&pt.mass_matrix()).unwrap().solve(&k);
             let f: [f64; 6] = g.frequencies_hz().into();
             let (t, _) = sw.objective.evaluate(&f, &g.modes, &layout, &pt.cg, &k);
-            let j = out[i * OUTPUTS + 17];
+            let j = out[i * OUTPUTS + SweepOutput::Objective.index()];
             assert!(
                 (j - t.total).abs() <= 1e-9 * t.total.abs().max(1e-9),
                 "{j} vs {}",

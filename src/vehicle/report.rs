@@ -18,6 +18,7 @@ use super::spec::{VehicleError, VehicleModel};
 use super::transmissibility::{
     peaks, powertrain_force, HarmonicModel, Peak, SweepResult, CUTOFF_FACTOR,
 };
+use crate::io::{csv_bytes, Output, OutputError};
 use crate::model::Problem;
 use crate::problem::raw_vehicle::FrameVariant;
 use serde::Serialize;
@@ -276,82 +277,133 @@ pub fn text(rep: &VehicleReport) -> String {
     s
 }
 
-/// `stages.csv`: one row per (frame, stage, powertrain mode).
-pub fn stages_csv(rep: &VehicleReport) -> String {
-    let mut s = String::from(
-        "frame,stage,rank,mode,frequency_hz,powertrain_energy_percent,dominant,stage1_mode,mac,mount_strain_energy_percent,margin_percent\n",
-    );
-    for x in &rep.stages {
-        for (i, m) in x.powertrain_modes.iter().enumerate() {
-            let _ = writeln!(
-                s,
-                "{},{},{},{},{},{},{},{},{},{},{}",
-                x.frame,
-                x.stage,
-                i + 1,
-                m.mode,
-                m.frequency_hz,
-                m.powertrain_energy_percent,
-                m.dominant,
-                m.stage1_mode,
-                m.mac,
-                m.mount_strain_energy_percent,
-                x.margin_percent.map_or(String::new(), |v| v.to_string())
-            );
+/// The files of `mountopt vehicle --out DIR`: `vehicle.json`, `stages.csv`,
+/// `modes.csv`, and per frame variant `transmissibility_<frame>.csv`,
+/// `transmitted_force_<frame>.csv` and `transmissibility_<frame>.svg`; the `chosen`
+/// variant's ratio is also `transmissibility.csv`.
+pub fn outputs(rep: &VehicleReport, chosen: FrameVariant) -> Result<Vec<Output>, OutputError> {
+    let mut files = vec![
+        Output::json("vehicle.json", rep)?,
+        Output::new("stages.csv", stages_csv(rep)?),
+        Output::new("modes.csv", modes_csv(rep)?),
+    ];
+    let chosen = variant_name(chosen);
+    for t in &rep.transmissibility {
+        let ratio = sweep_csv(t, false)?;
+        if t.frame == chosen {
+            files.push(Output::new("transmissibility.csv", ratio.clone()));
         }
+        files.push(Output::new(
+            format!("transmissibility_{}.csv", t.frame),
+            ratio,
+        ));
+        files.push(Output::new(
+            format!("transmitted_force_{}.csv", t.frame),
+            sweep_csv(t, true)?,
+        ));
+        let svg = plot_svg(t, rep.idle_firing_hz, rep.isolation_limit_hz)
+            .map_err(|e| OutputError::Plot(format!("transmissibility_{}.svg: {e}", t.frame)))?;
+        files.push(Output::new(
+            format!("transmissibility_{}.svg", t.frame),
+            svg,
+        ));
     }
-    s
+    Ok(files)
+}
+
+/// `stages.csv`: one row per (frame, stage, powertrain mode).
+pub fn stages_csv(rep: &VehicleReport) -> Result<Vec<u8>, csv::Error> {
+    let header = [
+        "frame",
+        "stage",
+        "rank",
+        "mode",
+        "frequency_hz",
+        "powertrain_energy_percent",
+        "dominant",
+        "stage1_mode",
+        "mac",
+        "mount_strain_energy_percent",
+        "margin_percent",
+    ];
+    let rows = rep.stages.iter().flat_map(|x| {
+        x.powertrain_modes.iter().enumerate().map(move |(i, m)| {
+            [
+                x.frame.to_string(),
+                x.stage.to_string(),
+                (i + 1).to_string(),
+                m.mode.to_string(),
+                m.frequency_hz.to_string(),
+                m.powertrain_energy_percent.to_string(),
+                m.dominant.to_string(),
+                m.stage1_mode.to_string(),
+                m.mac.to_string(),
+                m.mount_strain_energy_percent.to_string(),
+                x.margin_percent.map_or(String::new(), |v| v.to_string()),
+            ]
+        })
+    });
+    csv_bytes(header, rows)
 }
 
 /// `modes.csv`: every mode up to the limit, per frame and stage.
-pub fn modes_csv(rep: &VehicleReport) -> String {
-    let mut s = String::from(
-        "frame,stage,mode,frequency_hz,powertrain_energy_percent,mount_strain_energy_percent\n",
-    );
-    for x in &rep.stages {
-        for (i, ((f, e), se)) in x
-            .modes_hz
+pub fn modes_csv(rep: &VehicleReport) -> Result<Vec<u8>, csv::Error> {
+    let header = [
+        "frame",
+        "stage",
+        "mode",
+        "frequency_hz",
+        "powertrain_energy_percent",
+        "mount_strain_energy_percent",
+    ];
+    let rows = rep.stages.iter().flat_map(|x| {
+        x.modes_hz
             .iter()
             .zip(&x.modes_powertrain_percent)
             .zip(&x.modes_mount_strain_percent)
             .enumerate()
-        {
-            let _ = writeln!(s, "{},{},{},{f},{e},{se}", x.frame, x.stage, i + 1);
-        }
-    }
-    s
+            .map(move |(i, ((f, e), se))| {
+                [
+                    x.frame.to_string(),
+                    x.stage.to_string(),
+                    (i + 1).to_string(),
+                    f.to_string(),
+                    e.to_string(),
+                    se.to_string(),
+                ]
+            })
+    });
+    csv_bytes(header, rows)
 }
 
 /// A sweep as CSV: `frequency_hz`, then one column per mount (`values` = ratio or force).
-pub fn sweep_csv(t: &TransmissibilityReport, force: bool) -> String {
-    let mut s = String::from("frequency_hz");
-    for m in &t.mounts {
-        s.push(',');
-        s.push_str(m);
-    }
-    s.push('\n');
+/// Mount names are quoted where CSV needs it.
+pub fn sweep_csv(t: &TransmissibilityReport, force: bool) -> Result<Vec<u8>, csv::Error> {
+    let header = std::iter::once("frequency_hz").chain(t.mounts.iter().map(String::as_str));
     let v = if force {
         &t.sweep.force_n
     } else {
         &t.sweep.ratio
     };
-    for (i, f) in t.sweep.frequencies_hz.iter().enumerate() {
-        let _ = write!(s, "{f}");
-        for c in v {
-            let _ = write!(s, ",{}", c[i]);
-        }
-        s.push('\n');
-    }
-    s
+    let rows = t.sweep.frequencies_hz.iter().enumerate().map(|(i, f)| {
+        std::iter::once(f.to_string()).chain(v.iter().map(move |c| c[i].to_string()))
+    });
+    csv_bytes(header, rows)
 }
 
 /// SVG plot of the transmissibility curves (log ratio vs frequency), with the idle firing
-/// frequency and `limit_factor × idle` marked.
-pub fn plot_svg(
+/// frequency and `limit_factor × idle` marked; the SVG document as text.
+pub fn plot_svg(t: &TransmissibilityReport, idle_hz: f64, limit_hz: f64) -> Result<String, String> {
+    let mut svg = String::new();
+    draw_plot(t, idle_hz, limit_hz, &mut svg)?;
+    Ok(svg)
+}
+
+fn draw_plot(
     t: &TransmissibilityReport,
     idle_hz: f64,
     limit_hz: f64,
-    path: &std::path::Path,
+    svg: &mut String,
 ) -> Result<(), String> {
     use plotters::prelude::*;
     let e = |x: &dyn std::fmt::Display| x.to_string();
@@ -370,7 +422,7 @@ pub fn plot_svg(
         (lo, hi) = (1e-3, 1.0);
     }
     let (lo, hi) = (lo / 2.0, hi.max(1.0) * 2.0);
-    let root = SVGBackend::new(path, (960, 600)).into_drawing_area();
+    let root = SVGBackend::with_string(svg, (960, 600)).into_drawing_area();
     root.fill(&WHITE).map_err(|x| e(&x))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(
