@@ -614,3 +614,30 @@ impl Objective {
         self.statics.is_some()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn term_table_names_the_json_fields_and_sums_in_order() {
+        let t = Terms {
+            decoupling: 1.0,
+            targets: 2.0,
+            band: 3.0,
+            separation: 4.0,
+            statics: 5.0,
+            ratio: 6.0,
+            total: 0.0,
+        };
+        let v = serde_json::to_value(t).unwrap();
+        for term in Term::ALL {
+            assert_eq!(v[term.name()].as_f64(), Some(t.get(term)), "{term:?}");
+            assert_eq!(Term::from_name(term.name()), Some(term));
+        }
+        // Every field but the total is a term.
+        assert_eq!(v.as_object().unwrap().len(), Term::ALL.len() + 1);
+        assert_eq!(t.sum(), 1.0 + 2.0 + 3.0 + 4.0 + 5.0 + 6.0);
+        assert_eq!(Term::from_name("total"), None);
+    }
+}

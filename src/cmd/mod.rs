@@ -1,5 +1,6 @@
 //! The subcommands of the `mountopt` binary: each parses nothing itself (clap did),
-//! calls the library, prints, and maps bad input to [`InputError`] (exit code 2).
+//! calls the library, prints, hands the library's named outputs to
+//! [`mountopt::io::write_outputs`], and maps bad input to [`InputError`] (exit code 2).
 
 pub mod analyze;
 pub mod optimize;

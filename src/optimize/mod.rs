@@ -1,5 +1,7 @@
 //! `mountopt optimize`: the mount-design objective ([`evaluator`]), the run driver with
-//! progress, checkpoints and resume ([`run`]), and the outputs ([`output`]).
+//! progress, checkpoints and resume ([`run`]), the outputs ([`output`]), the robust
+//! objective ([`robust`]), and the full-vehicle step ([`vehicle`]) with the vehicle it
+//! uses ([`vehicle_step`], held by the evaluator).
 
 pub mod evaluator;
 pub mod output;

@@ -10,6 +10,10 @@
 //! by axes); inertia tolerances on the moments Ixx, Iyy, Izz (products kept).
 //! A sample is a vector of parameter values in [`Tolerances::parameters`] order;
 //! [`Tolerances::apply`] writes it into a powertrain and layout (allocation-free).
+//!
+//! [`sweep`] evaluates samples (its outputs are the table [`sweep::SweepOutput`]) and
+//! assembles `robust.json`; [`run`] is the job of `mountopt robust` / `merge` (settings,
+//! chunked sweep of a shard, the samples pass, merge, output files).
 
 pub mod run;
 pub mod sweep;

@@ -213,7 +213,9 @@ pub fn read_shard(dir: &Path) -> Result<(Partial, SweepMeta), ToleranceRunError>
     let p = Partial::read_json(&dir.join("partial.json")).map_err(|e| bad(format!(": {e}")))?;
     let text = std::fs::read_to_string(dir.join("meta.json"))
         .map_err(|e| bad(format!(": cannot read meta.json: {e}")))?;
-    let m: SweepMeta = serde_json::from_str(&text).map_err(|e| bad(format!("/meta.json: {e}")))?;
+    let m: SweepMeta = serde_json::from_str(&text).map_err(|e| {
+        ToleranceRunError::Input(format!("merge: `{}/meta.json`: {e}", dir.display()))
+    })?;
     Ok((p, m))
 }
 

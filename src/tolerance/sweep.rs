@@ -9,7 +9,10 @@
 //! gravity (upper limit `max_deflection` if given), and 0/1 indicators: mode `j`'s
 //! dominant DOF differs from nominal (`switch1..switch6`) and the nominal modes appear in
 //! a different order (`order_switch`). The mean of an indicator is its probability.
-//! Modes are taken in frequency order in every sample.
+//! Modes are taken in frequency order in every sample. The outputs are the table
+//! [`SweepOutput`] (name, position in a sample's row, limits); the terms beside `J` are
+//! [`SWEEP_TERMS`]. `robust.json` looks every output up by name ([`report`]): a partial
+//! without one is an error ([`MissingOutput`]).
 //!
 //! KE shares are written in the objective's frame (vehicle, principal or TRA axes), fixed
 //! at its nominal orientation `Q`. When mass properties vary, each sample's shares use its
@@ -954,5 +957,53 @@ mod tests {
              inertia = { sigma_percent = 5 }\n",
         );
         block_equals_scalar(&sw, false, false);
+    }
+
+    #[test]
+    fn output_table_places_and_names_every_output_once() {
+        for (i, o) in SweepOutput::ALL.iter().enumerate() {
+            assert_eq!(o.index(), i, "{o:?}");
+            assert_eq!(SweepOutput::from_name(&o.name()), Some(*o));
+        }
+        assert_eq!(SweepOutput::from_name("f7_hz"), None);
+        let sw = sweep_with(
+            "[tolerance]\n[[tolerance.mount]]\nname = \"*\"\nstiffness = { sigma_percent = 5 }\n",
+        );
+        let names: Vec<String> = sw
+            .spec(8, 0, Method::default())
+            .outputs
+            .into_iter()
+            .map(|o| o.name)
+            .collect();
+        assert_eq!(names.len(), OUTPUTS);
+        assert_eq!(
+            names[17..21],
+            ["objective", "decoupling", "band", "separation"]
+        );
+        assert_eq!(names[21], "max_static_deflection_m");
+        assert_eq!(names[OUTPUTS - 1], "order_switch");
+    }
+
+    #[test]
+    fn a_missing_output_is_an_error_not_output_zero() {
+        let sw = sweep_with(
+            "[tolerance]\n[[tolerance.mount]]\nname = \"*\"\nstiffness = { sigma_percent = 5 }\n",
+        );
+        let spec = sw.spec(64, 1, Method::default());
+        let mut p = crate::robust::sweep_blocks(
+            &spec,
+            crate::robust::Shard::WHOLE,
+            || sw.state(),
+            |s, v, out, n| sw.evaluate_block(s, v, out, n),
+            BLOCK,
+            &crate::robust::SweepOptions::default(),
+        )
+        .unwrap();
+        assert!(report(&p, &sw.meta()).is_ok());
+        p.outputs.retain(|o| o.name != "band");
+        assert_eq!(
+            report(&p, &sw.meta()).unwrap_err(),
+            MissingOutput("band".into())
+        );
     }
 }

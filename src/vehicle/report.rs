@@ -1,6 +1,7 @@
 //! `mountopt vehicle`: runs the stages (thesis chapter 6) and the transmissibility sweep
-//! (chapter 7), and renders them as text tables (like the thesis's Tables 7 and 8), CSV,
-//! JSON and an SVG plot.
+//! (chapter 7), and renders them as text tables (like the thesis's Tables 7 and 8), CSV
+//! (the `csv` crate: mount names are quoted where needed), JSON and an SVG plot; [`outputs`]
+//! gives every file of `mountopt vehicle --out` as a named output.
 //!
 //! Reading the stage table: one column per stage (1 powertrain on grounded mounts, 2 +
 //! frame held at the suspension points, 3 + suspension springs, 4 + unsprung masses and
@@ -399,6 +400,7 @@ pub fn plot_svg(t: &TransmissibilityReport, idle_hz: f64, limit_hz: f64) -> Resu
     Ok(svg)
 }
 
+/// Draw the chart of [`plot_svg`] into `svg`.
 fn draw_plot(
     t: &TransmissibilityReport,
     idle_hz: f64,
