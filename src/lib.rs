@@ -23,6 +23,7 @@ pub mod problem;
 pub mod report;
 pub mod robust;
 pub mod search;
+pub mod simd;
 pub mod statics;
 pub mod tolerance;
 pub mod tra;

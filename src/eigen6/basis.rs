@@ -32,9 +32,12 @@
 // Index loops mirror the subscripts of the equations.
 #![allow(clippy::needless_range_loop)]
 
-use super::kernel;
-use super::lanes::{packed_index, Backend, GenEigenLanes, KLanes, Lane, LANES};
+use super::kernel::{self, packed_index};
+use super::lanes::{Backend, GenEigenLanes, KLanes, Lane, LANES};
 use super::GenEigen6;
+use crate::simd::Avx2Fma;
+#[cfg(target_arch = "x86_64")]
+use crate::simd::F64x8;
 use nalgebra::{ArrayStorage, Matrix6, Vector6};
 
 /// An `M`-orthonormal basis `W` (the nominal modes), broadcast to every lane.
@@ -85,7 +88,7 @@ impl ModalBasis {
     /// Scalar solve of `K φ = λ M φ` through the basis (see the module docs).
     pub fn solve(&self, k: &Matrix6<f64>) -> GenEigen6 {
         let a = self.project(k);
-        let (values, phi) = kernel::solve_in_basis::<f64, true>(&self.w, &a);
+        let (values, phi) = kernel::solve_in_basis::<f64, true>((), &self.w, &a);
         GenEigen6 {
             eigenvalues: Vector6::from_column_slice(&values),
             modes: Matrix6::from_data(ArrayStorage(phi)),
@@ -95,14 +98,14 @@ impl ModalBasis {
 
 #[cfg(target_arch = "x86_64")]
 // `unsafe fn` (not a safe `#[target_feature]` fn): the crate's MSRV is 1.85.
-// Safety: call only when the CPU has avx2 and fma.
+// Safety: none beyond the token's (it proves the CPU has avx2 and fma).
 #[target_feature(enable = "avx2,fma")]
-unsafe fn kernel_avx2(basis: &ModalBasis, a: &KLanes, out: &mut GenEigenLanes) {
-    use super::avx2::Avx2x2 as V;
+unsafe fn kernel_avx2(tok: Avx2Fma, basis: &ModalBasis, a: &KLanes, out: &mut GenEigenLanes) {
+    type V = F64x8;
     let w: [[V; 6]; 6] =
-        std::array::from_fn(|c| std::array::from_fn(|i| V::load(&basis.lanes[c][i])));
-    let aa: [V; 21] = std::array::from_fn(|p| V::load(&a[p]));
-    let (values, phi) = kernel::solve_in_basis::<V, true>(&w, &aa);
+        std::array::from_fn(|c| std::array::from_fn(|i| V::load(tok, &basis.lanes[c][i])));
+    let aa: [V; 21] = std::array::from_fn(|p| V::load(tok, &a[p]));
+    let (values, phi) = kernel::solve_in_basis::<V, true>(tok, &w, &aa);
     for j in 0..6 {
         values[j].store(&mut out.eigenvalues[j]);
         for i in 0..6 {
@@ -115,7 +118,7 @@ unsafe fn kernel_avx2(basis: &ModalBasis, a: &KLanes, out: &mut GenEigenLanes) {
 fn kernel_portable(basis: &ModalBasis, a: &KLanes, out: &mut GenEigenLanes) {
     for lane in 0..LANES {
         let aa: [f64; 21] = std::array::from_fn(|p| a[p][lane]);
-        let (values, phi) = kernel::solve_in_basis::<f64, true>(&basis.w, &aa);
+        let (values, phi) = kernel::solve_in_basis::<f64, true>((), &basis.w, &aa);
         for j in 0..6 {
             out.eigenvalues[j][lane] = values[j];
             for i in 0..6 {
@@ -138,17 +141,21 @@ pub fn solve_lanes_in_basis_with(
     a: &KLanes,
     out: &mut GenEigenLanes,
 ) {
-    assert!(
-        backend.is_available(),
-        "eigen6 backend {backend:?} not supported by this CPU"
-    );
     match backend {
         Backend::Portable => kernel_portable(basis, a, out),
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: the CPU supports avx2 and fma (checked above).
-        Backend::Avx2 => unsafe { kernel_avx2(basis, a, out) },
-        #[cfg(not(target_arch = "x86_64"))]
-        Backend::Avx2 => unreachable!(),
+        Backend::Avx2 => {
+            let tok = backend.avx2_token();
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `tok` proves the CPU supports avx2 and fma.
+            unsafe {
+                kernel_avx2(tok, basis, a, out)
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            {
+                let _ = tok; // never made: no AVX2 outside x86-64
+                unreachable!()
+            }
+        }
     }
 }
 
@@ -163,9 +170,9 @@ pub fn accumulate_terms(a: &mut KLanes, weights: &[Lane], terms: &[[f64; 21]]) {
         "accumulate_terms: lengths differ"
     );
     #[cfg(target_arch = "x86_64")]
-    if super::lanes::cached_backend() == Backend::Avx2 {
-        // SAFETY: the CPU supports avx2 and fma (detected).
-        unsafe { accumulate_terms_avx2(a, weights, terms) };
+    if let Some(tok) = Avx2Fma::detect() {
+        // SAFETY: `tok` proves the CPU supports avx2 and fma.
+        unsafe { accumulate_terms_avx2(tok, a, weights, terms) };
         return;
     }
     accumulate_terms_portable(a, weights, terms);
@@ -183,10 +190,10 @@ fn accumulate_terms_portable(a: &mut KLanes, weights: &[Lane], terms: &[[f64; 21
 }
 
 #[cfg(target_arch = "x86_64")]
-// Safety: call only when the CPU has avx2 and fma. The same loop as the portable one,
-// compiled for AVX2 (LLVM vectorizes the lane loop to 256-bit FMAs).
+// Safety: none beyond the token's (it proves avx2 and fma). The same loop as the
+// portable one, compiled for AVX2 (LLVM vectorizes the lane loop to 256-bit FMAs).
 #[target_feature(enable = "avx2,fma")]
-unsafe fn accumulate_terms_avx2(a: &mut KLanes, weights: &[Lane], terms: &[[f64; 21]]) {
+unsafe fn accumulate_terms_avx2(_: Avx2Fma, a: &mut KLanes, weights: &[Lane], terms: &[[f64; 21]]) {
     for (w, t) in weights.iter().zip(terms) {
         for (ap, &tp) in a.iter_mut().zip(t) {
             for (x, &wl) in ap.iter_mut().zip(w) {

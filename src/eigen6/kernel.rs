@@ -1,12 +1,15 @@
 //! The one generic implementation of the 6×6 Jacobi kernel, written over a number type
-//! [`Real`] that is either a plain `f64` (the scalar path) or a SIMD-friendly lane
-//! vector `[f64; LANES]` (the batched path, see [`super::lanes`]). Both paths
+//! [`Real`] (of [`crate::simd`]) that is either a plain `f64` (the scalar path) or a
+//! lane vector of [`super::lanes::LANES`] doubles (the batched path, see
+//! [`super::lanes`]); every generic function takes the number type's token
+//! ([`Real::Token`]: `()` for `f64`, the CPU-feature proof for registers). Both paths
 //! therefore run the same operations in the same order; a lane vector only differs in
 //! that a branch (series or exact rotation, convergence) is taken when **all** lanes
-//! agree, and in the fused multiply-add of the FMA builds ([`Fused`], `avx2::Avx2x2`).
+//! agree, and in the fused multiply-add of the FMA builds ([`Fused`], `simd::F64x8`).
 //!
 //! Storage: the symmetric iterate `A` is kept as its packed upper triangle `[T; 21]`
-//! ([`super::lanes::packed_index`]); `vt[j]` is the `j`-th eigenvector (a row). The
+//! ([`packed_index`], defined here so that the kernel uses no sibling module:
+//! `lanes` and `basis` use `kernel`, never the reverse); `vt[j]` is the `j`-th eigenvector (a row). The
 //! plane indices are const generics, so every loop over them unrolls to straight-line
 //! code with constant offsets (no bounds checks, no address arithmetic).
 
@@ -17,9 +20,16 @@
 // are then constant by design (folded away), not mistakes.
 #![allow(clippy::absurd_extreme_comparisons)]
 
-use super::lanes::packed_index as ix;
+use self::packed_index as ix;
 use super::{MAX_SWEEPS, ROUNDS, SMALL_ANGLE, SORT6};
-use std::ops::{Add, Div, Mul, Neg, Sub};
+use crate::simd::{Avx2Fma, Fused, Real};
+
+/// Index of entry `(i, j)` of a symmetric 6×6 matrix in the packed upper triangle
+/// stored row by row: `(0,0) (0,1) … (0,5) (1,1) … (5,5)`. Symmetric in `i, j`.
+pub const fn packed_index(i: usize, j: usize) -> usize {
+    let (r, c) = if i <= j { (i, j) } else { (j, i) };
+    r * 6 - r * (r.saturating_sub(1)) / 2 + (c - r)
+}
 
 /// `for $i in 0..6 { $body }` written out six times with `$i` a constant, so the
 /// code is straight-line before LLVM's loop passes run. Without it, the AVX-512 build
@@ -54,80 +64,6 @@ macro_rules! unroll6 {
     }};
 }
 
-/// Number type of the kernel: `f64` or a lane vector. All operations are lane-wise.
-pub(crate) trait Real:
-    Copy
-    + Add<Output = Self>
-    + Sub<Output = Self>
-    + Mul<Output = Self>
-    + Div<Output = Self>
-    + Neg<Output = Self>
-{
-    fn splat(x: f64) -> Self;
-    fn sqrt(self) -> Self;
-    fn abs(self) -> Self;
-    /// `a·b + c` (fused in the FMA builds, two roundings otherwise).
-    fn mul_add(a: Self, b: Self, c: Self) -> Self;
-    /// `c − a·b`.
-    fn neg_mul_add(a: Self, b: Self, c: Self) -> Self;
-    /// `a < b ? x : y`, lane-wise (no mask is materialized: that keeps LLVM's
-    /// vectorizer on one full-width compare and blend).
-    fn if_lt(a: Self, b: Self, x: Self, y: Self) -> Self;
-    /// `a > b ? x : y`, lane-wise.
-    fn if_gt(a: Self, b: Self, x: Self, y: Self) -> Self;
-    /// `a < b` in every lane.
-    fn all_lt(a: Self, b: Self) -> bool;
-    /// `a ≤ b` in every lane.
-    fn all_le(a: Self, b: Self) -> bool;
-}
-
-impl Real for f64 {
-    #[inline(always)]
-    fn splat(x: f64) -> Self {
-        x
-    }
-    #[inline(always)]
-    fn sqrt(self) -> Self {
-        f64::sqrt(self)
-    }
-    #[inline(always)]
-    fn abs(self) -> Self {
-        f64::abs(self)
-    }
-    #[inline(always)]
-    fn mul_add(a: Self, b: Self, c: Self) -> Self {
-        a * b + c
-    }
-    #[inline(always)]
-    fn neg_mul_add(a: Self, b: Self, c: Self) -> Self {
-        c - a * b
-    }
-    #[inline(always)]
-    fn if_lt(a: Self, b: Self, x: Self, y: Self) -> Self {
-        if a < b {
-            x
-        } else {
-            y
-        }
-    }
-    #[inline(always)]
-    fn if_gt(a: Self, b: Self, x: Self, y: Self) -> Self {
-        if a > b {
-            x
-        } else {
-            y
-        }
-    }
-    #[inline(always)]
-    fn all_lt(a: Self, b: Self) -> bool {
-        a < b
-    }
-    #[inline(always)]
-    fn all_le(a: Self, b: Self) -> bool {
-        a <= b
-    }
-}
-
 /// Jacobi rotation `(c, s, t)` that annihilates `a_pq` of the 2×2 block
 /// `[[a_pp, a_pq], [a_pq, a_qq]]`, with two square roots and one division: with
 /// `d = a_qq − a_pp`, `h = √(d² + 4a_pq²)`, `g = |d| + h` one has `1 + t² = 2h/g`, so
@@ -135,26 +71,26 @@ impl Real for f64 {
 /// `t = s/c = 4 sgn(d) a_pq h r²` (`t = tan φ`, `tan 2φ = 2a_pq/d`, `|φ| ≤ π/4`).
 /// `d = 0` gives the 45° rotation, `d = a_pq = 0` the identity.
 #[inline(always)]
-pub(crate) fn jacobi_angle<T: Real>(app: T, aqq: T, apq: T) -> (T, T, T) {
-    let zero = T::splat(0.0);
-    let one = T::splat(1.0);
+pub(crate) fn jacobi_angle<T: Real>(tok: T::Token, app: T, aqq: T, apq: T) -> (T, T, T) {
+    let zero = T::splat(tok, 0.0);
+    let one = T::splat(tok, 1.0);
     let d = aqq - app;
     let sapq = T::if_lt(d, zero, -apq, apq);
-    let h = T::mul_add(d, d, T::splat(4.0) * apq * apq).sqrt();
+    let h = T::mul_add(d, d, T::splat(tok, 4.0) * apq * apq).sqrt();
     let g = d.abs() + h;
-    let q = T::splat(2.0) * h * g;
+    let q = T::splat(tok, 2.0) * h * g;
     // q = 0 only if d = 0 and a_pq = 0: then s = t = 0 and c must be 1.
     let r = one / T::if_gt(q, zero, q, one).sqrt();
     let c = T::if_gt(q, zero, g * r, one);
-    let s = T::splat(2.0) * sapq * r;
-    let t = T::splat(4.0) * sapq * h * (r * r);
+    let s = T::splat(tok, 2.0) * sapq * r;
+    let t = T::splat(tok, 4.0) * sapq * h * (r * r);
     (c, s, t)
 }
 
 /// Whether `|x| < SMALL_ANGLE` for `x = a_pq/(a_qq − a_pp)` in every lane.
 #[inline(always)]
-pub(crate) fn is_small_angle<T: Real>(app: T, aqq: T, apq: T) -> bool {
-    T::all_lt(apq.abs(), T::splat(SMALL_ANGLE) * (aqq - app).abs())
+pub(crate) fn is_small_angle<T: Real>(tok: T::Token, app: T, aqq: T, apq: T) -> bool {
+    T::all_lt(apq.abs(), T::splat(tok, SMALL_ANGLE) * (aqq - app).abs())
 }
 
 /// The rotation of [`jacobi_angle`] for `|x| < SMALL_ANGLE`, `x = a_pq/(a_qq − a_pp)`,
@@ -162,38 +98,44 @@ pub(crate) fn is_small_angle<T: Real>(app: T, aqq: T, apq: T) -> bool {
 /// (truncation below 1e-18 relative): one division, no square root.
 /// The late sweeps (quadratic convergence) almost always take it.
 #[inline(always)]
-pub(crate) fn jacobi_angle_series<T: Real>(app: T, aqq: T, apq: T) -> (T, T, T) {
-    let one = T::splat(1.0);
+pub(crate) fn jacobi_angle_series<T: Real>(tok: T::Token, app: T, aqq: T, apq: T) -> (T, T, T) {
+    let one = T::splat(tok, 1.0);
     let x = apq / (aqq - app);
     let x2 = x * x;
-    let t = x * T::neg_mul_add(x2, T::neg_mul_add(T::splat(2.0), x2, one), one);
+    let t = x * T::neg_mul_add(x2, T::neg_mul_add(T::splat(tok, 2.0), x2, one), one);
     let u = t * t;
-    let c = T::neg_mul_add(u, T::neg_mul_add(T::splat(0.375), u, T::splat(0.5)), one);
+    let c = T::neg_mul_add(
+        u,
+        T::neg_mul_add(T::splat(tok, 0.375), u, T::splat(tok, 0.5)),
+        one,
+    );
     (c, t * c, t)
 }
 
 /// Working state: packed upper triangle of `A` and eigenvector rows.
-pub(crate) struct Jacobi<T> {
+pub(crate) struct Jacobi<T: Real> {
     pub a: [T; 21],
     pub vt: [[T; 6]; 6],
+    /// The number type's token (zero-sized), for constants.
+    tok: T::Token,
 }
 
 impl<T: Real> Jacobi<T> {
     #[inline(always)]
-    pub fn new(a: [T; 21]) -> Self {
-        let zero = T::splat(0.0);
+    pub fn new(tok: T::Token, a: [T; 21]) -> Self {
+        let zero = T::splat(tok, 0.0);
         let mut vt = [[zero; 6]; 6];
         unroll6!(I => {
-            vt[I][I] = T::splat(1.0);
+            vt[I][I] = T::splat(tok, 1.0);
         });
-        Self { a, vt }
+        Self { a, vt, tok }
     }
 
     /// `off(A)² ≤ ε² ‖diag A‖²` in every lane.
     #[inline(always)]
     fn converged(&self) -> bool {
-        let mut off = T::splat(0.0);
-        let mut diag = T::splat(0.0);
+        let mut off = T::splat(self.tok, 0.0);
+        let mut diag = T::splat(self.tok, 0.0);
         unroll6!(P => {
             diag = T::mul_add(self.a[ix(P, P)], self.a[ix(P, P)], diag);
             unroll6!(Q => {
@@ -202,17 +144,17 @@ impl<T: Real> Jacobi<T> {
                 }
             });
         });
-        let tol2 = T::splat(f64::EPSILON * f64::EPSILON);
+        let tol2 = T::splat(self.tok, f64::EPSILON * f64::EPSILON);
         T::all_le(off, tol2 * diag)
     }
 
     #[inline(always)]
     fn angle<const P: usize, const Q: usize>(&self) -> (T, T, T) {
         let (app, aqq, apq) = (self.a[ix(P, P)], self.a[ix(Q, Q)], self.a[ix(P, Q)]);
-        if is_small_angle(app, aqq, apq) {
-            jacobi_angle_series(app, aqq, apq)
+        if is_small_angle(self.tok, app, aqq, apq) {
+            jacobi_angle_series(self.tok, app, aqq, apq)
         } else {
-            jacobi_angle(app, aqq, apq)
+            jacobi_angle(self.tok, app, aqq, apq)
         }
     }
 
@@ -227,7 +169,7 @@ impl<T: Real> Jacobi<T> {
         let apq = self.a[ix(P, Q)];
         self.a[ix(P, P)] = T::neg_mul_add(t, apq, self.a[ix(P, P)]);
         self.a[ix(Q, Q)] = T::mul_add(t, apq, self.a[ix(Q, Q)]);
-        self.a[ix(P, Q)] = T::splat(0.0);
+        self.a[ix(P, Q)] = T::splat(self.tok, 0.0);
         unroll6!(K => {
             if K != P && K != Q {
                 let akp = self.a[ix(K, P)];
@@ -306,7 +248,7 @@ impl<T: Real> Jacobi<T> {
     /// Eigenvalues ascending and the matching eigenvector rows ([`SORT6`] network).
     #[inline(always)]
     pub fn sorted<const VECTORS: bool>(&self) -> ([T; 6], [[T; 6]; 6]) {
-        let mut w = [T::splat(0.0); 6];
+        let mut w = [T::splat(self.tok, 0.0); 6];
         unroll6!(I => {
             w[I] = self.a[ix(I, I)];
         });
@@ -347,9 +289,9 @@ impl<T: Real> Jacobi<T> {
 /// Standard form `A = L⁻¹ K L⁻ᵀ`, packed. `li` is `L⁻¹` row-major (lower triangular,
 /// the upper part is never read), `k` the packed upper triangle of `K`.
 #[inline(always)]
-pub(crate) fn reduce<T: Real>(li: &[[T; 6]; 6], k: &[T; 21]) -> [T; 21] {
+pub(crate) fn reduce<T: Real>(tok: T::Token, li: &[[T; 6]; 6], k: &[T; 21]) -> [T; 21] {
     // W = L⁻¹ K: W[i][j] = Σ_{c ≤ i} L⁻¹[i][c] K[c][j].
-    let mut w = [[T::splat(0.0); 6]; 6];
+    let mut w = [[T::splat(tok, 0.0); 6]; 6];
     unroll6!(I => {
         unroll6!(J => {
             let mut s = li[I][0] * k[ix(0, J)];
@@ -362,7 +304,7 @@ pub(crate) fn reduce<T: Real>(li: &[[T; 6]; 6], k: &[T; 21]) -> [T; 21] {
         });
     });
     // A = W L⁻ᵀ: A[i][j] = Σ_{c ≤ j} W[i][c] L⁻¹[j][c], i ≤ j.
-    let mut a = [T::splat(0.0); 21];
+    let mut a = [T::splat(tok, 0.0); 21];
     unroll6!(I => {
         unroll6!(J => {
             if J >= I {
@@ -383,8 +325,12 @@ pub(crate) fn reduce<T: Real>(li: &[[T; 6]; 6], k: &[T; 21]) -> [T; 21] {
 /// `φ_j += y_jc · (row c of L⁻¹)ᵀ` for `c = 0…5`, i.e. `φ_j[i] = Σ_{c ≥ i} L⁻¹[c][i] y_jc`.
 /// (Measured: the dot-product order cost about 200 ns more in the scalar kernel.)
 #[inline(always)]
-pub(crate) fn back_transform<T: Real>(li: &[[T; 6]; 6], y: &[[T; 6]; 6]) -> [[T; 6]; 6] {
-    let mut phi = [[T::splat(0.0); 6]; 6];
+pub(crate) fn back_transform<T: Real>(
+    tok: T::Token,
+    li: &[[T; 6]; 6],
+    y: &[[T; 6]; 6],
+) -> [[T; 6]; 6] {
+    let mut phi = [[T::splat(tok, 0.0); 6]; 6];
     unroll6!(J => {
         unroll6!(C => {
             let yc = y[J][C];
@@ -403,102 +349,17 @@ pub(crate) fn back_transform<T: Real>(li: &[[T; 6]; 6], y: &[[T; 6]; 6]) -> [[T;
 /// Full generalized solve on one number type: `(eigenvalues, mode rows)`.
 #[inline(always)]
 pub(crate) fn solve<T: Real, const VECTORS: bool>(
+    tok: T::Token,
     li: &[[T; 6]; 6],
     k: &[T; 21],
 ) -> ([T; 6], [[T; 6]; 6]) {
-    let mut j = Jacobi::new(reduce(li, k));
+    let mut j = Jacobi::new(tok, reduce(tok, li, k));
     j.run::<VECTORS>();
     let (w, y) = j.sorted::<VECTORS>();
     if VECTORS {
-        (w, back_transform(li, &y))
+        (w, back_transform(tok, li, &y))
     } else {
         (w, y)
-    }
-}
-
-/// `f64` whose `mul_add` is fused; instantiated only inside `fma`-enabled functions
-/// (elsewhere `f64::mul_add` would be a slow library call).
-#[derive(Clone, Copy)]
-pub(crate) struct Fused(f64);
-
-impl From<f64> for Fused {
-    #[inline(always)]
-    fn from(x: f64) -> Self {
-        Fused(x)
-    }
-}
-impl From<Fused> for f64 {
-    #[inline(always)]
-    fn from(x: Fused) -> Self {
-        x.0
-    }
-}
-macro_rules! fused_binop {
-    ($tr:ident, $f:ident, $op:tt) => {
-        impl $tr for Fused {
-            type Output = Fused;
-            #[inline(always)]
-            fn $f(self, o: Fused) -> Fused {
-                Fused(self.0 $op o.0)
-            }
-        }
-    };
-}
-fused_binop!(Add, add, +);
-fused_binop!(Sub, sub, -);
-fused_binop!(Mul, mul, *);
-fused_binop!(Div, div, /);
-impl Neg for Fused {
-    type Output = Fused;
-    #[inline(always)]
-    fn neg(self) -> Fused {
-        Fused(-self.0)
-    }
-}
-impl Real for Fused {
-    #[inline(always)]
-    fn splat(x: f64) -> Self {
-        Fused(x)
-    }
-    #[inline(always)]
-    fn sqrt(self) -> Self {
-        Fused(self.0.sqrt())
-    }
-    #[inline(always)]
-    fn abs(self) -> Self {
-        Fused(self.0.abs())
-    }
-    #[inline(always)]
-    fn mul_add(a: Self, b: Self, c: Self) -> Self {
-        Fused(a.0.mul_add(b.0, c.0))
-    }
-    #[inline(always)]
-    fn neg_mul_add(a: Self, b: Self, c: Self) -> Self {
-        Fused((-a.0).mul_add(b.0, c.0))
-    }
-    #[inline(always)]
-    fn if_lt(a: Self, b: Self, x: Self, y: Self) -> Self {
-        if a.0 < b.0 {
-            x
-        } else {
-            y
-        }
-    }
-    #[inline(always)]
-    fn if_gt(a: Self, b: Self, x: Self, y: Self) -> Self {
-        if a.0 > b.0 {
-            x
-        } else {
-            y
-        }
-    }
-    #[inline(always)]
-    fn all_lt(a: Self, b: Self) -> bool {
-        a.0 < b.0
-    }
-    #[inline(always)]
-    fn all_le(a: Self, b: Self) -> bool {
-        a.0 <= b.0
     }
 }
 
@@ -512,66 +373,49 @@ fn to_f64<T: Into<f64> + Copy>((w, v): ([T; 6], [[T; 6]; 6])) -> Scalar6 {
 
 /// Symmetric eigen-decomposition of the packed `a` on number type `T`.
 #[inline(always)]
-pub(crate) fn sym_on<T: Real + From<f64> + Into<f64>, const VECTORS: bool>(
+pub(crate) fn sym_on<T: Real<Token = ()> + From<f64> + Into<f64>, const VECTORS: bool>(
     a: &[f64; 21],
 ) -> Scalar6 {
-    let mut j = Jacobi::<T>::new(a.map(T::from));
+    let mut j = Jacobi::<T>::new((), a.map(T::from));
     j.run::<VECTORS>();
     to_f64(j.sorted::<VECTORS>())
 }
 
 /// Generalized solve on number type `T` (see [`solve`]).
 #[inline(always)]
-pub(crate) fn gen_on<T: Real + From<f64> + Into<f64>, const VECTORS: bool>(
+pub(crate) fn gen_on<T: Real<Token = ()> + From<f64> + Into<f64>, const VECTORS: bool>(
     li: &[[f64; 6]; 6],
     k: &[f64; 21],
 ) -> Scalar6 {
     let li: [[T; 6]; 6] = li.map(|r| r.map(T::from));
-    to_f64(solve::<T, VECTORS>(&li, &k.map(T::from)))
+    to_f64(solve::<T, VECTORS>((), &li, &k.map(T::from)))
 }
 
 #[cfg(target_arch = "x86_64")]
 // `unsafe fn` (not a safe `#[target_feature]` fn, Rust ≥ 1.86): the crate's MSRV is 1.85.
-// Safety: call only when the CPU has avx2 and fma.
+// Safety: none beyond the token's (it proves the CPU has avx2 and fma).
 #[target_feature(enable = "avx2,fma")]
 #[inline(never)]
-unsafe fn sym_fma<const VECTORS: bool>(a: &[f64; 21]) -> Scalar6 {
+unsafe fn sym_fma<const VECTORS: bool>(_: Avx2Fma, a: &[f64; 21]) -> Scalar6 {
     sym_on::<Fused, VECTORS>(a)
 }
 
 #[cfg(target_arch = "x86_64")]
 // `unsafe fn` (not a safe `#[target_feature]` fn, Rust ≥ 1.86): the crate's MSRV is 1.85.
-// Safety: call only when the CPU has avx2 and fma.
+// Safety: none beyond the token's (it proves the CPU has avx2 and fma).
 #[target_feature(enable = "avx2,fma")]
-unsafe fn gen_fma<const VECTORS: bool>(li: &[[f64; 6]; 6], k: &[f64; 21]) -> Scalar6 {
+unsafe fn gen_fma<const VECTORS: bool>(tok: Avx2Fma, li: &[[f64; 6]; 6], k: &[f64; 21]) -> Scalar6 {
     // Same steps as `solve`, with the Jacobi iteration in its own (not inlined)
     // function: inlined into one body with the reduction and back-transform, the
     // scalar solve measured ~200 ns slower (register allocation across the sweeps).
     let lif: [[Fused; 6]; 6] = li.map(|r| r.map(Fused));
-    let a: [f64; 21] = reduce(&lif, &k.map(Fused)).map(f64::from);
-    let (w, y) = sym_fma::<VECTORS>(&a);
+    let a: [f64; 21] = reduce((), &lif, &k.map(Fused)).map(f64::from);
+    let (w, y) = sym_fma::<VECTORS>(tok, &a);
     if VECTORS {
-        let phi = back_transform(&lif, &y.map(|r| r.map(Fused)));
+        let phi = back_transform((), &lif, &y.map(|r| r.map(Fused)));
         (w, phi.map(|r| r.map(f64::from)))
     } else {
         (w, y)
-    }
-}
-
-/// Whether the scalar kernels run their FMA build (checked once).
-pub(crate) fn scalar_uses_fma() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        use std::sync::OnceLock;
-        static FMA: OnceLock<bool> = OnceLock::new();
-        *FMA.get_or_init(|| {
-            std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-        })
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
     }
 }
 
@@ -579,9 +423,9 @@ pub(crate) fn scalar_uses_fma() -> bool {
 #[inline]
 pub(crate) fn sym_scalar<const VECTORS: bool>(a: &[f64; 21]) -> Scalar6 {
     #[cfg(target_arch = "x86_64")]
-    if scalar_uses_fma() {
-        // SAFETY: avx2 and fma are present (checked at run time).
-        return unsafe { sym_fma::<VECTORS>(a) };
+    if let Some(tok) = Avx2Fma::detect() {
+        // SAFETY: `tok` proves avx2 and fma.
+        return unsafe { sym_fma::<VECTORS>(tok, a) };
     }
     sym_on::<f64, VECTORS>(a)
 }
@@ -590,9 +434,9 @@ pub(crate) fn sym_scalar<const VECTORS: bool>(a: &[f64; 21]) -> Scalar6 {
 #[inline]
 pub(crate) fn gen_scalar<const VECTORS: bool>(li: &[[f64; 6]; 6], k: &[f64; 21]) -> Scalar6 {
     #[cfg(target_arch = "x86_64")]
-    if scalar_uses_fma() {
-        // SAFETY: avx2 and fma are present (checked at run time).
-        return unsafe { gen_fma::<VECTORS>(li, k) };
+    if let Some(tok) = Avx2Fma::detect() {
+        // SAFETY: `tok` proves avx2 and fma.
+        return unsafe { gen_fma::<VECTORS>(tok, li, k) };
     }
     gen_on::<f64, VECTORS>(li, k)
 }
@@ -600,8 +444,12 @@ pub(crate) fn gen_scalar<const VECTORS: bool>(li: &[[f64; 6]; 6], k: &[f64; 21])
 /// Modes from eigenvectors in a basis: `φ_j = Σ_c y_jc w_c`, where `w[c]` is basis
 /// vector `c` (a row) and `y[j]` eigenvector `j` of `A = Wᵀ K W` in that basis.
 #[inline(always)]
-pub(crate) fn basis_transform<T: Real>(w: &[[T; 6]; 6], y: &[[T; 6]; 6]) -> [[T; 6]; 6] {
-    let mut phi = [[T::splat(0.0); 6]; 6];
+pub(crate) fn basis_transform<T: Real>(
+    tok: T::Token,
+    w: &[[T; 6]; 6],
+    y: &[[T; 6]; 6],
+) -> [[T; 6]; 6] {
+    let mut phi = [[T::splat(tok, 0.0); 6]; 6];
     unroll6!(J => {
         unroll6!(C => {
             let yc = y[J][C];
@@ -622,14 +470,15 @@ pub(crate) fn basis_transform<T: Real>(w: &[[T; 6]; 6], y: &[[T; 6]; 6]) -> [[T;
 /// is nearly diagonal and the sweeps start in the quadratically convergent regime.
 #[inline(always)]
 pub(crate) fn solve_in_basis<T: Real, const VECTORS: bool>(
+    tok: T::Token,
     w: &[[T; 6]; 6],
     a: &[T; 21],
 ) -> ([T; 6], [[T; 6]; 6]) {
-    let mut j = Jacobi::new(*a);
+    let mut j = Jacobi::new(tok, *a);
     j.run::<VECTORS>();
     let (values, y) = j.sorted::<VECTORS>();
     if VECTORS {
-        (values, basis_transform(w, &y))
+        (values, basis_transform(tok, w, &y))
     } else {
         (values, y)
     }

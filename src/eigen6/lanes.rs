@@ -25,14 +25,16 @@
 //!
 //! # Instruction sets
 //! [`solve_lanes`] picks at run time (`is_x86_feature_detected!`, checked once):
-//! * [`Backend::Avx2`]: explicit AVX2 + FMA vectors (`avx2::Avx2x2`, two `__m256d` per
-//!   lane vector; every operation of the generic kernel is one or two instructions);
+//! * [`Backend::Avx2`]: explicit AVX2 + FMA vectors (`crate::simd::F64x8`, two
+//!   `__m256d` per lane vector; every operation of the generic kernel is one or two
+//!   instructions), run with the `crate::simd::Avx2Fma` token that proves the CPU
+//!   features;
 //! * [`Backend::Portable`]: the lanes one after another through the scalar `f64`
 //!   kernel (no FMA). It was measured faster than the generic kernel on
 //!   `[f64; LANES]` arrays left to LLVM's auto-vectorizer (SSE2 baseline), whose code
 //!   quality also changed from build to build.
 //!
-//! AVX-512 is not used: see `avx2` (divider-bound kernel, and AVX-512 needs
+//! AVX-512 is not used: see [`crate::simd`] (divider-bound kernel, and AVX-512 needs
 //! Rust ≥ 1.89 while the crate declares 1.85).
 //!
 //! Nothing here allocates.
@@ -41,9 +43,11 @@
 // counts to unroll and vectorize; iterator rewrites would obscure both.
 #![allow(clippy::needless_range_loop)]
 
-#[cfg(target_arch = "x86_64")]
-use super::kernel::Real;
+pub use super::kernel::packed_index;
 use super::{GenEigen6, MassFactor6};
+use crate::simd::Avx2Fma;
+#[cfg(target_arch = "x86_64")]
+use crate::simd::F64x8;
 use nalgebra::{Matrix6, Vector6};
 
 /// Problems per batch (8 doubles: two AVX registers, one AVX-512 register).
@@ -54,13 +58,6 @@ pub type Lane = [f64; LANES];
 
 /// Packed upper triangle of [`LANES`] symmetric 6×6 matrices, see [`packed_index`].
 pub type KLanes = [Lane; 21];
-
-/// Index of entry `(i, j)` of a symmetric 6×6 matrix in the packed upper triangle
-/// stored row by row: `(0,0) (0,1) … (0,5) (1,1) … (5,5)`. Symmetric in `i, j`.
-pub const fn packed_index(i: usize, j: usize) -> usize {
-    let (r, c) = if i <= j { (i, j) } else { (j, i) };
-    r * 6 - r * (r.saturating_sub(1)) / 2 + (c - r)
-}
 
 /// Write `k` (lower triangle read) into lane `lane` of the packed SoA `out`.
 pub fn pack_lane(k: &Matrix6<f64>, lane: usize, out: &mut KLanes) {
@@ -140,57 +137,49 @@ pub enum Backend {
 impl Backend {
     /// The fastest backend this CPU supports.
     pub fn detect() -> Self {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                return Backend::Avx2;
-            }
+        match Avx2Fma::detect() {
+            Some(_) => Backend::Avx2,
+            None => Backend::Portable,
         }
-        Backend::Portable
     }
 
     /// Whether this CPU can run the backend.
     pub fn is_available(self) -> bool {
         match self {
             Backend::Portable => true,
-            Backend::Avx2 => {
-                #[cfg(target_arch = "x86_64")]
-                {
-                    std::arch::is_x86_feature_detected!("avx2")
-                        && std::arch::is_x86_feature_detected!("fma")
-                }
-                #[cfg(not(target_arch = "x86_64"))]
-                {
-                    false
-                }
-            }
+            Backend::Avx2 => Avx2Fma::detect().is_some(),
         }
+    }
+
+    /// The token of [`Backend::Avx2`]; panics if this CPU does not support it.
+    pub(crate) fn avx2_token(self) -> Avx2Fma {
+        Avx2Fma::detect()
+            .unwrap_or_else(|| panic!("eigen6 backend {self:?} not supported by this CPU"))
     }
 }
 
-/// The lane kernel on number type `T`: loads the SoA input, runs the generic solve
-/// of `super::kernel`, stores the SoA output (`modes` untouched if `!VECTORS`).
+/// The lane kernel on AVX2 registers ([`F64x8`]): loads the SoA input, runs the generic
+/// solve of `super::kernel`, stores the SoA output (`modes` untouched if `!VECTORS`).
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-fn kernel<T: Real + From<Lane> + Into<Lane>, const VECTORS: bool>(
+fn kernel_f64x8<const VECTORS: bool>(
+    tok: Avx2Fma,
     mass: &MassLanes,
     k: &KLanes,
     values: &mut [Lane; 6],
     modes: &mut [[Lane; 6]; 6],
 ) {
-    let li: [[T; 6]; 6] =
-        std::array::from_fn(|i| std::array::from_fn(|j| T::from(mass.linv[i][j])));
-    let kk: [T; 21] = std::array::from_fn(|i| T::from(k[i]));
-    let (w, phi) = super::kernel::solve::<T, VECTORS>(&li, &kk);
+    let li: [[F64x8; 6]; 6] =
+        std::array::from_fn(|i| std::array::from_fn(|j| F64x8::load(tok, &mass.linv[i][j])));
+    let kk: [F64x8; 21] = std::array::from_fn(|i| F64x8::load(tok, &k[i]));
+    let (w, phi) = super::kernel::solve::<F64x8, VECTORS>(tok, &li, &kk);
     for j in 0..6 {
-        values[j] = w[j].into();
+        w[j].store(&mut values[j]);
     }
     if VECTORS {
         for j in 0..6 {
             for i in 0..6 {
-                modes[j][i] = phi[j][i].into();
+                phi[j][i].store(&mut modes[j][i]);
             }
         }
     }
@@ -221,17 +210,21 @@ fn kernel_portable<const VECTORS: bool>(
     }
 }
 
+/// [`kernel_f64x8`] compiled for AVX2 + FMA.
+///
+/// # Safety
+/// None beyond the token's: `tok` proves the CPU has avx2 and fma. (`unsafe fn`, not
+/// a safe `#[target_feature]` fn, Rust ≥ 1.86: the crate's MSRV is 1.85.)
 #[cfg(target_arch = "x86_64")]
-// `unsafe fn` (not a safe `#[target_feature]` fn, Rust ≥ 1.86): the crate's MSRV is 1.85.
-// Safety: call only when the CPU has avx2 and fma.
 #[target_feature(enable = "avx2,fma")]
 unsafe fn kernel_avx2<const VECTORS: bool>(
+    tok: Avx2Fma,
     mass: &MassLanes,
     k: &KLanes,
     values: &mut [Lane; 6],
     modes: &mut [[Lane; 6]; 6],
 ) {
-    kernel::<super::avx2::Avx2x2, VECTORS>(mass, k, values, modes)
+    kernel_f64x8::<VECTORS>(tok, mass, k, values, modes)
 }
 
 #[inline]
@@ -242,17 +235,21 @@ fn dispatch<const VECTORS: bool>(
     values: &mut [Lane; 6],
     modes: &mut [[Lane; 6]; 6],
 ) {
-    assert!(
-        backend.is_available(),
-        "eigen6 backend {backend:?} not supported by this CPU"
-    );
     match backend {
         Backend::Portable => kernel_portable::<VECTORS>(mass, k, values, modes),
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: the CPU supports avx2 and fma (checked above).
-        Backend::Avx2 => unsafe { kernel_avx2::<VECTORS>(mass, k, values, modes) },
-        #[cfg(not(target_arch = "x86_64"))]
-        Backend::Avx2 => unreachable!(),
+        Backend::Avx2 => {
+            let tok = backend.avx2_token();
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `tok` proves the CPU supports avx2 and fma.
+            unsafe {
+                kernel_avx2::<VECTORS>(tok, mass, k, values, modes)
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            {
+                let _ = tok; // never made: no AVX2 outside x86-64
+                unreachable!()
+            }
+        }
     }
 }
 

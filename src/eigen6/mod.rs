@@ -38,10 +38,17 @@
 //! maps one-to-one onto the structure-of-arrays batched kernel in [`lanes`]: both run
 //! the same generic source (`kernel`), so their results agree to rounding.
 //!
+//! # Batches
+//! [`lanes`] solves [`lanes::LANES`] problems at once (structure of arrays);
+//! [`batch::Batch`] owns one such batch for the callers (fill with up to `LANES`
+//! designs' `K`, pad a short batch with lane 0, solve with their mass data or in a
+//! modal basis ([`basis`]), read back per design). Module order, one way:
+//! `kernel` ← `lanes` ← `basis` ← `batch`, all on [`crate::simd`].
+//!
 //! # Instruction sets
 //! The scalar entry points run an `avx2,fma` build (fused multiply-adds, shorter
-//! dependency chains) when `is_x86_feature_detected!` finds both (checked once), else
-//! the plain build. The two differ by rounding only.
+//! dependency chains) when [`crate::simd::Avx2Fma::detect`] finds both (checked once),
+//! else the plain build. The two differ by rounding only.
 //!
 //! # Input conventions
 //! [`sym_eigen6`] and [`MassFactor6::solve`] read only the **lower triangle** of their
@@ -55,9 +62,8 @@
 // counts to unroll and vectorize; iterator rewrites would obscure both.
 #![allow(clippy::needless_range_loop)]
 
-#[cfg(target_arch = "x86_64")]
-mod avx2;
 pub mod basis;
+pub mod batch;
 mod kernel;
 pub mod lanes;
 
@@ -143,14 +149,14 @@ const IDENTITY6: [[f64; 6]; 6] = {
     m
 };
 
-/// Packed upper triangle (`lanes::packed_index`) of the lower triangle of `m`.
+/// Packed upper triangle ([`lanes::packed_index`]) of the lower triangle of `m`.
 #[inline(always)]
 fn pack_lower(m: &Matrix6<f64>) -> [f64; 21] {
     let cols = &m.data.0; // column-major: m[(i, j)] = cols[j][i]
     let mut a = [0.0; 21];
     for i in 0..6 {
         for j in i..6 {
-            a[lanes::packed_index(i, j)] = cols[i][j];
+            a[kernel::packed_index(i, j)] = cols[i][j];
         }
     }
     a
@@ -176,7 +182,7 @@ pub fn sym_eigenvalues6(a: &Matrix6<f64>) -> Vector6<f64> {
 /// Number of Jacobi sweeps [`sym_eigen6`] needs for `a` (diagnostics and benches;
 /// counted with the non-fused build, the fused one may differ by rounding).
 pub fn jacobi_sweeps(a: &Matrix6<f64>) -> usize {
-    kernel::Jacobi::<f64>::new(pack_lower(a)).run::<false>()
+    kernel::Jacobi::<f64>::new((), pack_lower(a)).run::<false>()
 }
 
 /// Cholesky factor of a 6×6 SPD mass matrix, `M = L Lᵀ`, with `L⁻¹`, computed once
@@ -255,8 +261,8 @@ impl MassFactor6 {
 
     /// Standard form `A = L⁻¹ K L⁻ᵀ` of `K φ = λ M φ` (lower triangle of `K` read).
     pub fn reduce(&self, k: &Matrix6<f64>) -> Matrix6<f64> {
-        let a = kernel::reduce(&self.linv, &pack_lower(k));
-        Matrix6::from_fn(|i, j| a[lanes::packed_index(i, j)])
+        let a = kernel::reduce((), &self.linv, &pack_lower(k));
+        Matrix6::from_fn(|i, j| a[kernel::packed_index(i, j)])
     }
 
     /// Solve `K φ = λ M φ` (lower triangle of `K` read): eigenvalues ascending

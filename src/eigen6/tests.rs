@@ -336,9 +336,9 @@ fn jacobi_angle_annihilates_the_off_diagonal() {
         (-5.0, 7.0, 1e-20),
     ];
     for (app, aqq, apq) in cases {
-        let mut rots = vec![jacobi_angle(app, aqq, apq)];
-        if is_small_angle(app, aqq, apq) {
-            rots.push(jacobi_angle_series(app, aqq, apq));
+        let mut rots = vec![jacobi_angle((), app, aqq, apq)];
+        if is_small_angle((), app, aqq, apq) {
+            rots.push(jacobi_angle_series((), app, aqq, apq));
         }
         for (c, s, t) in rots {
             assert!((c * c + s * s - 1.0).abs() < 1e-15);
@@ -366,11 +366,11 @@ fn series_rotation_equals_exact_rotation_below_threshold() {
         let d = rng.random_range(-1e4..1e4);
         let x = SMALL_ANGLE * rng.random_range(-1.0..1.0);
         let (aqq, apq) = (app + d, x * d);
-        if !is_small_angle(app, aqq, apq) {
+        if !is_small_angle((), app, aqq, apq) {
             continue;
         }
-        let (c0, s0, t0) = jacobi_angle(app, aqq, apq);
-        let (c1, s1, t1) = jacobi_angle_series(app, aqq, apq);
+        let (c0, s0, t0) = jacobi_angle((), app, aqq, apq);
+        let (c1, s1, t1) = jacobi_angle_series((), app, aqq, apq);
         worst = worst
             .max((c0 - c1).abs())
             .max((s0 - s1).abs() / s0.abs().max(f64::MIN_POSITIVE))
@@ -379,7 +379,7 @@ fn series_rotation_equals_exact_rotation_below_threshold() {
     }
     assert!(worst <= 1e-15, "worst relative difference {worst:e}");
     assert!(
-        !is_small_angle(1.0, 1.0, 0.0),
+        !is_small_angle((), 1.0, 1.0, 0.0),
         "d = 0 must take the exact formula"
     );
 }

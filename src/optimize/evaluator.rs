@@ -2,7 +2,7 @@
 //! a finite cost out, many designs at once.
 //!
 //! Batched path ([`BatchObjective::eval_batch`]): designs are decoded and their stiffness
-//! matrices assembled one by one into a structure-of-arrays block of
+//! matrices assembled one by one into an [`crate::eigen6::batch::Batch`] of
 //! [`crate::eigen6::lanes::LANES`] problems, the block's generalised eigenproblems
 //! are solved together by the SIMD Jacobi kernel of [`crate::eigen6`], then each lane's
 //! objective terms are added. Scratch memory is per thread and reused, so the hot path
@@ -17,7 +17,8 @@
 
 use super::vehicle::VehicleStep;
 use crate::design::DesignSpace;
-use crate::eigen6::lanes::{pack_lane, solve_lanes, GenEigenLanes, KLanes, MassLanes, LANES};
+use crate::eigen6::batch::Batch;
+use crate::eigen6::lanes::{MassLanes, LANES};
 use crate::eigen6::MassFactor6;
 use crate::error::FieldError;
 use crate::modal::{ModalResult, ModalSolver};
@@ -25,7 +26,7 @@ use crate::model::{MountLayout, Problem};
 use crate::objective::{Objective, Terms, Violations, NON_FINITE_COST};
 use crate::search::BatchObjective;
 use crate::vehicle::cb::{ReducedVehicle, ReducedWorkspace};
-use nalgebra::{Matrix6, Vector3};
+use nalgebra::Vector3;
 use std::cell::RefCell;
 use std::f64::consts::PI;
 use std::path::Path;
@@ -212,36 +213,21 @@ impl DesignEvaluator {
         let n = self.space.dim();
         let count = out.len();
         debug_assert!(count <= LANES);
-        let mut kl: KLanes = [[0.0; LANES]; 21];
+        let mut batch = Batch::new();
         let mut terms = [Terms::default(); LANES];
         let mut viol = [Violations::default(); LANES];
-        let mut first = Matrix6::zeros();
         for lane in 0..count {
             let u = &points[lane * n..(lane + 1) * n];
             self.space.decode_into(u, layout);
             let k = layout.stiffness_matrix(&self.cg);
             self.objective
                 .layout_terms(layout, &self.cg, &k, &mut terms[lane], &mut viol[lane]);
-            pack_lane(&k, lane, &mut kl);
-            if lane == 0 {
-                first = k;
-            }
+            batch.set(lane, &k);
         }
-        // Pad a partial block with copies of its first problem.
-        for lane in count..LANES {
-            pack_lane(&first, lane, &mut kl);
-        }
-        let mut res = GenEigenLanes::default();
-        solve_lanes(&self.mass_lanes, &kl, &mut res);
+        batch.solve(count, &self.mass_lanes);
         for lane in 0..count {
-            let mut f = [0.0; 6];
-            let mut modes = Matrix6::zeros();
-            for j in 0..6 {
-                f[j] = res.eigenvalues[j][lane].max(0.0).sqrt() / (2.0 * PI);
-                for i in 0..6 {
-                    modes[(i, j)] = res.modes[j][i][lane];
-                }
-            }
+            let f = batch.frequencies_hz(lane);
+            let modes = batch.modes(lane);
             let (t, v) = (&mut terms[lane], &mut viol[lane]);
             self.objective.spectral_terms(&f, &modes, t, v);
             self.objective.finish(t, v);

@@ -11,7 +11,8 @@
 //! are solved eight at a time on the SIMD kernel.
 
 use super::evaluator::DesignEvaluator;
-use crate::eigen6::lanes::{pack_lane, solve_lanes, GenEigenLanes, KLanes, MassLanes, LANES};
+use crate::eigen6::batch::Batch;
+use crate::eigen6::lanes::{MassLanes, LANES};
 use crate::eigen6::MassFactor6;
 use crate::error::FieldError;
 use crate::model::MountLayout;
@@ -20,10 +21,8 @@ use crate::problem::raw_optimize::RobustSpec;
 use crate::robust::{Method, Sampler, SamplingSpec, Scale};
 use crate::search::BatchObjective;
 use crate::tolerance::{Target, Tolerances};
-use nalgebra::Matrix6;
 use serde::Serialize;
 use std::cell::RefCell;
-use std::f64::consts::PI;
 
 /// Validated robust-optimization settings.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -235,38 +234,24 @@ impl RobustObjective {
         let obj = &self.inner.objective;
         let mass = &self.mass;
         let (mut sum, mut sum2, mut bad) = (0.0, 0.0, 0usize);
-        let mut kl: KLanes = [[0.0; LANES]; 21];
-        let mut res = GenEigenLanes::default();
+        let mut batch = Batch::new();
         let mut tv = [(Terms::default(), Violations::default()); LANES];
         let s_total = self.settings.samples;
         let mut s0 = 0;
         while s0 < s_total {
             let n = (s_total - s0).min(LANES);
-            let mut first = Matrix6::zeros();
             for (lane, (t, v)) in tv.iter_mut().enumerate().take(n) {
                 self.perturb(s0 + lane, design, work);
                 let k = work.stiffness_matrix(&cg);
-                pack_lane(&k, lane, &mut kl);
-                if lane == 0 {
-                    first = k;
-                }
+                batch.set(lane, &k);
                 *t = Terms::default();
                 *v = Violations::default();
                 obj.layout_terms(work, &cg, &k, t, v);
             }
-            for lane in n..LANES {
-                pack_lane(&first, lane, &mut kl);
-            }
-            solve_lanes(mass, &kl, &mut res);
+            batch.solve(n, mass);
             for (lane, (t, v)) in tv.iter_mut().enumerate().take(n) {
-                let mut f = [0.0; 6];
-                let mut modes = Matrix6::zeros();
-                for j in 0..6 {
-                    f[j] = res.eigenvalues[j][lane].max(0.0).sqrt() / (2.0 * PI);
-                    for i in 0..6 {
-                        modes[(i, j)] = res.modes[j][i][lane];
-                    }
-                }
+                let f = batch.frequencies_hz(lane);
+                let modes = batch.modes(lane);
                 obj.spectral_terms(&f, &modes, t, v);
                 obj.finish(t, v);
                 sum += t.total;

@@ -17,10 +17,9 @@
 //! that dominant DOFs are compared with the nominal ones in the same axes.
 
 use super::Tolerances;
-use crate::eigen6::basis::{accumulate_terms, solve_lanes_in_basis, ModalBasis};
-use crate::eigen6::lanes::{
-    pack_lane, packed_index, solve_lanes, GenEigenLanes, KLanes, MassLanes, LANES,
-};
+use crate::eigen6::basis::{accumulate_terms, ModalBasis};
+use crate::eigen6::batch::Batch;
+use crate::eigen6::lanes::{packed_index, MassLanes, LANES};
 use crate::eigen6::MassFactor6;
 use crate::error::FieldError;
 use crate::frames::{Frame, FrameKind, COORDINATE_NAMES};
@@ -85,8 +84,7 @@ pub struct SampleState {
     pt: Powertrain,
     layout: MountLayout,
     mass_lanes: MassLanes,
-    k: KLanes,
-    res: GenEigenLanes,
+    batch: Batch,
     masses: [Matrix6<f64>; LANES],
     terms: [(Terms, Violations); LANES],
     failed: [bool; LANES],
@@ -300,8 +298,7 @@ impl ToleranceSweep {
             pt: self.problem.powertrain.clone(),
             layout: self.problem.layout.clone(),
             mass_lanes: self.mass_lanes,
-            k: [[0.0; LANES]; 21],
-            res: GenEigenLanes::default(),
+            batch: Batch::new(),
             masses: [self.problem.mass_matrix(); LANES],
             terms: [(Terms::default(), Violations::default()); LANES],
             failed: [false; LANES],
@@ -385,7 +382,7 @@ impl ToleranceSweep {
         let dim = self.tolerances.parameters.len();
         let vary = self.tolerances.mass_varies;
         let statics = self.objective.needs_statics();
-        s.k = [[0.0; LANES]; 21];
+        s.batch.clear();
         for lane in 0..n {
             let x = &values[lane * dim..(lane + 1) * dim];
             if self.springs.is_some() {
@@ -422,13 +419,10 @@ impl ToleranceSweep {
                     }
                 }
                 (Some(b), None) => {
-                    let a = b.project(&k);
-                    for (dst, v) in s.k.iter_mut().zip(a) {
-                        dst[lane] = v;
-                    }
+                    s.batch.set_packed(lane, &b.project(&k));
                 }
                 (None, _) => {
-                    pack_lane(&k, lane, &mut s.k);
+                    s.batch.set(lane, &k);
                     let m = s.pt.mass_matrix();
                     match MassFactor6::new(&m).filter(|_| !s.failed[lane]) {
                         Some(f) => s.mass_lanes.set_lane(lane, &f),
@@ -446,21 +440,18 @@ impl ToleranceSweep {
             // `k` is read only for static limits (`statics`), and formed then.
             self.objective.layout_terms(&s.layout, &cg, &k, t, v);
         }
-        // Pad the unused lanes with lane 0's problem (results discarded).
+        // Pad the unused lanes' rates with lane 0's (the batch pads its input likewise).
         for lane in n..LANES {
             for r in s.rates.iter_mut() {
                 r[lane] = r[0];
             }
-            for a in s.k.iter_mut() {
-                a[lane] = a[0];
-            }
         }
         if self.springs.is_some() {
-            accumulate_terms(&mut s.k, &s.rates, &self.spring_hh);
+            accumulate_terms(s.batch.packed_mut(), &s.rates, &self.spring_hh);
         }
         match &self.basis {
-            Some(b) => solve_lanes_in_basis(b, &s.k, &mut s.res),
-            None => solve_lanes(&s.mass_lanes, &s.k, &mut s.res),
+            Some(b) => s.batch.solve_in_basis(n, b),
+            None => s.batch.solve(n, &s.mass_lanes),
         }
         for lane in 0..n {
             let o = &mut out[lane * OUTPUTS..(lane + 1) * OUTPUTS];
@@ -468,16 +459,9 @@ impl ToleranceSweep {
                 o.fill(f64::NAN);
                 continue;
             }
-            let mut f = [0.0; 6];
-            let mut lam = [0.0; 6];
-            let mut modes = Matrix6::zeros();
-            for j in 0..6 {
-                lam[j] = s.res.eigenvalues[j][lane];
-                f[j] = lam[j].max(0.0).sqrt() / (2.0 * PI);
-                for i in 0..6 {
-                    modes[(i, j)] = s.res.modes[j][i][lane];
-                }
-            }
+            let lam = s.batch.eigenvalues(lane);
+            let f = s.batch.frequencies_hz(lane);
+            let modes = s.batch.modes(lane);
             let ke = if vary {
                 self.ke_sampled_mass(&s.masses[lane], &modes)
             } else {

@@ -82,4 +82,5 @@ pub mod report;
 pub mod section;
 pub mod skyline;
 pub mod spec;
+mod sym_tridiag;
 pub mod transmissibility;
