@@ -19,7 +19,7 @@ fn eight_mounts(layout: &MountLayout) -> MountLayout {
     for m in &layout.mounts {
         let mut q = m.clone();
         q.position.z -= 0.1;
-        q.rates *= 0.5;
+        q.rate.scale(0.5);
         mounts.push(q);
     }
     MountLayout { mounts }

@@ -32,7 +32,7 @@ fn random_layouts(base: &MountLayout, count: usize, seed: u64) -> Vec<MountLayou
             for m in &mut l.mounts {
                 for c in 0..3 {
                     m.position[c] += rng.random_range(-0.04..0.04);
-                    m.rates[c] *= rng.random_range(0.3..3.0);
+                    m.rate.scale_axis(c, rng.random_range(0.3..3.0));
                 }
                 let r = Rotation3::from_euler_angles(
                     rng.random_range(-0.5..0.5),

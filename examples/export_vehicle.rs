@@ -58,7 +58,7 @@ fn main() -> anyhow::Result<()> {
             Ok(json!({
                 "name": m.name,
                 "position": [m.position.x, m.position.y, m.position.z],
-                "rates": [m.rates.x, m.rates.y, m.rates.z],
+                "rates": [m.rate.static_rate(0), m.rate.static_rate(1), m.rate.static_rate(2)],
                 "u": [a[(0, 0)], a[(1, 0)], a[(2, 0)]],
                 "v": [a[(0, 1)], a[(1, 1)], a[(2, 1)]],
                 "node": frame.node(node)?,

@@ -3,12 +3,13 @@
 //!
 //! - Rates: bounds absolute (`min`/`max`) or as `factor` of nominal; mapped on a log
 //!   scale by default (`k = lo·(hi/lo)^u`: equal steps are equal ratios, as rubber rates
-//!   are specified), or linear.
+//!   are specified), or linear. A rate variable is a direction's static rate and scales
+//!   that direction's whole rate curve (`mount_rate`).
 //! - Angles: the three Euler angles of the mount's own sequence (Z-X-Z when the mount was
 //!   given by axes), bounds absolute or `delta` (±) around nominal; linear.
 //! - Position: a box (`min`/`max`) or `delta` (±) per axis around nominal; linear.
 //! - Catalogue: one discrete variable picks part `⌊u·n⌋` (clamped) of a supplier CSV.
-//! - Mirror pairs: the mirrored mount copies its source's rates, and its position and
+//! - Mirror pairs: the mirrored mount copies its source's rate model, and its position and
 //!   axes are reflected about the plane `n·x = d`: `x' = x − 2(n·x − d) n`, and its
 //!   spring set is the mirror image, global stiffness `G' = S G S` with `S = I − 2 n nᵀ`.
 //!   The reflected axes `S R` are a left-handed frame; reversing the local u axis makes
@@ -24,6 +25,7 @@
 use crate::error::FieldError;
 use crate::geometry::EulerSequence;
 use crate::model::{MountLayout, OrientationSource, Problem};
+use crate::mount_rate::RateModel;
 use crate::problem::raw_optimize::{BoundsSpec, MirrorSpec, OptimizeSpec, Scale};
 use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
@@ -459,7 +461,7 @@ impl DesignSpace {
                 }
                 (None, Some(b)) => {
                     let f = format!("{field}.stiffness");
-                    let nominal: [f64; 3] = mount.rates.into();
+                    let nominal: [f64; 3] = mount.rate.static_rates().into();
                     let bs = bounds3(&f, b, nominal, units.stiffness_to_si(), true)?;
                     let scale = b.scale.unwrap_or(Scale::Log);
                     for (a, &(lo, hi)) in bs.iter().enumerate() {
@@ -584,12 +586,12 @@ impl DesignSpace {
 
     fn apply_mirrors(&self, out: &mut MountLayout) {
         for m in &self.mirrors {
-            let (rates, pos, axes) = {
+            let (rate, pos, axes) = {
                 let s = &out.mounts[m.source];
-                (s.rates, s.position, s.axes)
+                (s.rate.clone(), s.position, s.axes)
             };
             let t = &mut out.mounts[m.mount];
-            t.rates = rates;
+            t.rate = rate;
             t.position = m.point(&pos);
             t.axes = m.axes(&axes);
         }
@@ -597,25 +599,27 @@ impl DesignSpace {
 
     /// Decode normalised coordinates `u` (length [`Self::dim`]) into `out`, which must be
     /// a clone of [`Self::nominal`]. Allocation-free. Returns nothing; values out of
-    /// [0, 1] are clamped.
+    /// [0, 1] are clamped. A rate variable is a direction's static rate: it scales that
+    /// direction's whole rate curve ([`RateModel::set_static_rate`]); a catalogue part
+    /// replaces the mount's rate model by the part's constant rates.
     pub fn decode_into(&self, u: &[f64], out: &mut MountLayout) {
         debug_assert_eq!(u.len(), self.variables.len());
         // Reset to nominal, then apply the variables.
         for (o, m) in out.mounts.iter_mut().zip(&self.nominal.mounts) {
-            o.rates = m.rates;
+            o.rate.clone_from(&m.rate);
             o.position = m.position;
             o.axes = m.axes;
         }
         for (v, &x) in self.variables.iter().zip(u) {
             let o = &mut out.mounts[v.mount];
             match v.param {
-                Param::Rate(a) => o.rates[a] = v.value(x),
+                Param::Rate(a) => o.rate.set_static_rate(a, v.value(x)),
                 Param::Position(a) => o.position[a] = v.value(x),
                 Param::Angle(_) => {} // below, all three angles at once
                 Param::Part => {
                     if let Some(cat) = &self.catalogues[v.mount] {
                         let idx = part_index(x, cat.parts.len());
-                        o.rates = Vector3::from(cat.parts[idx].rates);
+                        o.rate = RateModel::constant(Vector3::from(cat.parts[idx].rates));
                     }
                 }
             }
@@ -648,7 +652,7 @@ impl DesignSpace {
             .map(|v| {
                 let m = &self.nominal.mounts[v.mount];
                 match v.param {
-                    Param::Rate(a) => v.coordinate(m.rates[a]),
+                    Param::Rate(a) => v.coordinate(m.rate.static_rate(a)),
                     Param::Position(a) => v.coordinate(m.position[a]),
                     Param::Angle(a) => v.coordinate(self.angles[v.mount].1[a]),
                     Param::Part => {
@@ -661,7 +665,7 @@ impl DesignSpace {
                                     let d = |p: &Part| -> f64 {
                                         (0..3)
                                             .map(|k| {
-                                                ((p.rates[k] + 1.0) / (m.rates[k] + 1.0))
+                                                ((p.rates[k] + 1.0) / (m.rate.static_rate(k) + 1.0))
                                                     .ln()
                                                     .powi(2)
                                             })

@@ -17,6 +17,7 @@ pub mod io;
 pub mod ked;
 pub mod modal;
 pub mod model;
+pub mod mount_rate;
 pub mod objective;
 pub mod optimize;
 pub mod problem;

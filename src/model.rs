@@ -5,7 +5,9 @@
 //!
 //! - mount point motion `u_p = u + θ × r = B_i q`, `B_i = [ I₃ | −[r_i]× ]`;
 //! - mount stiffness in vehicle axes `k_i = R_i · diag(ku, kv, kw) · R_iᵀ` (N/m), the
-//!   columns of `R_i` being the local axes u, v, w;
+//!   columns of `R_i` being the local axes u, v, w, the rates those of the mount's rate
+//!   model (`mount_rate`): static for `K` (statics and today's modes), or the storage
+//!   rates at a frequency ([`MountLayout::stiffness_matrix_at`]);
 //! - `K = Σ_i B_iᵀ k_i B_i`, which in blocks is
 //!   `K_tt = Σ k_i`, `K_tr = −Σ k_i [r_i]×`, `K_rr = −Σ [r_i]× k_i [r_i]×`;
 //! - `M = blockdiag(m·I₃, J)`, `J` the inertia tensor about the CG (kg·m²).
@@ -13,8 +15,9 @@
 //! References: `shared/pms-model.md`; Jeong & Singh, J. Sound Vib. 2000.
 
 use crate::geometry::{skew, AxisSpec, EulerSequence};
+use crate::mount_rate::{dynamic_to_vehicle_axes, to_vehicle_axes, RateModel};
 use crate::problem::raw::ProblemFile;
-use nalgebra::{Matrix3, Matrix3x6, Matrix6, Unit, Vector3};
+use nalgebra::{Complex, Matrix3, Matrix3x6, Matrix6, Unit, Vector3};
 
 /// Rigid powertrain mass properties, SI.
 #[derive(Debug, Clone, PartialEq)]
@@ -57,8 +60,9 @@ pub struct Mount {
     pub name: String,
     /// Elastic centre in vehicle axes, m.
     pub position: Vector3<f64>,
-    /// Rates `[ku, kv, kw]` along the local axes, N/m (non-negative).
-    pub rates: Vector3<f64>,
+    /// Rates along the local axes u, v, w (N/m, non-negative static rates): read them
+    /// only through the model's methods.
+    pub rate: RateModel,
     /// Local axes u, v, w as columns, in vehicle coordinates (a proper rotation).
     pub axes: Matrix3<f64>,
     /// How the orientation was given.
@@ -68,17 +72,23 @@ pub struct Mount {
 }
 
 impl Mount {
-    /// The mount's 3×3 stiffness in vehicle axes, `R diag(k) Rᵀ` (N/m).
+    /// The mount's 3×3 stiffness in vehicle axes with its static rates, `R diag(k) Rᵀ`
+    /// (N/m): what the statics and today's modes use. Allocation-free.
     #[inline]
-    pub fn global_stiffness(&self) -> Matrix3<f64> {
-        let r = &self.axes;
-        let mut k = Matrix3::zeros();
-        // Σ_a k_a · r_a r_aᵀ over the three local axes.
-        for a in 0..3 {
-            let c = r.column(a);
-            k += self.rates[a] * c * c.transpose();
-        }
-        k
+    pub fn static_stiffness(&self) -> Matrix3<f64> {
+        to_vehicle_axes(&self.axes, &self.rate.static_rates())
+    }
+
+    /// The 3×3 storage stiffness in vehicle axes at `f_hz`, `R diag(K′(f)) Rᵀ` (N/m).
+    #[inline]
+    pub fn storage_stiffness(&self, f_hz: f64) -> Matrix3<f64> {
+        to_vehicle_axes(&self.axes, &self.rate.storage_rates(f_hz))
+    }
+
+    /// The 3×3 complex dynamic stiffness in vehicle axes at `f_hz`, `R diag(K*(f)) Rᵀ`
+    /// (N/m).
+    pub fn dynamic_stiffness(&self, f_hz: f64) -> Matrix3<Complex<f64>> {
+        dynamic_to_vehicle_axes(&self.axes, &self.rate.dynamic_stiffness(f_hz))
     }
 }
 
@@ -100,14 +110,31 @@ impl MountLayout {
         b
     }
 
-    /// Assemble the 6×6 stiffness matrix about `cg` (N/m, N/rad, N·m/rad). Allocation-free.
+    /// Assemble the 6×6 stiffness matrix about `cg` (N/m, N/rad, N·m/rad) with the
+    /// mounts' static rates. Allocation-free.
     #[inline]
     pub fn stiffness_matrix(&self, cg: &Vector3<f64>) -> Matrix6<f64> {
+        self.assemble(cg, Mount::static_stiffness)
+    }
+
+    /// The 6×6 stiffness matrix about `cg` with the mounts' storage rates at `f_hz`.
+    /// Allocation-free.
+    pub fn stiffness_matrix_at(&self, cg: &Vector3<f64>, f_hz: f64) -> Matrix6<f64> {
+        self.assemble(cg, |m| m.storage_stiffness(f_hz))
+    }
+
+    /// `K = Σ Bᵀ k_i B` in blocks, `k_i = mount_k(mount i)` in vehicle axes.
+    #[inline]
+    fn assemble(
+        &self,
+        cg: &Vector3<f64>,
+        mount_k: impl Fn(&Mount) -> Matrix3<f64>,
+    ) -> Matrix6<f64> {
         let mut ktt = Matrix3::zeros();
         let mut ktr = Matrix3::zeros();
         let mut krr = Matrix3::zeros();
         for m in &self.mounts {
-            let k = m.global_stiffness();
+            let k = mount_k(m);
             let s = skew(&(m.position - cg));
             let ks = k * s;
             ktt += k;
@@ -231,7 +258,7 @@ mod tests {
         Mount {
             name: "m".into(),
             position: Vector3::from(p),
-            rates: Vector3::from(k),
+            rate: RateModel::constant(Vector3::from(k)),
             axes,
             orientation_source: OrientationSource::Default,
             note: None,
@@ -252,19 +279,30 @@ mod tests {
         let mut reference = Matrix6::zeros();
         for m in &layout.mounts {
             let b = MountLayout::point_matrix(&(m.position - cg));
-            reference += b.transpose() * m.global_stiffness() * b;
+            reference += b.transpose() * m.static_stiffness() * b;
         }
         assert_relative_eq!(k, reference, max_relative = 1e-14, epsilon = 1e-9);
         assert_relative_eq!(k, k.transpose(), epsilon = 1e-9);
     }
 
     #[test]
-    fn global_stiffness_has_rates_as_eigenvalues() {
+    fn static_stiffness_has_rates_as_eigenvalues() {
         let r = EulerSequence::EulerZyx.matrix([0.2, 0.5, -0.4]);
         let m = mount([0.0; 3], [1.0, 2.0, 3.0], r);
-        let k = m.global_stiffness();
+        let k = m.static_stiffness();
         assert_relative_eq!(k * r.column(1), 2.0 * r.column(1), epsilon = 1e-14);
         assert_relative_eq!(k.trace(), 6.0, epsilon = 1e-14);
+        // Constant rates: the same at every frequency, and real.
+        assert_eq!(m.storage_stiffness(30.0), k);
+        assert_eq!(m.dynamic_stiffness(30.0).map(|c| c.re), k);
+        let layout = MountLayout {
+            mounts: vec![m.clone(), mount([0.3, -0.1, 0.2], [4.0, 5.0, 6.0], r)],
+        };
+        let cg = Vector3::new(0.01, 0.0, -0.02);
+        assert_eq!(
+            layout.stiffness_matrix_at(&cg, 80.0),
+            layout.stiffness_matrix(&cg)
+        );
     }
 
     #[test]

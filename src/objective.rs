@@ -440,7 +440,7 @@ impl Objective {
                             v.statics_relative = v.statics_relative.max(ex);
                         }
                         if let Some(lmax) = s.max_load_n {
-                            let ex = ((m.global_stiffness() * d).norm() / lmax - 1.0).max(0.0);
+                            let ex = ((m.static_stiffness() * d).norm() / lmax - 1.0).max(0.0);
                             t.statics += s.rho * ex * ex;
                             v.statics_relative = v.statics_relative.max(ex);
                         }
@@ -453,7 +453,7 @@ impl Objective {
         }
         for r in &self.ratio_limits {
             let m = &layout.mounts[r.mount];
-            let ratio = m.rates[r.a] / m.rates[r.b];
+            let ratio = m.rate.static_rate(r.a) / m.rate.static_rate(r.b);
             let below = if r.lo > 0.0 {
                 ((r.lo - ratio) / r.lo).max(0.0)
             } else {

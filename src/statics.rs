@@ -80,7 +80,7 @@ pub fn solve_case(
         .map(|m| {
             let b = MountLayout::point_matrix(&(m.position - cg));
             let d = b * u;
-            let r = -(m.global_stiffness() * d);
+            let r = -(m.static_stiffness() * d);
             MountStatic {
                 name: m.name.clone(),
                 deflection_m: to3(&d),

@@ -70,7 +70,7 @@ fn evaluate_does_not_allocate() {
     let mut acc = 0.0;
     let n = allocations(|| {
         for i in 0..100 {
-            layout.mounts[0].rates.x = 1.5e5 + i as f64;
+            layout.mounts[0].rate.set_static_rate(0, 1.5e5 + i as f64);
             let (modal, ked) = evaluate(&solver, &layout, &cg);
             acc += modal.frequencies_hz[0] + ked[(0, 0)];
         }
@@ -117,7 +117,7 @@ fn reduced_vehicle_evaluation_does_not_allocate() {
     let n = allocations(|| {
         first = red.powertrain_modes_with(&layout, &mut ws);
         for i in 0..50 {
-            layout.mounts[0].rates.x *= 1.0 + 1e-3 * i as f64;
+            layout.mounts[0].rate.scale_axis(0, 1.0 + 1e-3 * i as f64);
             acc += red.powertrain_modes_with(&layout, &mut ws)[0];
         }
     });

@@ -79,7 +79,7 @@ fn check_mirror_pairs(ev: &DesignEvaluator, pairs: &[(&str, &str)], n: Vector3<f
             let expect = l.position - nn * (2.0 * (nn.dot(&l.position) - d_m));
             assert!((r.position - expect).norm() < 1e-12);
             // Rates identical (copied, not recomputed).
-            assert_eq!(r.rates, l.rates, "trial {trial}: rates differ");
+            assert_eq!(r.rate, l.rate, "trial {trial}: rates differ");
             // Axes: the reflected frame S R with its u axis reversed (S R F, F = diag(−1, 1, 1)),
             // which for a plane normal to x is S R S.
             let srf = s * l.axes * Matrix3::from_diagonal(&Vector3::new(-1.0, 1.0, 1.0));
@@ -99,8 +99,8 @@ fn check_mirror_pairs(ev: &DesignEvaluator, pairs: &[(&str, &str)], n: Vector3<f
                     < 1e-12
             );
             // Physical content: the mirrored spring set.
-            let g = s * l.global_stiffness() * s;
-            let gr = r.global_stiffness();
+            let g = s * l.static_stiffness() * s;
+            let gr = r.static_stiffness();
             assert!(
                 (gr - g).abs().max() <= 1e-12 * g.abs().max(),
                 "trial {trial}: spring set of {right} is not the mirror image"
@@ -277,7 +277,11 @@ fn cost_is_finite_for_zero_rates_and_bad_coordinates() {
     assert_eq!(n, 12);
     let zero = vec![0.0; n];
     let a = ev.assess(&zero);
-    assert!(a.layout.mounts.iter().all(|m| m.rates == Vector3::zeros()));
+    assert!(a
+        .layout
+        .mounts
+        .iter()
+        .all(|m| m.rate.static_rates() == Vector3::zeros()));
     assert!(a.terms.total.is_finite(), "J = {}", a.terms.total);
     // All six frequencies are 0: band 10·6·5², separation 10·5·1².
     assert!(a.modal.frequencies_hz.iter().all(|&f| f.abs() < 1e-6));
@@ -453,7 +457,10 @@ fn design_space_is_unit_invariant() {
         let (la, lb) = (a.space.decode(&u), b.space.decode(&u));
         for (p, q) in la.mounts.iter().zip(&lb.mounts) {
             assert!((p.position - q.position).norm() < 1e-12);
-            assert!((p.rates - q.rates).norm() < 1e-9 * p.rates.norm());
+            assert!(
+                (p.rate.static_rates() - q.rate.static_rates()).norm()
+                    < 1e-9 * p.rate.static_rates().norm()
+            );
             assert!((p.axes - q.axes).abs().max() < 1e-12);
         }
         let (ca, cb) = (
@@ -524,7 +531,10 @@ fn axes_given_mounts_round_trip_through_best_problem_file() {
                     "{case} {}",
                     p.name
                 );
-                assert!((p.rates - q.rates).norm() < 1e-9 * p.rates.norm());
+                assert!(
+                    (p.rate.static_rates() - q.rate.static_rates()).norm()
+                        < 1e-9 * p.rate.static_rates().norm()
+                );
                 assert!(
                     (p.axes - q.axes).abs().max() < 1e-12,
                     "{case} {}: axes\n{}\nvs\n{}",

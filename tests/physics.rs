@@ -6,6 +6,7 @@ use approx::assert_relative_eq;
 use mountopt::geometry::EulerSequence;
 use mountopt::modal::{ModalResult, ModalSolver};
 use mountopt::model::{Mount, MountLayout, OrientationSource, Powertrain};
+use mountopt::mount_rate::RateModel;
 use mountopt::problem::{self, Format};
 use nalgebra::{Matrix3, Matrix6, Vector3};
 use std::path::{Path, PathBuf};
@@ -18,7 +19,7 @@ fn mount(name: &str, p: Vector3<f64>, k: [f64; 3], axes: Matrix3<f64>) -> Mount 
     Mount {
         name: name.into(),
         position: p,
-        rates: Vector3::from(k),
+        rate: RateModel::constant(Vector3::from(k)),
         axes,
         orientation_source: OrientationSource::Axes,
         note: None,

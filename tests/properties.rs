@@ -4,6 +4,7 @@ use approx::relative_eq;
 use mountopt::geometry::EulerSequence;
 use mountopt::modal::ModalSolver;
 use mountopt::model::{Mount, MountLayout, OrientationSource, Powertrain};
+use mountopt::mount_rate::RateModel;
 use nalgebra::{Matrix3, Matrix6, SymmetricEigen, Vector3};
 use proptest::prelude::*;
 
@@ -16,7 +17,7 @@ fn arb_mount() -> impl Strategy<Value = Mount> {
         .prop_map(|(p, k, a)| Mount {
             name: "m".into(),
             position: Vector3::from(p),
-            rates: Vector3::from(k),
+            rate: RateModel::constant(Vector3::from(k)),
             axes: EulerSequence::EulerZxz.matrix(a),
             orientation_source: OrientationSource::Axes,
             note: None,

@@ -260,7 +260,7 @@ fn reduced_model_matches_full_stage4() {
         // a different layout: the mid mount moved 30 mm forward and softened
         let mut layout = p.layout.clone();
         layout.mounts[1].position.z += 0.03;
-        layout.mounts[1].rates *= 0.7;
+        layout.mounts[1].rate.scale(0.7);
         let mut p2 = p.clone();
         p2.layout = layout.clone();
         let full2 = solve_stage(assemble_stage(&p2, &v, 4, variant).unwrap(), &s1).unwrap();

@@ -41,7 +41,7 @@ pub fn best_problem_file(ev: &DesignEvaluator, a: &Assessment, note: &str) -> Pr
     let parts = ev.space.parts_at(&a.u);
     for (i, (spec, m)) in file.mounts.iter_mut().zip(&a.layout.mounts).enumerate() {
         spec.position = (m.position / u.length_to_si()).into();
-        spec.stiffness = (m.rates / u.stiffness_to_si()).into();
+        spec.stiffness = (m.rate.static_rates() / u.stiffness_to_si()).into();
         let free_or_mirrored =
             ev.space.angles_free[i] || ev.space.mirrors.iter().any(|mi| mi.mount == i);
         let source = ev.problem.layout.mounts[i].orientation_source;
@@ -120,7 +120,7 @@ pub fn mounts_csv(ev: &DesignEvaluator, a: &Assessment) -> Result<Vec<u8>, csv::
         for c in 0..3 {
             row.extend((0..3).map(|r| format!("{:.9}", m.axes[(r, c)])));
         }
-        row.extend((0..3).map(|c| format!("{:.6}", m.rates[c] / u.stiffness_to_si())));
+        row.extend((0..3).map(|c| format!("{:.6}", m.rate.static_rate(c) / u.stiffness_to_si())));
         let s = &grav.mounts[i];
         row.extend(s.reaction_local_n.iter().map(|x| format!("{x:.3}")));
         row.extend(

@@ -168,7 +168,7 @@ impl RobustObjective {
     /// Apply sample `s`'s perturbations to `design` into `out`.
     fn perturb(&self, s: usize, design: &MountLayout, out: &mut MountLayout) {
         for (o, d) in out.mounts.iter_mut().zip(&design.mounts) {
-            o.rates = d.rates;
+            o.rate.clone_from(&d.rate);
             o.position = d.position;
             o.axes = d.axes;
         }
@@ -184,8 +184,15 @@ impl RobustObjective {
                 }
             };
             match *t {
-                Target::Rate(i, a) => apply(&mut out.mounts[i].rates[a]),
-                Target::RateFactor(i) => out.mounts[i].rates *= x,
+                Target::Rate(i, a) => {
+                    let r = &mut out.mounts[i].rate;
+                    if rel {
+                        r.scale_axis(a, x);
+                    } else {
+                        r.set_static_rate(a, r.static_rate(a) + x);
+                    }
+                }
+                Target::RateFactor(i) => out.mounts[i].rate.scale(x),
                 Target::Position(i, a) => apply(&mut out.mounts[i].position[a]),
                 Target::Angle(..) => angle_hit = true,
                 Target::Mass | Target::Cg(_) | Target::Inertia(_) => {}

@@ -13,6 +13,7 @@ use crate::geometry::{orthonormality_error, EulerSequence};
 use crate::model::{
     Axes, Criteria, Engine, Mount, MountLayout, OrientationSource, Powertrain, Problem,
 };
+use crate::mount_rate::RateModel;
 use nalgebra::{DMatrix, Matrix3, Matrix6, SymmetricEigen, Vector3, Vector6};
 
 /// Largest accepted deviation from unit length / orthogonality of explicit mount axes.
@@ -273,7 +274,7 @@ pub fn validate(file: &ProblemFile) -> Result<Problem, FieldError> {
         mounts.push(Mount {
             name: m.name.clone(),
             position,
-            rates,
+            rate: RateModel::constant(rates),
             axes,
             orientation_source: source,
             note: m.note.clone(),

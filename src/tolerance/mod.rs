@@ -227,7 +227,12 @@ impl Tolerances {
                     )?;
                     let names = ["ku", "kv", "kw"].map(|k| format!("{name}.{k}"));
                     for a in 0..3 {
-                        push(names[a].clone(), m.rates[a], ds[a], Target::Rate(mi, a));
+                        push(
+                            names[a].clone(),
+                            m.rate.static_rate(a),
+                            ds[a],
+                            Target::Rate(mi, a),
+                        );
                     }
                     if let Some(r) = ms.stiffness_correlation {
                         if !(-1.0..=1.0).contains(&r) || !r.is_finite() {
@@ -403,10 +408,12 @@ impl Tolerances {
     pub fn physical(pt: &Powertrain, layout: &MountLayout) -> bool {
         pt.mass.is_finite()
             && pt.mass > 0.0
-            && layout
-                .mounts
-                .iter()
-                .all(|m| m.rates.iter().all(|k| k.is_finite() && *k > 0.0))
+            && layout.mounts.iter().all(|m| {
+                m.rate
+                    .static_rates()
+                    .iter()
+                    .all(|k| k.is_finite() && *k > 0.0)
+            })
     }
 
     /// Whether every toleranced parameter is a mount rate (or a mount's rate factor):
@@ -422,12 +429,12 @@ impl Tolerances {
     pub fn apply_rates(&self, values: &[f64], nominal: &MountLayout, layout: &mut MountLayout) {
         debug_assert!(self.rates_only());
         for (o, m) in layout.mounts.iter_mut().zip(&nominal.mounts) {
-            o.rates = m.rates;
+            o.rate.clone_from(&m.rate);
         }
         for (t, &v) in self.targets.iter().zip(values) {
             match *t {
-                Target::Rate(i, a) => layout.mounts[i].rates[a] = v,
-                Target::RateFactor(i) => layout.mounts[i].rates *= v,
+                Target::Rate(i, a) => layout.mounts[i].rate.set_static_rate(a, v),
+                Target::RateFactor(i) => layout.mounts[i].rate.scale(v),
                 _ => {}
             }
         }
@@ -447,15 +454,15 @@ impl Tolerances {
         pt.cg = nominal_pt.cg;
         pt.inertia = nominal_pt.inertia;
         for (o, m) in layout.mounts.iter_mut().zip(&nominal.mounts) {
-            o.rates = m.rates;
+            o.rate.clone_from(&m.rate);
             o.position = m.position;
             o.axes = m.axes;
         }
         let mut any_angle = false;
         for (t, &v) in self.targets.iter().zip(values) {
             match *t {
-                Target::Rate(i, a) => layout.mounts[i].rates[a] = v,
-                Target::RateFactor(i) => layout.mounts[i].rates *= v,
+                Target::Rate(i, a) => layout.mounts[i].rate.set_static_rate(a, v),
+                Target::RateFactor(i) => layout.mounts[i].rate.scale(v),
                 Target::Position(i, a) => layout.mounts[i].position[a] = v,
                 Target::Angle(..) => any_angle = true,
                 Target::Mass => pt.mass = v,

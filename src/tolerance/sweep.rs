@@ -72,7 +72,11 @@ pub struct ToleranceSweep {
 
 /// One mount spring (mount, local axis) whose rate weights its modal term
 /// `h hᵀ` in `A = Σ_s k_s h_s h_sᵀ`; `h = Wᵀ g`, `g = [r_a; r × r_a]` (unit direction
-/// `r_a` of the local axis, `r` the mount's offset from the CG).
+/// `r_a` of the local axis, `r` the mount's offset from the CG). `k_s` is the spring's
+/// static rate ([`crate::mount_rate::RateModel::static_rate`]), the rate today's modes
+/// use: the form is linear in one real rate per spring, so it holds for any rate model at
+/// one fixed frequency; rates at each mode's own frequency would need a fixed-point
+/// iteration per mode on top of it.
 #[derive(Debug, Clone, Copy)]
 struct SpringTerm {
     mount: usize,
@@ -418,7 +422,7 @@ impl ToleranceSweep {
             match (&self.basis, &self.springs) {
                 (Some(_), Some(springs)) => {
                     for (r, sp) in s.rates.iter_mut().zip(springs) {
-                        r[lane] = s.layout.mounts[sp.mount].rates[sp.axis];
+                        r[lane] = s.layout.mounts[sp.mount].rate.static_rate(sp.axis);
                     }
                 }
                 (Some(b), None) => {

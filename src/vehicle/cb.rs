@@ -262,7 +262,7 @@ impl ReducedVehicle {
                 dofs: *dofs,
                 t: rigid_link(&(mt.position - x)),
             };
-            add_point_spring(&mut k, &engine, &frame, &mt.global_stiffness());
+            add_point_spring(&mut k, &engine, &frame, &mt.static_stiffness());
         }
         let a = &self.l_inv * k * self.l_inv.transpose();
         let n = self.n;
@@ -354,9 +354,10 @@ impl ReducedVehicle {
     }
 
     /// Adds one mount to `C` (`a`, both triangles, leading dimension `ld`):
-    /// `C += H k Hᵀ = Σ_a σ_a f_a f_aᵀ` with `k = Σ_a k_a r_a r_aᵀ` (rates `k_a` along
-    /// the local axes `r_a`), `f_a = √|k_a| L⁻¹ G r_a`, `σ_a = sign k_a` (rates are
-    /// non-negative in a validated problem). `G` maps the system DOFs to the mount's
+    /// `C += H k Hᵀ = Σ_a σ_a f_a f_aᵀ` with `k = Σ_a k_a r_a r_aᵀ` (static rates `k_a`
+    /// along the local axes `r_a`: rank 3 because each direction has one real rate, as
+    /// for any rate model at one fixed frequency), `f_a = √|k_a| L⁻¹ G r_a`,
+    /// `σ_a = sign k_a` (rates are non-negative in a validated problem). `G` maps the system DOFs to the mount's
     /// relative displacement, `Δ = B(ρ) q_p − T(d) q_n` with `ρ = p − cg`, `d = p − x_n`,
     /// so `Gᵀ = [B(ρ) | −T(d)]` on the powertrain and attachment DOFs. The products
     /// `f_a[i] (σ_a f_a[j])` are the same for `(i, j)` and `(j, i)`, so `C` stays exactly
@@ -381,7 +382,7 @@ impl ReducedVehicle {
         let mut sign = [1.0f64; 3];
         for (ax, fa) in f.chunks_exact_mut(ld).enumerate() {
             let r = mt.axes.column(ax);
-            let k = mt.rates[ax];
+            let k = mt.rate.static_rate(ax);
             sign[ax] = if k < 0.0 { -1.0 } else { 1.0 };
             let sk = k.abs().sqrt();
             // powertrain: rᵀ B(ρ) on L_p⁻¹'s columns (rows c..6)
@@ -1372,7 +1373,7 @@ mod tests {
         for m in &mut l.mounts {
             for c in 0..3 {
                 m.position[c] += rng.random_range(-0.04..0.04);
-                m.rates[c] *= rng.random_range(0.3..3.0);
+                m.rate.scale_axis(c, rng.random_range(0.3..3.0));
             }
             let r = Rotation3::from_euler_angles(
                 rng.random_range(-0.5..0.5),

@@ -147,7 +147,7 @@ pub fn mount_links(
             Ok(MountLink {
                 engine: PointLink::rigid_body(0, &(mt.position - cg)),
                 frame: frame_side,
-                stiffness: mt.global_stiffness(),
+                stiffness: mt.static_stiffness(),
             })
         })
         .collect()
