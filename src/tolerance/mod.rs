@@ -196,7 +196,12 @@ impl Builder {
             )?;
             let names = ["ku", "kv", "kw"].map(|k| format!("{name}.{k}"));
             for a in 0..3 {
-                self.push(names[a].clone(), m.rate.static_rate(a), ds[a], Target::Rate(mi, a));
+                self.push(
+                    names[a].clone(),
+                    m.rate.static_rate(a),
+                    ds[a],
+                    Target::Rate(mi, a),
+                );
             }
             if let Some(r) = ms.stiffness_correlation {
                 self.correlations.push(rate_correlation(f, r, &names)?);
