@@ -24,7 +24,7 @@
 
 use crate::error::FieldError;
 use crate::geometry::EulerSequence;
-use crate::model::{Mount, MountLayout, OrientationSource, Problem};
+use crate::model::{Mount, MountLayout, Problem};
 use crate::mount_rate::RateModel;
 use crate::problem::raw_optimize::{BoundsSpec, MirrorSpec, MountDesignSpec, OptimizeSpec, Scale};
 use crate::units::Units;
@@ -577,13 +577,7 @@ impl DesignSpace {
             .layout
             .mounts
             .iter()
-            .map(|m| match m.orientation_source {
-                OrientationSource::Euler(seq, a) => (seq, a),
-                _ => (
-                    EulerSequence::EulerZxz,
-                    EulerSequence::EulerZxz.angles(&m.axes),
-                ),
-            })
+            .map(Mount::euler_angles)
             .collect();
 
         // Mirrors first: a mirrored mount may not have variables of its own.

@@ -92,6 +92,20 @@ impl Mount {
     }
 }
 
+impl Mount {
+    /// The mount's orientation as Euler angles of its own sequence (radians), or Z-X-Z
+    /// angles of its axes when it was given by axes or not at all.
+    pub fn euler_angles(&self) -> (EulerSequence, [f64; 3]) {
+        match self.orientation_source {
+            OrientationSource::Euler(seq, a) => (seq, a),
+            _ => (
+                EulerSequence::EulerZxz,
+                EulerSequence::EulerZxz.angles(&self.axes),
+            ),
+        }
+    }
+}
+
 /// The mounts of a layout, in file order.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MountLayout {

@@ -20,7 +20,7 @@ pub mod sweep;
 
 use crate::error::FieldError;
 use crate::geometry::EulerSequence;
-use crate::model::{Mount, MountLayout, OrientationSource, Powertrain, Problem};
+use crate::model::{Mount, MountLayout, Powertrain, Problem};
 use crate::problem::raw_optimize::OneOrThree;
 use crate::problem::raw_tolerance::{
     DistributionSpec, MountToleranceSpec, PowertrainToleranceSpec, ToleranceSpec,
@@ -422,16 +422,8 @@ impl Tolerances {
     pub fn new(problem: &Problem, spec: &ToleranceSpec) -> Result<Tolerances, FieldError> {
         let u = &problem.units;
         let mounts = &problem.layout.mounts;
-        let angles: Vec<(EulerSequence, [f64; 3])> = mounts
-            .iter()
-            .map(|m| match m.orientation_source {
-                OrientationSource::Euler(seq, a) => (seq, a),
-                _ => (
-                    EulerSequence::EulerZxz,
-                    EulerSequence::EulerZxz.angles(&m.axes),
-                ),
-            })
-            .collect();
+        let angles: Vec<(EulerSequence, [f64; 3])> =
+            mounts.iter().map(Mount::euler_angles).collect();
         let mut b = Builder::default();
         let mut seen = vec![false; mounts.len()];
         for (i, ms) in spec.mounts.iter().enumerate() {

@@ -60,63 +60,10 @@ pub enum SectionError {
     },
 }
 
-/// A beam cross-section as given by the user (plain data, serde tag `kind`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-pub enum Section {
-    /// Rectangular hollow section (box): outer `height` along local y (depth), outer
-    /// `width` along local z, uniform `wall` thickness; metres.
-    RectangularHollow {
-        /// Outer depth along local y (m).
-        height: f64,
-        /// Outer width along local z (m).
-        width: f64,
-        /// Wall thickness (m), `2·wall < min(height, width)`.
-        wall: f64,
-    },
-    /// C-channel: web of outer `height` along local y, two flanges of `width` along local z.
-    Channel {
-        /// Outer depth along local y (m).
-        height: f64,
-        /// Flange width along local z, including the web (m).
-        width: f64,
-        /// Web thickness (m).
-        web: f64,
-        /// Flange thickness (m).
-        flange: f64,
-    },
-    /// Doubly symmetric I-section: outer `height` along local y, flanges of `width`.
-    ISection {
-        /// Outer depth along local y (m).
-        height: f64,
-        /// Flange width along local z (m).
-        width: f64,
-        /// Web thickness (m).
-        web: f64,
-        /// Flange thickness (m).
-        flange: f64,
-    },
-    /// Explicit properties (m², m⁴). `ip` defaults to `iy + iz`.
-    Explicit {
-        /// Area (m²).
-        area: f64,
-        /// Second moment about local y, `∫ z² dA` (m⁴).
-        iy: f64,
-        /// Second moment about local z, `∫ y² dA` (m⁴).
-        iz: f64,
-        /// Saint-Venant torsion constant (m⁴).
-        j: f64,
-        /// Polar second moment (m⁴); `None` means `iy + iz`.
-        #[serde(default)]
-        ip: Option<f64>,
-        /// Effective shear area for shear along local y (m²; needed by Timoshenko).
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        shear_area_y: Option<f64>,
-        /// Effective shear area for shear along local z (m²; needed by Timoshenko).
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        shear_area_z: Option<f64>,
-    },
-}
+/// A beam cross-section: the plain-data shape of the problem file
+/// ([`crate::problem::raw_vehicle::SectionSpec`], one type for both, so the schema and
+/// the frame cannot drift apart); in metres once [`Section::scaled`] has converted it.
+pub use crate::problem::raw_vehicle::SectionSpec as Section;
 
 /// Derived section properties (SI).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -373,57 +373,7 @@ fn transmissibility(
 
 /// The file's section (length `l` to SI: dimensions × l, areas × l², second moments × l⁴).
 fn section(s: &SectionSpec, l: f64) -> Section {
-    let file_units = match *s {
-        SectionSpec::RectangularHollow {
-            height,
-            width,
-            wall,
-        } => Section::RectangularHollow {
-            height,
-            width,
-            wall,
-        },
-        SectionSpec::Channel {
-            height,
-            width,
-            web,
-            flange,
-        } => Section::Channel {
-            height,
-            width,
-            web,
-            flange,
-        },
-        SectionSpec::ISection {
-            height,
-            width,
-            web,
-            flange,
-        } => Section::ISection {
-            height,
-            width,
-            web,
-            flange,
-        },
-        SectionSpec::Explicit {
-            area,
-            iy,
-            iz,
-            j,
-            ip,
-            shear_area_y,
-            shear_area_z,
-        } => Section::Explicit {
-            area,
-            iy,
-            iz,
-            j,
-            ip,
-            shear_area_y,
-            shear_area_z,
-        },
-    };
-    file_units.scaled(l)
+    s.scaled(l)
 }
 
 fn material(m: &MaterialSpec) -> Material {
