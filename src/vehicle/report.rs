@@ -454,9 +454,15 @@ fn draw_plot(
             .label(name.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
     }
+    // Reference lines are neutral (black, grey): the mounts' palette starts with a red,
+    // and a red limit line read as the front mount's curve.
     for (f, label, color) in [
         (idle_hz, format!("idle firing {idle_hz:.1} Hz"), BLACK),
-        (limit_hz, format!("0.707 x idle {limit_hz:.1} Hz"), RED),
+        (
+            limit_hz,
+            format!("0.707 x idle {limit_hz:.1} Hz"),
+            RGBColor(120, 120, 120),
+        ),
     ] {
         if f >= f0 && f <= f1 {
             chart
