@@ -27,7 +27,6 @@ use faer::{Conj, Mat, Par, Side};
 use mountopt::problem::raw_vehicle::FrameVariant;
 use mountopt::vehicle::coupled::{assemble_stage, solve_stage, stage1_shapes};
 use mountopt::vehicle::skyline::{Profile, ProfileLdl};
-use mountopt::vehicle::spec::VehicleModel;
 use mountopt::vehicle::transmissibility::{
     complex_solve_in_place, powertrain_force, HarmonicModel,
 };
@@ -287,7 +286,7 @@ fn bench(c: &mut Criterion) {
         "/problems/vehicle.toml"
     )))
     .unwrap();
-    let v = VehicleModel::from_problem(&p).unwrap();
+    let v = p.vehicle.clone().expect("[vehicle]");
     let sys = assemble_stage(&p, &v, 4, FrameVariant::Flexible).unwrap();
     let lam_c = (2.0 * std::f64::consts::PI * v.modal_limit_hz()).powi(2);
     skyline_vs_faer(c, &sys.k, &sys.m, lam_c);

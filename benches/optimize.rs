@@ -12,7 +12,7 @@ use std::path::Path;
 fn evaluator(name: &str) -> DesignEvaluator {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let p = mountopt::problem::load(&root.join("problems").join(name)).expect("problem");
-    DesignEvaluator::new(&p, &root.join("problems")).expect("design space")
+    DesignEvaluator::new(&p).expect("design space")
 }
 
 fn bench(c: &mut Criterion) {

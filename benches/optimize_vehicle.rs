@@ -23,7 +23,7 @@ fn evaluator(option: &str) -> DesignEvaluator {
     let text = text.replace(OPTION, option);
     let p = mountopt::problem::from_str(&text, mountopt::problem::Format::Toml, Path::new("x"))
         .expect("problem");
-    DesignEvaluator::new(&p, root).expect("design space")
+    DesignEvaluator::new(&p).expect("design space")
 }
 
 fn bench(c: &mut Criterion) {

@@ -14,7 +14,6 @@ use mountopt::model::MountLayout;
 use mountopt::problem::raw_vehicle::FrameVariant;
 use mountopt::vehicle::cb::{ReducedVehicle, DEFAULT_INTERFACE_MODES};
 use mountopt::vehicle::coupled::{assemble_stage, solve_stage, solve_stage_below, stage1_shapes};
-use mountopt::vehicle::spec::VehicleModel;
 use mountopt::vehicle::transmissibility::{powertrain_force, HarmonicModel};
 use nalgebra::Rotation3;
 use rand::{Rng, SeedableRng};
@@ -52,7 +51,7 @@ fn bench(c: &mut Criterion) {
         "/problems/vehicle.toml"
     )))
     .unwrap();
-    let v = VehicleModel::from_problem(&p).unwrap();
+    let v = p.vehicle.clone().expect("[vehicle]");
     let s1 = stage1_shapes(&p, &v).unwrap();
     let mut group = c.benchmark_group("vehicle_system");
     group.sample_size(20);

@@ -23,7 +23,10 @@ const MODES: usize = 40;
 fn main() -> anyhow::Result<()> {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/vehicle.toml");
     let shipped = mountopt::problem::load(&path)?;
-    let v0 = VehicleModel::from_problem(&shipped)?;
+    let v0 = shipped
+        .vehicle
+        .clone()
+        .ok_or_else(|| anyhow::anyhow!("{} has no [vehicle] section", path.display()))?;
     let hz = |p: &mountopt::model::Problem, v: &VehicleModel| -> anyhow::Result<Vec<f64>> {
         let r = run_stage(p, v, 4, FrameVariant::Flexible)?;
         Ok(r.modes

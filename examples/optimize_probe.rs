@@ -16,8 +16,7 @@ fn main() {
     let seeds: u64 = args.next().and_then(|s| s.parse().ok()).unwrap_or(10);
     let budget: Option<u64> = args.next().and_then(|s| s.parse().ok());
     let p = mountopt::problem::load(Path::new(&path)).expect("problem");
-    let ev = DesignEvaluator::new(&p, Path::new(&path).parent().unwrap_or(Path::new(".")))
-        .expect("design space");
+    let ev = DesignEvaluator::new(&p).expect("design space");
     let nominal = ev.assess(&ev.space.nominal_coordinates());
     let threads = rayon::current_num_threads();
     println!(

@@ -615,12 +615,6 @@ impl DesignSpace {
             }
             b.ratios(&field, ds, mi)?;
         }
-        if b.variables.is_empty() {
-            return Err(FieldError::new(
-                "optimize.mount",
-                "the design space is empty: give at least one free stiffness, angle, position or catalogue in [[optimize.mount]]",
-            ));
-        }
         let mut space = DesignSpace {
             variables: b.variables,
             nominal: problem.layout.clone(),

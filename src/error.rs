@@ -53,6 +53,15 @@ pub enum ProblemError {
         /// Which field, and why.
         error: FieldError,
     },
+    /// An optional section (today `[vehicle]`) is not acceptable; its error names the
+    /// key path.
+    #[error("problem file `{path}`: {error}")]
+    Section {
+        /// The file.
+        path: PathBuf,
+        /// The section's own typed error.
+        error: Box<dyn std::error::Error + Send + Sync>,
+    },
 }
 
 /// Failures of the numerical core on an already validated problem.

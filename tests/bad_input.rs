@@ -474,6 +474,54 @@ fn mode_below_2_hz_warns() {
     );
 }
 
+// ---------------------------------------------------------------- optional sections
+
+// Every section is validated when the file is loaded, whichever command reads it: a
+// broken `[optimize]`, `[tolerance]` or `[vehicle]` is bad input for `analyze` too, not a
+// surprise for whoever runs `optimize` on the file later.
+
+#[test]
+fn analyze_rejects_a_broken_optimize_section() {
+    let text = format!(
+        "{THESIS}\n[[optimize.mount]]\nname = \"nosuch\"\nstiffness = {{ factor = [0.5, 2.0] }}\n"
+    );
+    let msg = reject("problem.toml", &text);
+    assert_names_key(&msg, "optimize.mount[0].name");
+    assert_contains_all(&msg, &["nosuch"]);
+}
+
+#[test]
+fn analyze_rejects_a_missing_catalogue() {
+    let shipped = include_str!("../problems/thesis-catalogue.toml");
+    let text = replace_once(
+        shipped,
+        "catalogue/rear-mounts.csv\"   #",
+        "catalogue/no-such.csv\"   #",
+    );
+    let msg = reject("problem.toml", &text);
+    assert_contains_all(&msg, &["no-such.csv"]);
+}
+
+#[test]
+fn analyze_rejects_a_broken_tolerance_section() {
+    let shipped = include_str!("../problems/thesis-robust.toml");
+    let text = replace_once(shipped, "sigma_percent = 5", "sigma_percent = -5");
+    let msg = reject("problem.toml", &text);
+    assert_contains_all(&msg, &["tolerance.mount[0]", "-5"]);
+}
+
+#[test]
+fn analyze_rejects_a_broken_vehicle_section() {
+    let shipped = include_str!("../problems/vehicle.toml");
+    let text = replace_once(
+        shipped,
+        "mount = \"front\"\nnode",
+        "mount = \"frnot\"\nnode",
+    );
+    let msg = reject("problem.toml", &text);
+    assert_contains_all(&msg, &["vehicle.attachment[0]", "frnot"]);
+}
+
 // ---------------------------------------------------------------- arguments
 
 #[test]

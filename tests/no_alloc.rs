@@ -108,7 +108,7 @@ fn tolerance_sweep_block_does_not_allocate() {
 fn reduced_vehicle_evaluation_does_not_allocate() {
     use mountopt::vehicle::cb::ReducedVehicle;
     let p = load("vehicle.toml");
-    let red = ReducedVehicle::new(&p).unwrap();
+    let red = ReducedVehicle::new(&p, p.vehicle.as_ref().expect("[vehicle]")).unwrap();
     let mut ws = red.workspace();
     let mut layout = p.layout.clone();
     let reference = red.powertrain_modes(&layout);

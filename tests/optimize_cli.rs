@@ -895,7 +895,7 @@ fn stop_before_the_first_iteration_reports_the_nominal_design() {
     let d = tmp();
     let file = problem_path("thesis-stiffness.toml");
     let problem = mountopt::problem::load(&file).unwrap();
-    let ev = mountopt::optimize::DesignEvaluator::new(&problem, file.parent().unwrap()).unwrap();
+    let ev = mountopt::optimize::DesignEvaluator::new(&problem).unwrap();
     let config = run::search_config(&ev, Some(1), Some(1000)).unwrap();
     let stop = AtomicBool::new(true);
     let dir = d.path().join("out");

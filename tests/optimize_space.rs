@@ -30,7 +30,7 @@ use std::path::Path;
 fn evaluator(text: &str, dir: &Path) -> DesignEvaluator {
     let path = dir.join("problem.toml");
     let problem = from_str(text, Format::Toml, &path).expect("problem validates");
-    DesignEvaluator::new(&problem, dir).expect("[optimize] validates")
+    DesignEvaluator::new(&problem).expect("[optimize] validates")
 }
 
 fn index(ev: &DesignEvaluator, name: &str) -> usize {

@@ -227,7 +227,7 @@ fn every_reports_the_reduced_vehicle_of_best_toml_same_for_one_and_two_threads()
     assert!((num(&red["terms"]["separation"]) - sep).abs() < 1e-9);
     // An independent reduction of best.toml (file units, read back) gives the same.
     let p = mountopt::problem::load(&out.join("best.toml")).expect("best.toml loads");
-    let f_ind = ReducedVehicle::new(&p)
+    let f_ind = ReducedVehicle::new(&p, p.vehicle.as_ref().expect("[vehicle]"))
         .expect("reduction")
         .powertrain_modes(&p.layout);
     for j in 0..6 {
@@ -290,7 +290,7 @@ fn without_the_option_the_search_is_unchanged_and_final_keeps_the_rigid_search()
     let mut hashes = Vec::new();
     for t in &texts {
         let p = load(t);
-        let ev = DesignEvaluator::new(&p, Path::new(".")).unwrap();
+        let ev = DesignEvaluator::new(&p).unwrap();
         let cfg = search_config(&ev, Some(5), Some(2000)).unwrap();
         let r = search(&ev, cfg, &mut RunControl::new()).unwrap();
         costs.push((r.best_cost.to_bits(), r.best_point.clone(), r.evaluations));
@@ -307,14 +307,14 @@ fn without_the_option_the_search_is_unchanged_and_final_keeps_the_rigid_search()
     );
     // The run hash tells them apart (a checkpoint of one cannot resume the other).
     assert_ne!(hashes[1], hashes[2]);
-    let every = DesignEvaluator::new(&load(&with_option(EVERY)), Path::new(".")).unwrap();
+    let every = DesignEvaluator::new(&load(&with_option(EVERY))).unwrap();
     assert_ne!(run_hash(&every), hashes[2]);
 }
 
 #[test]
 fn every_resumes_to_the_uninterrupted_result() {
     let p = load(&with_option(EVERY));
-    let ev = DesignEvaluator::new(&p, Path::new(".")).unwrap();
+    let ev = DesignEvaluator::new(&p).unwrap();
     assert!(ev.vehicle().and_then(|v| v.reduced()).is_some());
     let cfg = || search_config(&ev, Some(6), Some(100)).unwrap();
     let full = search(&ev, cfg(), &mut RunControl::new()).unwrap();

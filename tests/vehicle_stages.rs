@@ -24,7 +24,7 @@ fn load() -> (Problem, VehicleModel) {
         "/problems/vehicle.toml"
     )))
     .unwrap();
-    let v = VehicleModel::from_problem(&p).unwrap();
+    let v = p.vehicle.clone().expect("[vehicle]");
     (p.problem, v)
 }
 

@@ -82,8 +82,7 @@ pub fn optimize(
         .into());
     }
     let problem = mountopt::problem::load(file).map_err(InputError::Problem)?;
-    let base = file.parent().unwrap_or(Path::new("."));
-    let ev = DesignEvaluator::new(&problem, base).map_err(|error| {
+    let ev = DesignEvaluator::new(&problem).map_err(|error| {
         InputError::Problem(ProblemError::Invalid {
             path: file.to_path_buf(),
             error,

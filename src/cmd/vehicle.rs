@@ -4,7 +4,7 @@
 
 use super::{check_out_dir, InputError};
 use mountopt::vehicle::report;
-use mountopt::vehicle::spec::{VehicleError, VehicleModel};
+use mountopt::vehicle::spec::VehicleError;
 use std::path::Path;
 
 fn input(file: &Path, e: VehicleError) -> anyhow::Error {
@@ -27,8 +27,11 @@ pub fn vehicle(file: &Path, stages: bool, json: bool, out: Option<&Path>) -> any
     for w in &problem.warnings {
         eprintln!("warning: {w}");
     }
-    let v = VehicleModel::from_problem(&problem).map_err(|e| input(file, e))?;
-    let rep = report::evaluate(&problem, &v, stages).map_err(|e| input(file, e))?;
+    let v = problem
+        .vehicle
+        .as_ref()
+        .ok_or_else(|| input(file, VehicleError::NoVehicleSection))?;
+    let rep = report::evaluate(&problem, v, stages).map_err(|e| input(file, e))?;
     if let Some(dir) = out {
         let files = report::outputs(&rep, v.variant)?;
         mountopt::io::write_outputs(dir, &files)?;

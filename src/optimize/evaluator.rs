@@ -15,6 +15,7 @@
 //! reduced vehicle's six powertrain frequencies for the band and separation terms; the
 //! rigid-base path above is unchanged (one branch per batch).
 
+use super::setup::RobustSettings;
 use super::vehicle_step::VehicleStep;
 use crate::design::{DesignSpace, Param};
 use crate::eigen6::batch::Batch;
@@ -24,13 +25,14 @@ use crate::error::FieldError;
 use crate::modal::{ModalResult, ModalSolver};
 use crate::model::{MountLayout, Problem};
 use crate::objective::{Objective, Terms, Violations, NON_FINITE_COST};
+use crate::problem::raw_optimize::SolverSpec;
 use crate::problem::{LoadedProblem, ProblemSource};
 use crate::search::BatchObjective;
+use crate::tolerance::Tolerances;
 use crate::vehicle::cb::{ReducedVehicle, ReducedWorkspace};
 use nalgebra::Vector3;
 use std::cell::RefCell;
 use std::f64::consts::PI;
-use std::path::Path;
 use std::sync::Arc;
 
 /// Everything needed to score a design vector.
@@ -40,6 +42,12 @@ pub struct DesignEvaluator {
     pub problem: Problem,
     /// The file as parsed: for `best.toml` and the run identity only.
     pub source: ProblemSource,
+    /// `[optimize.solver]` (validated; [`super::setup::search_config`]).
+    pub search: SolverSpec,
+    /// `[optimize.robust]`, if any.
+    pub robust: Option<RobustSettings>,
+    /// The validated `[tolerance]` section's tolerances (robust optimization samples them).
+    pub tolerances: Option<Tolerances>,
     /// Design variables.
     pub space: DesignSpace,
     /// Objective terms.
@@ -78,31 +86,43 @@ thread_local! {
 }
 
 impl DesignEvaluator {
-    /// Build from a problem with an `[optimize]` section; `base_dir` resolves catalogues.
-    pub fn new(problem: &LoadedProblem, base_dir: &Path) -> Result<Self, FieldError> {
-        let spec = problem.source.optimize().cloned().ok_or_else(|| {
+    /// Build from a problem with an `[optimize]` section (validated at load).
+    pub fn new(problem: &LoadedProblem) -> Result<Self, FieldError> {
+        let setup = problem.optimize.as_ref().ok_or_else(|| {
             FieldError::new(
                 "optimize",
                 "the problem has no [optimize] section: nothing to optimize",
             )
         })?;
-        let space = DesignSpace::new(problem, &spec, base_dir)?;
-        let objective = Objective::new(problem, &spec.objective, space.ratio_limits.clone())?;
+        // Not a load error: an `[optimize]` with only an objective is how a file sets the
+        // objective that `robust` reports.
+        if setup.space.variables.is_empty() {
+            return Err(FieldError::new(
+                "optimize.mount",
+                "the design space is empty: give at least one free stiffness, angle, position or catalogue in [[optimize.mount]]",
+            ));
+        }
         let m = problem.mass_matrix();
         let solver = ModalSolver::new(&m)
             .map_err(|e| FieldError::new("powertrain.inertia", e.to_string()))?;
         let factor = MassFactor6::new(&m).ok_or_else(|| {
             FieldError::new("powertrain.inertia", "mass matrix not positive definite")
         })?;
-        let vehicle = match &spec.vehicle {
-            Some(v) => Some(Arc::new(VehicleStep::new(problem, v)?)),
-            None => None,
+        let vehicle = match (setup.vehicle, &problem.vehicle) {
+            (Some(settings), Some(model)) => Some(Arc::new(
+                VehicleStep::new(problem, model, settings)
+                    .map_err(|e| FieldError::new("vehicle", e.to_string()))?,
+            )),
+            _ => None,
         };
         Ok(Self {
             problem: problem.problem.clone(),
             source: problem.source.clone(),
-            space,
-            objective,
+            search: setup.solver,
+            robust: setup.robust,
+            tolerances: problem.tolerance.as_ref().map(|t| t.tolerances.clone()),
+            space: setup.space.clone(),
+            objective: setup.objective.clone(),
             solver,
             mass_lanes: MassLanes::splat(&factor),
             factor,

@@ -7,6 +7,7 @@ pub mod evaluator;
 pub mod output;
 pub mod robust;
 pub mod run;
+pub mod setup;
 pub mod vehicle;
 pub mod vehicle_step;
 

@@ -17,27 +17,13 @@ use crate::eigen6::MassFactor6;
 use crate::error::FieldError;
 use crate::model::MountLayout;
 use crate::objective::{Terms, Violations, NON_FINITE_COST};
-use crate::problem::raw_optimize::RobustSpec;
 use crate::robust::{Method, Sampler, SamplingSpec, Scale};
 use crate::search::BatchObjective;
 use crate::tolerance::{Target, Tolerances};
 use serde::Serialize;
 use std::cell::RefCell;
 
-/// Validated robust-optimization settings.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct RobustSettings {
-    /// Samples per design.
-    pub samples: usize,
-    /// Seed of the sample set.
-    pub seed: u64,
-    /// `k` of `mean + k·std`.
-    pub k: f64,
-    /// `P(infeasible) ≤ p`, if set.
-    pub max_violation_probability: Option<f64>,
-    /// Penalty weight of that constraint.
-    pub rho: f64,
-}
+pub use super::setup::RobustSettings;
 
 /// The robust figures of one design.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -71,57 +57,15 @@ thread_local! {
 }
 
 impl RobustObjective {
-    /// Build from an evaluator whose problem has `[tolerance]` and `[optimize.robust]`.
-    pub fn new(inner: DesignEvaluator, spec: &RobustSpec) -> Result<Self, FieldError> {
-        let f = "optimize.robust";
-        let problem = &inner.problem;
-        let tspec = inner.source.tolerance().ok_or_else(|| {
-            FieldError::new(
-                f,
-                "robust optimization needs a [tolerance] section to sample",
-            )
-        })?;
-        let tolerances = Tolerances::new(problem, tspec)?;
-        if tolerances.mass_varies
-            || tolerances
-                .targets
-                .iter()
-                .any(|t| matches!(t, Target::Cg(_) | Target::Mass | Target::Inertia(_)))
-        {
-            return Err(FieldError::new(
-                f,
-                "robust optimization samples mount tolerances only; remove [tolerance.powertrain] or run `mountopt robust` on the result",
-            ));
-        }
-        let samples = spec.samples.unwrap_or(32);
-        if samples < 2 {
-            return Err(FieldError::new(
-                format!("{f}.samples"),
-                "expected at least 2 samples",
-            ));
-        }
-        let k = spec.k.unwrap_or(3.0);
-        if !(k.is_finite() && k >= 0.0) {
-            return Err(FieldError::new(
-                format!("{f}.k"),
-                format!("expected k >= 0, found {k}"),
-            ));
-        }
-        if let Some(p) = spec.max_violation_probability {
-            if !(0.0..=1.0).contains(&p) {
-                return Err(FieldError::new(
-                    format!("{f}.max_violation_probability"),
-                    format!("expected a probability in [0, 1], found {p}"),
-                ));
-            }
-        }
-        let settings = RobustSettings {
-            samples,
-            seed: spec.seed.unwrap_or(0),
-            k,
-            max_violation_probability: spec.max_violation_probability,
-            rho: spec.rho.unwrap_or(100.0),
-        };
+    /// Build from an evaluator, the validated `[optimize.robust]` settings and the
+    /// problem's `[tolerance]` (mount tolerances only, checked at load).
+    pub fn new(
+        inner: DesignEvaluator,
+        settings: RobustSettings,
+        tolerances: &Tolerances,
+    ) -> Result<Self, FieldError> {
+        let tolerances = tolerances.clone();
+        let samples = settings.samples;
         let sampling = SamplingSpec {
             seed: settings.seed,
             samples: samples as u64,
@@ -323,9 +267,10 @@ mod tests {
             "[[tolerance.mount]]\nname = \"*\"\nstiffness = { sigma_percent = 0 }\n",
             "k = 3\nsamples = 9\n",
         );
-        let ev = DesignEvaluator::new(&p, Path::new(".")).unwrap();
-        let spec = p.source.optimize().unwrap().robust.unwrap();
-        let ro = RobustObjective::new(ev.clone(), &spec).unwrap();
+        let ev = DesignEvaluator::new(&p).unwrap();
+        let ro = crate::optimize::run::robust_objective(&ev)
+            .unwrap()
+            .unwrap();
         let u = ev.space.nominal_coordinates();
         let fig = ro.figures(&u);
         let nominal = ev.assess(&u).terms.total;
@@ -344,9 +289,10 @@ mod tests {
             "[[tolerance.mount]]\nname = \"*\"\nstiffness = { sigma_percent = 5 }\n",
             "k = 3\nsamples = 24\nseed = 4\n",
         );
-        let ev = DesignEvaluator::new(&p, Path::new(".")).unwrap();
-        let spec = p.source.optimize().unwrap().robust.unwrap();
-        let ro = RobustObjective::new(ev.clone(), &spec).unwrap();
+        let ev = DesignEvaluator::new(&p).unwrap();
+        let ro = crate::optimize::run::robust_objective(&ev)
+            .unwrap()
+            .unwrap();
         let u = ev.space.nominal_coordinates();
         let a = ro.figures(&u);
         let b = ro.figures(&u);

@@ -29,23 +29,11 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
-/// Default evaluation budget of one run (well under a second on two cores for the
-/// shipped yardsticks; see the README's table).
-pub const DEFAULT_BUDGET: u64 = 200_000;
-/// Default particles per swarm.
-pub const DEFAULT_PARTICLES: usize = 20;
-/// Default iteration cap of one swarm, per design variable (`4·n` iterations).
-pub const SWARM_ITERATIONS_PER_VARIABLE: u64 = 4;
-/// Default share of the budget for the swarms of each round.
-pub const DEFAULT_SWARM_FRACTION: f64 = 0.2;
-/// Default number of distinct candidates polished per round.
-pub const DEFAULT_POLISH: usize = 2;
-/// Share of the budget kept for the final Nelder–Mead restarts from the best.
-pub const DEFAULT_REFINE_FRACTION: f64 = 0.1;
-/// Nelder–Mead convergence: standard deviation of the simplex's costs.
-pub const NM_SD_TOLERANCE: f64 = 1e-11;
-/// Default checkpoint interval, seconds.
-pub const DEFAULT_CHECKPOINT_SECONDS: f64 = 30.0;
+pub use super::setup::{
+    DEFAULT_BUDGET, DEFAULT_CHECKPOINT_SECONDS, DEFAULT_PARTICLES, DEFAULT_POLISH,
+    DEFAULT_REFINE_FRACTION, DEFAULT_SWARM_FRACTION, NM_SD_TOLERANCE,
+    SWARM_ITERATIONS_PER_VARIABLE,
+};
 
 /// Errors of a run.
 #[derive(Debug, thiserror::Error)]
@@ -105,53 +93,12 @@ pub fn search_config(
     seed: Option<u64>,
     budget: Option<u64>,
 ) -> Result<SearchConfig, FieldError> {
-    let s = ev.source.optimize().map(|o| o.solver).unwrap_or_default();
-    let bad = |field: &str, e: SearchError| {
-        FieldError::new(format!("optimize.solver.{field}"), e.to_string())
-    };
-    // Tuned on the shipped yardsticks (README): many short rounds of small swarms, each
-    // round's best two candidates polished by Nelder–Mead, and a final refinement.
-    let n = ev.space.dim() as u64;
-    let mut c = SearchConfig::default()
-        .with_seed(seed.or(s.seed).unwrap_or(0))
-        .with_budget(budget.or(s.budget).unwrap_or(DEFAULT_BUDGET))
-        .map_err(|e| bad("budget", e))?
-        .with_swarm_size(s.particles.unwrap_or(DEFAULT_PARTICLES))
-        .map_err(|e| bad("particles", e))?
-        .with_swarm_iterations((SWARM_ITERATIONS_PER_VARIABLE * n).max(20))
-        .map_err(|e| bad("swarm_iterations", e))?
-        .with_swarm_fraction(s.swarm_fraction.unwrap_or(DEFAULT_SWARM_FRACTION))
-        .map_err(|e| bad("swarm_fraction", e))?
-        .with_polish_count(s.polish.unwrap_or(DEFAULT_POLISH))
-        .map_err(|e| bad("polish", e))?
-        .with_refine_fraction(DEFAULT_REFINE_FRACTION)
-        .map_err(|e| bad("refine", e))?
-        .with_nm_sd_tolerance(NM_SD_TOLERANCE)
-        .map_err(|e| bad("nm_sd_tolerance", e))?;
-    if let Some(r) = s.restarts {
-        c = c
-            .with_max_restarts(r as u64)
-            .map_err(|e| bad("restarts", e))?;
-    }
-    // Checked here, with the other settings, so that a bad interval is an input error
-    // reported before the output directory is touched.
-    if let Some(t) = s.checkpoint_seconds {
-        if !(t.is_finite() && t > 0.0) {
-            return Err(FieldError::new(
-                "optimize.solver.checkpoint_seconds",
-                format!("expected a finite number of seconds > 0, found {t}"),
-            ));
-        }
-    }
-    Ok(c)
+    super::setup::search_config(&ev.search, ev.space.dim(), seed, budget)
 }
 
 /// Checkpoint interval of a problem, seconds.
 pub fn checkpoint_seconds(ev: &DesignEvaluator) -> f64 {
-    ev.source
-        .optimize()
-        .and_then(|o| o.solver.checkpoint_seconds)
-        .unwrap_or(DEFAULT_CHECKPOINT_SECONDS)
+    super::setup::checkpoint_seconds(&ev.search)
 }
 
 /// A finished (or interrupted) run.
@@ -189,9 +136,11 @@ pub struct RobustOutcome {
 
 /// The robust objective of a problem with `[optimize.robust]` (and `[tolerance]`), if any.
 pub fn robust_objective(ev: &DesignEvaluator) -> Result<Option<RobustObjective>, FieldError> {
-    match ev.source.optimize().and_then(|o| o.robust) {
-        None => Ok(None),
-        Some(spec) => RobustObjective::new(ev.clone(), &spec).map(Some),
+    match (ev.robust, &ev.tolerances) {
+        (Some(settings), Some(tolerances)) => {
+            RobustObjective::new(ev.clone(), settings, tolerances).map(Some)
+        }
+        _ => Ok(None),
     }
 }
 

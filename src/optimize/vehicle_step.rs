@@ -6,36 +6,17 @@
 //!
 //! Units: frequencies Hz, energy shares %, objective terms as in [`crate::objective`].
 
-use crate::error::FieldError;
 use crate::model::{MountLayout, Problem};
 use crate::objective::{Objective, Terms, Violations, NON_FINITE_COST};
-use crate::problem::raw_optimize::{VehicleEvaluate, VehicleOptionSpec};
+use crate::problem::raw_optimize::VehicleEvaluate;
 use crate::problem::raw_vehicle::FrameVariant;
-use crate::problem::LoadedProblem;
 use crate::vehicle::cb::ReducedVehicle;
-use crate::vehicle::coupled::{run_stage, variant_name};
+use crate::vehicle::coupled::run_stage;
 use crate::vehicle::spec::{VehicleError, VehicleModel};
 use nalgebra::Matrix6;
 use serde::Serialize;
 
-/// Default number of candidates re-ranked on the vehicle with `evaluate = "final"`.
-pub const DEFAULT_CANDIDATES: usize = 5;
-/// The vehicle stage the optimizer evaluates: the complete vehicle (frame, suspension,
-/// unsprung masses, tyres).
-pub const VEHICLE_STAGE: u8 = 4;
-
-/// Validated `[optimize.vehicle]` settings.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct VehicleSettings {
-    /// `"final"` or `"every"`.
-    pub evaluate: VehicleEvaluate,
-    /// Candidates judged on the full model and re-ranked by it (both modes).
-    pub candidates: usize,
-    /// Vehicle stage (always [`VEHICLE_STAGE`]).
-    pub stage: u8,
-    /// Frame variant of the `[vehicle]` section: `"flexible"` or `"rigid"`.
-    pub frame: &'static str,
-}
+pub use super::setup::{VehicleSettings, DEFAULT_CANDIDATES, VEHICLE_STAGE};
 
 /// The vehicle of an optimization run: the validated model, and the reduction when it is
 /// used inside the loop.
@@ -49,52 +30,22 @@ pub struct VehicleStep {
     reduced: Option<ReducedVehicle>,
 }
 
-fn vehicle_field(e: VehicleError) -> FieldError {
-    FieldError::new("vehicle", e.to_string())
-}
-
 impl VehicleStep {
-    /// Validate `spec` against `problem` (which must have a `[vehicle]` section); builds
+    /// The step of the validated `settings` on `model` (the problem's `[vehicle]`); builds
     /// the reduced vehicle (once, ~0.1 s in release) for `evaluate = "every"`.
-    pub fn new(problem: &LoadedProblem, spec: &VehicleOptionSpec) -> Result<Self, FieldError> {
-        let f = "optimize.vehicle";
-        if problem.source.vehicle().is_none() {
-            return Err(FieldError::new(
-                f,
-                "the full-vehicle option needs a [vehicle] section (frame, attachments, suspension) in the same file",
-            ));
-        }
-        if problem
-            .source
-            .optimize()
-            .is_some_and(|o| o.robust.is_some())
-        {
-            return Err(FieldError::new(
-                f,
-                "cannot be combined with [optimize.robust]: remove one of the two",
-            ));
-        }
-        let candidates = spec.candidates.unwrap_or(DEFAULT_CANDIDATES);
-        if candidates == 0 {
-            return Err(FieldError::new(
-                format!("{f}.candidates"),
-                "expected at least 1 candidate, found 0",
-            ));
-        }
-        let model = VehicleModel::from_problem(problem).map_err(vehicle_field)?;
+    pub fn new(
+        problem: &Problem,
+        model: &VehicleModel,
+        settings: VehicleSettings,
+    ) -> Result<Self, VehicleError> {
         let variant = model.variant;
-        let reduced = match spec.evaluate {
-            VehicleEvaluate::Every => Some(ReducedVehicle::new(problem).map_err(vehicle_field)?),
+        let reduced = match settings.evaluate {
+            VehicleEvaluate::Every => Some(ReducedVehicle::new(problem, model)?),
             VehicleEvaluate::Final => None,
         };
         Ok(Self {
-            settings: VehicleSettings {
-                evaluate: spec.evaluate,
-                candidates,
-                stage: VEHICLE_STAGE,
-                frame: variant_name(variant),
-            },
-            model,
+            settings,
+            model: model.clone(),
             variant,
             reduced,
         })

@@ -4,19 +4,25 @@
 //! else TOML), deserialises it with key paths in every error (e.g. `mount[2].stiffness`,
 //! indices from 0), and validates it into a [`crate::model::Problem`] in SI units.
 //!
-//! The loader returns a [`LoadedProblem`]: the validated model, and beside it (never
-//! inside it) the [`ProblemSource`], the file as parsed, which only the writers of derived
-//! problem files (`best.toml`, in the source's units) and the run identity (the hash that
-//! checkpoints and robust partials carry) read.
+//! The loader returns a [`LoadedProblem`]: the validated model; its optional sections,
+//! each validated into its typed part ([`sections`]: the design space with its catalogues
+//! read, the tolerances, the vehicle model); and beside them (never inside the model) the
+//! [`ProblemSource`], the file as parsed, which only the writers of derived problem files
+//! (`best.toml`, in the source's units) and the run identity (the hash that checkpoints
+//! and robust partials carry) read. Nothing after the loader validates input again.
 
 pub mod raw;
 pub mod raw_optimize;
 pub mod raw_tolerance;
 pub mod raw_vehicle;
+pub mod sections;
 pub mod validate;
 
 use crate::error::ProblemError;
 use crate::model::Problem;
+use crate::optimize::setup::OptimizeSetup;
+use crate::tolerance::setup::ToleranceSetup;
+use crate::vehicle::spec::VehicleModel;
 use raw::ProblemFile;
 use std::ops::{Deref, DerefMut};
 use std::path::Path;
@@ -45,31 +51,23 @@ impl ProblemSource {
     pub fn identity_json(&self) -> String {
         serde_json::to_string(&self.file).unwrap_or_default()
     }
-
-    /// The raw `[optimize]` section, if any.
-    pub fn optimize(&self) -> Option<&raw_optimize::OptimizeSpec> {
-        self.file.optimize.as_ref()
-    }
-
-    /// The raw `[tolerance]` section, if any.
-    pub fn tolerance(&self) -> Option<&raw_tolerance::ToleranceSpec> {
-        self.file.tolerance.as_ref()
-    }
-
-    /// The raw `[vehicle]` section, if any.
-    pub fn vehicle(&self) -> Option<&raw_vehicle::VehicleSpec> {
-        self.file.vehicle.as_ref()
-    }
 }
 
-/// What [`load`] returns: the validated problem and, separately, its source.
+/// What [`load`] returns: the validated problem, its validated optional sections and,
+/// separately, its source.
 ///
 /// Dereferences to the [`Problem`], so code that only needs the model takes
 /// `&Problem` and is handed a `&LoadedProblem` unchanged.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct LoadedProblem {
     /// The validated, SI-unit problem.
     pub problem: Problem,
+    /// The validated `[optimize]` section.
+    pub optimize: Option<OptimizeSetup>,
+    /// The validated `[tolerance]` section.
+    pub tolerance: Option<ToleranceSetup>,
+    /// The validated `[vehicle]` section.
+    pub vehicle: Option<VehicleModel>,
     /// The file as parsed (for writers and the run identity only).
     pub source: ProblemSource,
 }
@@ -209,7 +207,8 @@ pub fn load(path: &Path) -> Result<LoadedProblem, ProblemError> {
     from_str(&text, Format::from_path(path), path)
 }
 
-/// Parse and validate problem text; `path` is used only in error messages.
+/// Parse and validate problem text; `path` names the file in error messages, and its
+/// directory resolves catalogue paths.
 pub fn from_str(text: &str, format: Format, path: &Path) -> Result<LoadedProblem, ProblemError> {
     let file = parse_str(text, format).map_err(|message| ProblemError::Parse {
         path: path.to_path_buf(),
@@ -219,8 +218,22 @@ pub fn from_str(text: &str, format: Format, path: &Path) -> Result<LoadedProblem
         path: path.to_path_buf(),
         error,
     })?;
+    let base_dir = path.parent().unwrap_or(Path::new("."));
+    let s = sections::validate(&problem, &file, base_dir).map_err(|e| match e {
+        sections::SectionError::Field(error) => ProblemError::Invalid {
+            path: path.to_path_buf(),
+            error,
+        },
+        sections::SectionError::Vehicle(e) => ProblemError::Section {
+            path: path.to_path_buf(),
+            error: Box::new(e),
+        },
+    })?;
     Ok(LoadedProblem {
         problem,
+        optimize: s.optimize,
+        tolerance: s.tolerance,
+        vehicle: s.vehicle,
         source: ProblemSource::new(file),
     })
 }

@@ -16,6 +16,7 @@
 //! chunked sweep of a shard, the samples pass, merge, output files).
 
 pub mod run;
+pub mod setup;
 pub mod sweep;
 
 use crate::error::FieldError;

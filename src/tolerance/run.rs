@@ -71,7 +71,7 @@ pub struct Settings {
 
 /// Command line over `[tolerance]` over defaults; zero samples is an input error.
 pub fn settings(problem: &LoadedProblem, cli: Overrides) -> Result<Settings, ToleranceRunError> {
-    let tol = problem.source.tolerance();
+    let tol = problem.tolerance.as_ref();
     let samples = cli
         .samples
         .or(tol.and_then(|t| t.samples))

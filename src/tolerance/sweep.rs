@@ -261,19 +261,14 @@ impl ToleranceSweep {
     /// Build from a problem with a `[tolerance]` section.
     pub fn new(loaded: &LoadedProblem) -> Result<Self, FieldError> {
         let problem = &loaded.problem;
-        let spec = loaded.source.tolerance().ok_or_else(|| {
+        let setup = loaded.tolerance.as_ref().ok_or_else(|| {
             FieldError::new(
                 "tolerance",
                 "the problem has no [tolerance] section: nothing to sample",
             )
         })?;
-        let tolerances = Tolerances::new(problem, spec)?;
-        let ospec = loaded
-            .source
-            .optimize()
-            .map(|o| o.objective.clone())
-            .unwrap_or_default();
-        let objective = Objective::new(problem, &ospec, Vec::new())?;
+        let tolerances = setup.tolerances.clone();
+        let objective = setup.objective.clone();
         let m = problem.mass_matrix();
         let factor = MassFactor6::new(&m).ok_or_else(|| {
             FieldError::new("powertrain.inertia", "mass matrix not positive definite")

@@ -117,11 +117,10 @@ pub struct ReducedVehicle {
 }
 
 impl ReducedVehicle {
-    /// Reduces the problem's `[vehicle]` (its `frame` variant) with
+    /// Reduces `vehicle` (the problem's `[vehicle]`, its `frame` variant) with
     /// [`DEFAULT_INTERFACE_MODES`] fixed-interface modes.
-    pub fn new(problem: &crate::problem::LoadedProblem) -> Result<Self, VehicleError> {
-        let v = VehicleModel::from_problem(problem)?;
-        Self::with_options(problem, &v, v.variant, DEFAULT_INTERFACE_MODES)
+    pub fn new(problem: &Problem, vehicle: &VehicleModel) -> Result<Self, VehicleError> {
+        Self::with_options(problem, vehicle, vehicle.variant, DEFAULT_INTERFACE_MODES)
     }
 
     /// Reduces `variant` of `vehicle` keeping `n_modes` fixed-interface modes.
@@ -525,7 +524,7 @@ mod tests {
             &Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/vehicle.toml"),
         )
         .unwrap();
-        let v = VehicleModel::from_problem(&p).unwrap();
+        let v = p.vehicle.clone().expect("[vehicle]");
         (p.problem, v)
     }
 

@@ -339,7 +339,6 @@ mod tests {
     use crate::problem::raw_vehicle::FrameVariant;
     use crate::vehicle::coupled::assemble_stage;
     use crate::vehicle::eigen::{lambda_to_hz, solve_generalized, EigenOptions};
-    use crate::vehicle::spec::VehicleModel;
     use std::path::Path;
 
     /// `(max relative eigenvalue difference, max 1 − |MAC|)` against the dense solver's
@@ -378,7 +377,7 @@ mod tests {
             &Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/vehicle.toml"),
         )
         .unwrap();
-        let mut v = VehicleModel::from_problem(&p).unwrap();
+        let mut v = p.vehicle.clone().expect("[vehicle]");
         // a coarser mesh keeps the dense reference quick in debug builds
         v.frame.max_element_length = 0.2;
         for (stage, variant, tol) in [

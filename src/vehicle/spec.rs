@@ -1,5 +1,5 @@
 //! The validated `[vehicle]` section in SI: frame, mount attachments, suspension corners,
-//! transmissibility settings ([`VehicleModel::from_problem`]).
+//! transmissibility settings ([`VehicleModel::from_spec`], at load).
 //!
 //! Conversion (file → SI): lengths × `units.length_to_si()` (positions, section
 //! dimensions; section areas × its square, second moments × its fourth power), rates ×
@@ -18,7 +18,6 @@ use crate::problem::raw_vehicle::{
     AxisName, BeamTheorySpec, FrameVariant, MaterialSpec, SectionSpec, TorsionalMassSpec,
     TransmissibilitySpec, VehicleSpec,
 };
-use crate::problem::LoadedProblem;
 use nalgebra::Vector3;
 use thiserror::Error;
 
@@ -397,17 +396,8 @@ impl VehicleModel {
             .max(CUTOFF_FACTOR * self.transmissibility.to_hz)
     }
 
-    /// Validates the problem's `[vehicle]` section (SI conversion, names, values; the
-    /// frame is meshed once to surface its errors).
-    pub fn from_problem(problem: &LoadedProblem) -> Result<VehicleModel, VehicleError> {
-        let spec = problem
-            .source
-            .vehicle()
-            .ok_or(VehicleError::NoVehicleSection)?;
-        Self::from_spec(spec, problem)
-    }
-
-    /// As [`Self::from_problem`] with an explicit section.
+    /// Validates the problem's `[vehicle]` section `spec` (SI conversion, names, values;
+    /// the frame is meshed once to surface its errors). Called at load.
     pub fn from_spec(spec: &VehicleSpec, problem: &Problem) -> Result<VehicleModel, VehicleError> {
         let units = &problem.units;
         let (l, k, m) = (

@@ -1,0 +1,73 @@
+//! Validation of the optional sections, `[vehicle]`, `[tolerance]` and `[optimize]`, once
+//! the core (powertrain, mounts, criteria) is a validated [`Problem`]: each becomes its
+//! typed, SI part ([`VehicleModel`], [`ToleranceSetup`], [`OptimizeSetup`]). They are
+//! validated in that order, because the robust and full-vehicle options of `[optimize]`
+//! need the other two. Catalogue paths resolve against `base_dir` (the problem file's
+//! directory).
+
+use super::raw::ProblemFile;
+use crate::error::FieldError;
+use crate::model::Problem;
+use crate::optimize::setup::OptimizeSetup;
+use crate::tolerance::setup::ToleranceSetup;
+use crate::vehicle::spec::{VehicleError, VehicleModel};
+use std::path::Path;
+
+/// The validated optional sections of a problem.
+#[derive(Debug, Clone, Default)]
+pub struct Sections {
+    /// `[optimize]`.
+    pub optimize: Option<OptimizeSetup>,
+    /// `[tolerance]`.
+    pub tolerance: Option<ToleranceSetup>,
+    /// `[vehicle]`.
+    pub vehicle: Option<VehicleModel>,
+}
+
+/// What is wrong with an optional section.
+#[derive(Debug, thiserror::Error)]
+pub enum SectionError {
+    /// A field of `[optimize]` or `[tolerance]`.
+    #[error(transparent)]
+    Field(#[from] FieldError),
+    /// The `[vehicle]` section (its messages carry their key paths).
+    #[error(transparent)]
+    Vehicle(#[from] VehicleError),
+}
+
+/// Validate the optional sections of `file` for `problem`.
+pub fn validate(
+    problem: &Problem,
+    file: &ProblemFile,
+    base_dir: &Path,
+) -> Result<Sections, SectionError> {
+    let vehicle = file
+        .vehicle
+        .as_ref()
+        .map(|v| VehicleModel::from_spec(v, problem))
+        .transpose()?;
+    let objective = file.optimize.as_ref().map(|o| &o.objective);
+    let tolerance = file
+        .tolerance
+        .as_ref()
+        .map(|t| ToleranceSetup::new(problem, t, objective))
+        .transpose()?;
+    let optimize = file
+        .optimize
+        .as_ref()
+        .map(|o| {
+            OptimizeSetup::new(
+                problem,
+                o,
+                base_dir,
+                tolerance.as_ref().map(|t| &t.tolerances),
+                vehicle.as_ref().map(|v| v.variant),
+            )
+        })
+        .transpose()?;
+    Ok(Sections {
+        optimize,
+        tolerance,
+        vehicle,
+    })
+}
