@@ -31,11 +31,17 @@ impl Output {
         }
     }
 
-    /// A pretty-printed JSON output.
+    /// A pretty-printed JSON output. A non-finite number in `value` (which JSON would
+    /// carry as `null`) is an error naming the file and the key path
+    /// ([`crate::finite::check_value`]).
     pub fn json<T: serde::Serialize + ?Sized>(
         name: impl Into<String>,
         value: &T,
     ) -> serde_json::Result<Self> {
+        let name = name.into();
+        crate::finite::check_value(value).map_err(|e| {
+            <serde_json::Error as serde::ser::Error>::custom(format!("{name}: {e}"))
+        })?;
         Ok(Self::new(name, serde_json::to_string_pretty(value)?))
     }
 }
@@ -69,8 +75,16 @@ pub enum OutputError {
 }
 
 /// Create `dir` (and its parents) if needed, then write every output into it atomically
-/// (each file on its own: temporary file + rename), in order.
+/// (each file on its own: temporary file + rename), in order. Every CSV and TOML output is
+/// checked first for non-finite numbers ([`crate::finite::check_bytes`]); if one has any,
+/// nothing is written and the error names the file and the cell or key.
 pub fn write_outputs(dir: &Path, outputs: &[Output]) -> Result<(), WriteError> {
+    for o in outputs {
+        crate::finite::check_bytes(&o.name, &o.contents).map_err(|e| WriteError {
+            path: dir.join(&o.name),
+            source: std::io::Error::new(std::io::ErrorKind::InvalidData, e),
+        })?;
+    }
     std::fs::create_dir_all(dir).map_err(|source| WriteError {
         path: dir.to_path_buf(),
         source,

@@ -11,6 +11,9 @@ pub fn analyze(file: &Path, json: bool, out: Option<&Path>) -> anyhow::Result<()
     let problem = mountopt::problem::load(file).map_err(InputError::Problem)?;
     let analysis = mountopt::analysis::analyze(&problem)
         .with_context(|| format!("analysing {}", file.display()))?;
+    // Nothing non-finite is printed or written, whatever the output form.
+    mountopt::finite::check_value(&analysis)
+        .with_context(|| format!("analysing {}: the results are not finite", file.display()))?;
     for w in &analysis.warnings {
         eprintln!("warning: {w}");
     }

@@ -32,6 +32,13 @@ pub fn vehicle(file: &Path, stages: bool, json: bool, out: Option<&Path>) -> any
         .as_ref()
         .ok_or_else(|| input(file, VehicleError::NoVehicleSection))?;
     let rep = report::evaluate(&problem, v, stages).map_err(|e| input(file, e))?;
+    // Nothing non-finite is printed or written, whatever the output form.
+    mountopt::finite::check_value(&rep).map_err(|e| {
+        anyhow::Error::new(e).context(format!(
+            "solving {}: the results are not finite",
+            file.display()
+        ))
+    })?;
     if let Some(dir) = out {
         let files = report::outputs(&rep, v.variant)?;
         mountopt::io::write_outputs(dir, &files)?;
