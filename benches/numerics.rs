@@ -1,194 +1,133 @@
 //! Hand-written numerics against maintained crates, on the real matrices of
-//! `problems/vehicle.toml`'s stage-4 vehicle (flexible frame, 584 DOF):
+//! `problems/vehicle.toml`'s stage-4 vehicle (flexible frame, 584 DOF). This bench
+//! decided that faer replaces two hand-written kernels (issue 11, item 6); the figures
+//! are in the module docs of `vehicle::sparse_ldlt` and `vehicle::transmissibility`.
 //!
-//! (a) the profile `L D Lᵀ` + RCM of `vehicle::skyline` (what `vehicle::lanczos` uses)
-//!     against faer 0.24's sparse `L D Lᵀ` (AMD ordering, simplicial or supernodal as
-//!     faer chooses): symbolic, factorisation of `K` and of the indefinite `K − λ_c M`
-//!     of the Sturm check (λ_c at 500 Hz), and one solve. The inertia count of faer's
-//!     factor is read from its `D` and printed against ours.
-//! (b) the complex Gaussian elimination of `vehicle::transmissibility` (the coupled
-//!     modal system of a loss-factor sweep, `J × J` with J the kept modes) against
-//!     faer's in-place partial-pivoting LU (allocation-free, like ours) and nalgebra's
-//!     complex LU (allocating).
+//! (a) `vehicle::sparse_ldlt`, faer 0.24's sparse `L D Lᵀ` (AMD ordering, simplicial or
+//!     supernodal as faer chooses; what `vehicle::lanczos` uses): symbolic,
+//!     factorisation of `K` and of the indefinite `K − λ_c M` of the Sturm check (λ_c at
+//!     500 Hz) with the inertia count, and one solve. It replaced a profile (skyline)
+//!     `L D Lᵀ` with an RCM ordering, measured here at 1.83 ms (RCM + profile), 1.21 ms
+//!     (factor `K`), 1.19 ms (factor and count) and 70 µs (solve) before it was removed.
+//! (b) the coupled modal system of a loss-factor sweep (`J × J`, J the kept modes):
+//!     faer's in-place partial-pivoting LU (allocation-free; what
+//!     `vehicle::transmissibility` uses) against the complex Gaussian elimination it
+//!     replaced (kept below as [`gauss_in_place`]) and nalgebra's complex LU
+//!     (allocating).
 //!
 //! Run: `cargo bench --bench numerics -- --warm-up-time 1 --measurement-time 3`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use faer::c64;
 use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
 use faer::linalg::lu::partial_pivoting::{factor as lu_factor, solve as lu_solve};
-use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, supernodal, CholeskySymbolicParams, SymbolicCholesky,
-    SymbolicCholeskyRaw, SymmetricOrdering,
-};
-use faer::sparse::{SparseColMat, Triplet};
-use faer::{Conj, Mat, Par, Side};
+use faer::{Mat, Par};
 use mountopt::problem::raw_vehicle::FrameVariant;
 use mountopt::vehicle::coupled::{assemble_stage, solve_stage, stage1_shapes};
-use mountopt::vehicle::skyline::{Profile, ProfileLdl};
+use mountopt::vehicle::sparse_ldlt::{Ldl, Pattern};
 use mountopt::vehicle::spec::VehicleModel;
-use mountopt::vehicle::transmissibility::{
-    complex_solve_in_place, powertrain_force, HarmonicModel,
-};
+use mountopt::vehicle::transmissibility::{powertrain_force, HarmonicModel};
 use nalgebra::{Complex, DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
 use std::path::Path;
 
-/// The lower triangle of `a + c·b` as a faer sparse matrix.
-fn lower_csc(a: &DMatrix<f64>, b: &DMatrix<f64>, c: f64) -> SparseColMat<usize, f64> {
-    let n = a.nrows();
-    let mut t = Vec::new();
-    for j in 0..n {
-        for i in j..n {
-            if a[(i, j)] != 0.0 || b[(i, j)] != 0.0 {
-                t.push(Triplet::new(i, j, a[(i, j)] + c * b[(i, j)]));
-            }
-        }
-    }
-    SparseColMat::try_new_from_triplets(n, n, &t).unwrap()
-}
-
-/// faer's symbolic `L D Lᵀ` (AMD) of `a`'s pattern.
-fn faer_symbolic(a: &SparseColMat<usize, f64>) -> SymbolicCholesky<usize> {
-    factorize_symbolic_cholesky(
-        a.symbolic(),
-        Side::Lower,
-        SymmetricOrdering::Amd,
-        CholeskySymbolicParams::default(),
-    )
-    .unwrap()
-}
-
-/// faer's numeric `L D Lᵀ` of `a` into `values`; `false` on a zero pivot.
-fn faer_ldlt(
-    sym: &SymbolicCholesky<usize>,
-    a: &SparseColMat<usize, f64>,
-    values: &mut [f64],
-    buf: &mut MemBuffer,
-) -> bool {
-    sym.factorize_numeric_ldlt(
-        values,
-        a.as_ref(),
-        Side::Lower,
-        LdltRegularization::default(),
-        Par::Seq,
-        MemStack::new(buf),
-        Default::default(),
-    )
-    .is_ok()
-}
-
-/// Negative entries of faer's `D` (the inertia count of the factored matrix).
-fn faer_negative_pivots(sym: &SymbolicCholesky<usize>, values: &[f64]) -> usize {
-    match sym.raw() {
-        SymbolicCholeskyRaw::Simplicial(s) => {
-            let f = s.factor();
-            let (cp, ri) = (f.col_ptr(), f.row_idx());
-            (0..s.nrows())
-                .filter(|&j| (cp[j]..cp[j + 1]).any(|p| ri[p] == j && values[p] < 0.0))
-                .count()
-        }
-        SymbolicCholeskyRaw::Supernodal(s) => {
-            let l = supernodal::SupernodalLdltRef::new(s, values);
-            (0..s.n_supernodes())
-                .map(|k| {
-                    let v = l.supernode(k).val();
-                    (0..v.ncols()).filter(|&j| v[(j, j)] < 0.0).count()
-                })
-                .sum()
-        }
-    }
-}
-
-fn skyline_vs_faer(c: &mut Criterion, k: &DMatrix<f64>, m: &DMatrix<f64>, lam_c: f64) {
+/// `vehicle::sparse_ldlt` (faer's sparse `L D Lᵀ`, what `vehicle::lanczos` uses):
+/// symbolic analysis, factor of `K`, factor of `K − λ_c M` with the Sturm count, one solve.
+fn sparse_ldlt(c: &mut Criterion, k: &DMatrix<f64>, m: &DMatrix<f64>, lam_c: f64) {
     let n = k.nrows();
-    let profile = Profile::new(k, m);
-    let ours_k = ProfileLdl::factor(&profile, k, None).expect("K factors");
-    let ours_c = ProfileLdl::factor(&profile, k, Some((m, -lam_c))).expect("K - λc M factors");
-    let ka = lower_csc(k, m, 0.0);
-    let kc = lower_csc(k, m, -lam_c);
-    let sym = faer_symbolic(&ka);
-    let kind = match sym.raw() {
-        SymbolicCholeskyRaw::Simplicial(_) => "simplicial",
-        SymbolicCholeskyRaw::Supernodal(_) => "supernodal",
-    };
-    let mut values = vec![0.0; sym.len_val()];
-    let mut buf =
-        MemBuffer::new(sym.factorize_numeric_ldlt_scratch::<f64>(Par::Seq, Default::default()));
-    assert!(faer_ldlt(&sym, &kc, &mut values, &mut buf));
+    let pattern = Pattern::new(k, m);
+    let sturm = Ldl::factor(&pattern, k, Some((m, -lam_c))).expect("K - λc M factors");
     eprintln!(
-        "n = {n}: profile {} entries; faer {kind}, L {} entries; Sturm count at λc: ours {}, faer {}",
-        profile.stored(),
-        sym.len_val(),
-        ours_c.negative_pivots(),
-        faer_negative_pivots(&sym, &values),
+        "n = {n}: faer {}, L {} entries; Sturm count at λc {}",
+        if pattern.is_supernodal() {
+            "supernodal"
+        } else {
+            "simplicial"
+        },
+        pattern.factor_len(),
+        sturm.negative_pivots(),
     );
     let mut g = c.benchmark_group("numerics_ldlt");
     g.sample_size(30);
-    g.bench_function("skyline_rcm_profile", |b| {
-        b.iter(|| black_box(Profile::new(k, m).stored()))
-    });
     g.bench_function("faer_amd_symbolic", |b| {
-        b.iter(|| black_box(faer_symbolic(&ka).len_val()))
-    });
-    g.bench_function("skyline_factor_k", |b| {
-        b.iter(|| {
-            black_box(
-                ProfileLdl::factor(&profile, k, None)
-                    .unwrap()
-                    .negative_pivots(),
-            )
-        })
+        b.iter(|| black_box(Pattern::new(k, m).factor_len()))
     });
     g.bench_function("faer_factor_k", |b| {
-        b.iter(|| black_box(faer_ldlt(&sym, &ka, &mut values, &mut buf)))
-    });
-    g.bench_function("skyline_factor_k_minus_lc_m_and_count", |b| {
-        b.iter(|| {
-            black_box(
-                ProfileLdl::factor(&profile, k, Some((m, -lam_c)))
-                    .unwrap()
-                    .negative_pivots(),
-            )
-        })
+        b.iter(|| black_box(Ldl::factor(&pattern, k, None).unwrap().negative_pivots()))
     });
     g.bench_function("faer_factor_k_minus_lc_m_and_count", |b| {
         b.iter(|| {
-            assert!(faer_ldlt(&sym, &kc, &mut values, &mut buf));
-            black_box(faer_negative_pivots(&sym, &values))
+            black_box(
+                Ldl::factor(&pattern, k, Some((m, -lam_c)))
+                    .unwrap()
+                    .negative_pivots(),
+            )
         })
     });
     // one solve with K (the Lanczos operator's step)
+    let mut op = Ldl::factor(&pattern, k, None).unwrap();
     let rhs: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
     let mut x = rhs.clone();
-    g.bench_function("skyline_solve", |b| {
+    g.bench_function("faer_solve", |b| {
         b.iter(|| {
             x.copy_from_slice(&rhs);
-            ours_k.solve_in_place(&profile, &mut x);
+            op.solve_in_place(&pattern, &mut x);
             black_box(x[0])
         })
     });
-    assert!(faer_ldlt(&sym, &ka, &mut values, &mut buf));
-    let mut sbuf = MemBuffer::new(sym.solve_in_place_scratch::<f64>(1, Par::Seq));
-    let mut xf = Mat::<f64>::zeros(n, 1);
-    g.bench_function("faer_solve", |b| {
-        b.iter(|| {
-            for i in 0..n {
-                xf[(i, 0)] = rhs[i];
-            }
-            faer::sparse::linalg::cholesky::LdltRef::new(&sym, &values).solve_in_place_with_conj(
-                Conj::No,
-                xf.as_mut(),
-                Par::Seq,
-                MemStack::new(&mut sbuf),
-            );
-            black_box(xf[(0, 0)])
-        })
-    });
     g.finish();
+}
+
+/// The complex Gaussian elimination with partial pivoting that `vehicle::transmissibility`
+/// used before faer's LU (kept here as the measured reference): row-major augmented
+/// `[A | b]` (`n × (n + 1)`, real and imaginary parts separate); the solution overwrites
+/// the last column.
+fn gauss_in_place(ar: &mut [f64], ai: &mut [f64], n: usize) {
+    let wd = n + 1;
+    for k in 0..n {
+        let mut piv = k;
+        let mut best = 0.0;
+        for i in k..n {
+            let v = ar[i * wd + k].powi(2) + ai[i * wd + k].powi(2);
+            if v > best {
+                best = v;
+                piv = i;
+            }
+        }
+        if piv != k {
+            for j in k..wd {
+                ar.swap(k * wd + j, piv * wd + j);
+                ai.swap(k * wd + j, piv * wd + j);
+            }
+        }
+        let (pr, pi) = (ar[k * wd + k], ai[k * wd + k]);
+        let d = 1.0 / (pr * pr + pi * pi);
+        let (ir, ii) = (pr * d, -pi * d);
+        for i in k + 1..n {
+            let (xr, xi) = (ar[i * wd + k], ai[i * wd + k]);
+            let (fr, fi) = (xr * ir - xi * ii, xr * ii + xi * ir);
+            for j in k..wd {
+                let (yr, yi) = (ar[k * wd + j], ai[k * wd + j]);
+                ar[i * wd + j] -= fr * yr - fi * yi;
+                ai[i * wd + j] -= fr * yi + fi * yr;
+            }
+        }
+    }
+    for k in (0..n).rev() {
+        let (mut sr, mut si) = (ar[k * wd + n], ai[k * wd + n]);
+        for j in k + 1..n {
+            let (xr, xi) = (ar[k * wd + j], ai[k * wd + j]);
+            let (yr, yi) = (ar[j * wd + n], ai[j * wd + n]);
+            sr -= xr * yr - xi * yi;
+            si -= xr * yi + xi * yr;
+        }
+        let (pr, pi) = (ar[k * wd + k], ai[k * wd + k]);
+        let d = 1.0 / (pr * pr + pi * pi);
+        ar[k * wd + n] = (sr * pr + si * pi) * d;
+        ai[k * wd + n] = (si * pr - sr * pi) * d;
+    }
 }
 
 /// A coupled modal system like the loss-factor sweep's: `Λ − ω²I + i(H + ωD)`, `J × J`,
@@ -229,7 +168,7 @@ fn complex_vs_lu(c: &mut Criterion, lambda: &[f64]) {
     g.bench_function(format!("ours_gauss_{j}"), |b| {
         b.iter(|| {
             fill(&mut ar, &mut ai);
-            complex_solve_in_place(&mut ar, &mut ai, j);
+            gauss_in_place(&mut ar, &mut ai, j);
             black_box(ar[j])
         })
     });
@@ -290,7 +229,7 @@ fn bench(c: &mut Criterion) {
     let v = VehicleModel::from_problem(&p).unwrap();
     let sys = assemble_stage(&p, &v, 4, FrameVariant::Flexible).unwrap();
     let lam_c = (2.0 * std::f64::consts::PI * v.modal_limit_hz()).powi(2);
-    skyline_vs_faer(c, &sys.k, &sys.m, lam_c);
+    sparse_ldlt(c, &sys.k, &sys.m, lam_c);
     let s1 = stage1_shapes(&p, &v).unwrap();
     let r = solve_stage(sys, &s1).unwrap();
     let t = &v.transmissibility;

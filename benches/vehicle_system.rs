@@ -96,13 +96,13 @@ fn bench(c: &mut Criterion) {
     ] {
         let h = HarmonicModel::new(&r.system, &r.modes, &force, 500.0, 0.05, eta).unwrap();
         let nm = h.n_mounts;
-        let mut acc = vec![0.0; h.scratch_len()];
+        let mut ws = h.workspace();
         let mut ratio = vec![0.0; nm * freqs.len()];
         let mut fo = vec![0.0; nm * freqs.len()];
         eprintln!("{name}: {} modes kept", h.kept_modes());
         group.bench_function(name, |b| {
             b.iter(|| {
-                h.evaluate_into(&freqs, &mut acc, &mut ratio, &mut fo);
+                h.evaluate_into(&freqs, &mut ws, &mut ratio, &mut fo);
                 black_box(ratio[0])
             })
         });

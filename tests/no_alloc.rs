@@ -125,3 +125,53 @@ fn reduced_vehicle_evaluation_does_not_allocate() {
     assert_eq!(first, reference);
     assert_eq!(n, 0, "powertrain_modes_with allocated {n} times");
 }
+
+/// The stage solver's sparse `L D Lᵀ` solve and the loss-factor sweep (faer's LU per
+/// frequency, in the sweep's workspace) allocate nothing after setup.
+#[test]
+fn sparse_solve_and_coupled_sweep_do_not_allocate() {
+    use mountopt::problem::raw_vehicle::FrameVariant;
+    use mountopt::vehicle::coupled::{assemble_stage, solve_stage_below, stage1_shapes};
+    use mountopt::vehicle::sparse_ldlt::{Ldl, Pattern};
+    use mountopt::vehicle::spec::VehicleModel;
+    use mountopt::vehicle::transmissibility::{powertrain_force, HarmonicModel};
+    let p = load("vehicle.toml");
+    let v = VehicleModel::from_problem(&p).unwrap();
+    let sys = assemble_stage(&p, &v, 4, FrameVariant::Flexible).unwrap();
+    let pattern = Pattern::new(&sys.k, &sys.m);
+    let mut op = Ldl::factor(&pattern, &sys.k, None).unwrap();
+    let mut x: Vec<f64> = (0..sys.k.nrows()).map(|i| (i as f64).sin()).collect();
+    let s1 = stage1_shapes(&p, &v).unwrap();
+    let r = solve_stage_below(sys, &s1, v.modal_limit_hz()).unwrap();
+    let t = &v.transmissibility;
+    let force = powertrain_force(
+        r.system.k.nrows(),
+        &p.powertrain.cg,
+        &t.force_point,
+        &t.force_direction,
+        t.amplitude_n,
+    );
+    let h = HarmonicModel::new(&r.system, &r.modes, &force, 500.0, 0.05, 0.1).unwrap();
+    let freqs: Vec<f64> = (0..50).map(|i| 1.0 + 2.0 * i as f64).collect();
+    let mut ws = h.workspace();
+    let nm = h.n_mounts;
+    let (mut ratio, mut fo) = (vec![0.0; nm * 50], vec![0.0; nm * 50]);
+    let n = allocations(|| {
+        for _ in 0..5 {
+            op.solve_in_place(&pattern, &mut x);
+        }
+        h.evaluate_into(&freqs, &mut ws, &mut ratio, &mut fo);
+    });
+    assert!(x.iter().chain(&ratio).all(|v| v.is_finite()));
+    let sweep = h.sweep(&freqs);
+    for (i, _) in freqs.iter().enumerate() {
+        for m in 0..nm {
+            assert_eq!(
+                ratio[i * nm + m],
+                sweep.ratio[m][i],
+                "same as the allocating form"
+            );
+        }
+    }
+    assert_eq!(n, 0, "sparse solves + coupled sweep allocated {n} times");
+}

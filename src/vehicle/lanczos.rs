@@ -1,5 +1,5 @@
 //! The modes of `K φ = λ M φ` up to a frequency limit, by shift-invert Lanczos on the
-//! sparse `K` and `M` (a [`super::skyline`] factorisation), with a Sturm-sequence check
+//! sparse `K` and `M` (a [`super::sparse_ldlt`] factorisation, faer's), with a Sturm-sequence check
 //! that none is missing.
 //!
 //! A vehicle stage has about 600 DOF but only a few dozen modes below the frequencies
@@ -40,7 +40,7 @@
 //! Parlett, *The Symmetric Eigenvalue Problem*, ch. 13.
 
 use super::eigen::{all_finite, EigenError, Formulation, Modes, AUTO_SHIFT};
-use super::skyline::{dot, Profile, ProfileLdl, SparseSymmetric};
+use super::sparse_ldlt::{dot, Ldl, Pattern, SparseSymmetric};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::evd::{
     self_adjoint_evd_scratch, tridiagonal_self_adjoint_evd, ComputeEigenvectors,
@@ -101,12 +101,12 @@ pub fn modes_below(
     if !all_finite(m.as_slice()) {
         return Err(EigenError::NonFinite("M"));
     }
-    let profile = Profile::new(k, m);
+    let pattern = Pattern::new(k, m);
     // the operator's factor: K, or K − σM if K is numerically singular
-    let positive = |f: &ProfileLdl| f.negative_pivots() == 0;
-    let (shift, op) = match ProfileLdl::factor(&profile, k, None) {
+    let positive = |f: &Ldl| f.negative_pivots() == 0;
+    let (shift, mut op) = match Ldl::factor(&pattern, k, None) {
         Some(f) if positive(&f) && f.min_pivot_ratio() >= SINGULAR_PIVOT_RATIO => (0.0, f),
-        _ => match ProfileLdl::factor(&profile, k, Some((m, -AUTO_SHIFT))) {
+        _ => match Ldl::factor(&pattern, k, Some((m, -AUTO_SHIFT))) {
             Some(f) if positive(&f) => (AUTO_SHIFT, f),
             _ => return Ok(None),
         },
@@ -115,7 +115,7 @@ pub fn modes_below(
     let mut lam_c = (2.0 * std::f64::consts::PI * limit_hz).powi(2);
     let mut nu = None;
     for _ in 0..3 {
-        if let Some(f) = ProfileLdl::factor(&profile, k, Some((m, -lam_c))) {
+        if let Some(f) = Ldl::factor(&pattern, k, Some((m, -lam_c))) {
             if f.min_pivot_ratio() > 1e-12 {
                 nu = Some(f.negative_pivots());
                 break;
@@ -136,14 +136,13 @@ pub fn modes_below(
             complete_below: lam_c,
         }));
     }
-    let ms = profile.sparse(m);
+    let ms = pattern.sparse(m);
     let max_steps = n.min(3 * nu + 60);
-    let run = Lanczos::run(&profile, &op, &ms, n, nu, theta_c, max_steps, tol);
+    let run = Lanczos::run(&pattern, &mut op, &ms, n, nu, theta_c, max_steps, tol);
     let Some((theta, vectors)) = run else {
         return Ok(None);
     };
-    // shapes back in the original numbering, M-normalised, ascending λ (descending θ)
-    let perm = profile.permutation();
+    // shapes M-normalised, ascending λ (descending θ)
     let mut shapes = DMatrix::zeros(n, nu);
     let mut mx = vec![0.0; n];
     for c in 0..nu {
@@ -151,7 +150,7 @@ pub fn modes_below(
         ms.mul_to(x, &mut mx);
         let scale = 1.0 / dot(x, &mx).sqrt();
         for (r, &xr) in x.iter().enumerate() {
-            shapes[(perm[r], c)] = xr * scale;
+            shapes[(r, c)] = xr * scale;
         }
     }
     Ok(Some(Modes {
@@ -180,8 +179,8 @@ impl Lanczos {
     /// `None` after `max_steps`.
     #[allow(clippy::too_many_arguments)]
     fn run(
-        profile: &Profile,
-        op: &ProfileLdl,
+        pattern: &Pattern,
+        op: &mut Ldl,
         ms: &SparseSymmetric,
         n: usize,
         nu: usize,
@@ -208,31 +207,32 @@ impl Lanczos {
             Default::default(),
         ));
         // a start vector in the range of S (purges M's null space): w = S x
-        let mut fresh = |lz: &mut Lanczos, j: usize, w: &mut [f64], z: &mut [f64]| -> bool {
-            for _ in 0..3 {
-                for x in z.iter_mut() {
-                    *x = rng.random_range(-1.0..1.0);
+        let mut fresh =
+            |lz: &mut Lanczos, op: &mut Ldl, j: usize, w: &mut [f64], z: &mut [f64]| -> bool {
+                for _ in 0..3 {
+                    for x in z.iter_mut() {
+                        *x = rng.random_range(-1.0..1.0);
+                    }
+                    ms.mul_to(z, w);
+                    op.solve_in_place(pattern, w);
+                    orthogonalize(&lz.q, &lz.p, n, j, w, &mut c);
+                    ms.mul_to(w, z);
+                    let b = dot(w, z).sqrt();
+                    if b > 0.0 && b.is_finite() {
+                        lz.q[j * n..(j + 1) * n]
+                            .iter_mut()
+                            .zip(w.iter())
+                            .for_each(|(q, x)| *q = x / b);
+                        lz.p[j * n..(j + 1) * n]
+                            .iter_mut()
+                            .zip(z.iter())
+                            .for_each(|(p, x)| *p = x / b);
+                        return true;
+                    }
                 }
-                ms.mul_to(z, w);
-                op.solve_in_place(profile, w);
-                orthogonalize(&lz.q, &lz.p, n, j, w, &mut c);
-                ms.mul_to(w, z);
-                let b = dot(w, z).sqrt();
-                if b > 0.0 && b.is_finite() {
-                    lz.q[j * n..(j + 1) * n]
-                        .iter_mut()
-                        .zip(w.iter())
-                        .for_each(|(q, x)| *q = x / b);
-                    lz.p[j * n..(j + 1) * n]
-                        .iter_mut()
-                        .zip(z.iter())
-                        .for_each(|(p, x)| *p = x / b);
-                    return true;
-                }
-            }
-            false
-        };
-        if !fresh(&mut lz, 0, &mut w, &mut z) {
+                false
+            };
+        if !fresh(&mut lz, op, 0, &mut w, &mut z) {
             return None;
         }
         let mut next_check = nu.max(8);
@@ -240,7 +240,7 @@ impl Lanczos {
         for j in 0..max_steps {
             // w = S q_j = (K − σM)⁻¹ p_j
             w.copy_from_slice(&lz.p[j * n..(j + 1) * n]);
-            op.solve_in_place(profile, &mut w);
+            op.solve_in_place(pattern, &mut w);
             let a = dot(&lz.p[j * n..(j + 1) * n], &w);
             lz.alpha.push(a);
             orthogonalize(&lz.q, &lz.p, n, j + 1, &mut w, &mut c2);
@@ -252,7 +252,7 @@ impl Lanczos {
                 // invariant subspace: T splits (β = 0) and the run restarts (column
                 // `steps` ≤ `max_steps` exists)
                 lz.beta.push(0.0);
-                if !fresh(&mut lz, steps, &mut w, &mut z) {
+                if !fresh(&mut lz, op, steps, &mut w, &mut z) {
                     return None;
                 }
             } else {

@@ -11,7 +11,7 @@
 //! - [`frame`]: nodes, members, meshing, DOF map, K/M assembly, suspension, couplings,
 //!   the example ladder frame.
 //! - [`eigen`]: dense `K φ = λ M φ` (inverted / mass-Cholesky reductions via faer).
-//! - [`skyline`]: profile `L D Lᵀ` with a reverse Cuthill–McKee ordering (solves, inertia).
+//! - [`sparse_ldlt`]: sparse `L D Lᵀ` by faer (AMD ordering; solves, inertia).
 //! - [`lanczos`]: the modes below a frequency limit by shift-invert Lanczos, certified
 //!   by a Sturm count (what the stages use; ≈ 5 ms for stage 4 against ≈ 57 ms dense).
 //! - [`spec`]: the problem file's `[vehicle]` section validated into SI ([`spec::VehicleModel`]).
@@ -78,7 +78,7 @@ pub mod frame;
 pub mod lanczos;
 pub mod report;
 pub mod section;
-pub mod skyline;
+pub mod sparse_ldlt;
 pub mod spec;
 mod sym_tridiag;
 pub mod transmissibility;

@@ -12,7 +12,7 @@
 //! arrays with `f64::mul_add` otherwise, the same operations in the same order, the same
 //! bits (unit test). Nothing here allocates after [`TridiagWorkspace::new`].
 
-use super::skyline::dot;
+use super::sparse_ldlt::dot;
 #[cfg(target_arch = "x86_64")]
 use crate::simd::F64x4;
 use crate::simd::{Avx2Fma, Chunk4};

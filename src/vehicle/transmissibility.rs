@@ -23,14 +23,25 @@
 //! suspension dampers `C` couple the modes. When either is present, the response is the
 //! exact solution *in the basis of the J kept modes* (a Ritz projection):
 //! `(Λ + iη Φᵀ K_mounts Φ + iω (diag(2ζω_j) + Φᵀ C Φ) − ω² I) q = Φᵀ F`, solved per
-//! frequency by complex Gaussian elimination (`O(J³)`), `u = Φ q + r − iη R K_mounts Φ q`
+//! frequency by faer's complex LU with partial pivoting (`O(J³)`), `u = Φ q + r − iη R K_mounts Φ q`
 //! with the residual flexibility `R = K⁻¹ − Φ_J Λ_J⁻¹ Φ_Jᵀ` (the truncated modes' quasi-
 //! static answer to the mounts' hysteretic forces, first order). Only the modal
 //! truncation is approximate; the measured difference to a direct complex solve of the
 //! full system is in the tests.
+//!
+//! **Why faer's LU.** The `J × J` solve is faer's in-place partial-pivoting LU
+//! (`faer::linalg::lu::partial_pivoting`), its matrix, permutation and workspace held in
+//! a [`SweepWorkspace`], so a frequency allocates nothing. It replaced a hand-written
+//! complex Gaussian elimination: `benches/numerics.rs` measured, for the 31 kept modes
+//! of `problems/vehicle.toml`'s loss-factor sweep (fill and solve, medians), 83 µs for
+//! faer against 110 µs for ours and 146 µs for nalgebra's (allocating) complex LU.
 
 use super::coupled::StageSystem;
 use super::eigen::Modes;
+use faer::c64;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::lu::partial_pivoting::{factor as lu_factor, solve as lu_solve};
+use faer::{Mat, Par};
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
@@ -56,6 +67,63 @@ pub struct HarmonicModel {
     /// Output rows of the residual flexibility times the mount stiffness,
     /// `R K_mounts φ_j` (`R = K⁻¹ − Φ Λ⁻¹ Φᵀ`), mode-major, scaled by η.
     residual_damping: Vec<f64>,
+}
+
+/// The scratch of [`HarmonicModel::evaluate_into`] (from [`HarmonicModel::workspace`]):
+/// the output accumulators and, for coupled damping, the `J × J` complex system, its
+/// right-hand side, LU permutation and faer's workspace.
+pub struct SweepWorkspace {
+    /// Real and imaginary output rows (`9 × n_mounts` each).
+    acc: Vec<f64>,
+    lu: DenseSolve,
+}
+
+/// `A q = b` for a dense complex `A` (`J × J`) by faer's in-place partial-pivoting LU,
+/// with everything it needs held here: [`Self::solve`] allocates nothing.
+struct DenseSolve {
+    /// `A` on entry, its LU factors after a solve.
+    a: Mat<c64>,
+    /// `b` on entry, `q` after a solve.
+    q: Mat<c64>,
+    perm: Vec<usize>,
+    perm_inv: Vec<usize>,
+    mem: MemBuffer,
+}
+
+impl DenseSolve {
+    fn new(j: usize) -> Self {
+        let req =
+            lu_factor::lu_in_place_scratch::<usize, c64>(j, j, Par::Seq, Default::default()).or(
+                lu_solve::solve_in_place_scratch::<usize, c64>(j, 1, Par::Seq),
+            );
+        DenseSolve {
+            a: Mat::zeros(j, j),
+            q: Mat::zeros(j, 1),
+            perm: vec![0; j],
+            perm_inv: vec![0; j],
+            mem: MemBuffer::new(req),
+        }
+    }
+
+    /// Overwrites `q` with `A⁻¹ q` (and `a` with its factors).
+    fn solve(&mut self) {
+        let (_, row_perm) = lu_factor::lu_in_place(
+            self.a.as_mut(),
+            &mut self.perm,
+            &mut self.perm_inv,
+            Par::Seq,
+            MemStack::new(&mut self.mem),
+            Default::default(),
+        );
+        lu_solve::solve_in_place(
+            self.a.as_ref(),
+            self.a.as_ref(),
+            row_perm,
+            self.q.as_mut(),
+            Par::Seq,
+            MemStack::new(&mut self.mem),
+        );
+    }
 }
 
 /// Sweep output per mount.
@@ -195,56 +263,54 @@ impl HarmonicModel {
         self.lambda.len()
     }
 
-    /// Scratch length needed by [`Self::evaluate_into`].
-    pub fn scratch_len(&self) -> usize {
-        let j = self.lambda.len();
-        18 * self.n_mounts
-            + if self.coupled.is_some() {
-                2 * j * (j + 1)
-            } else {
-                0
-            }
+    /// The workspace of [`Self::evaluate_into`] (allocated here, once).
+    pub fn workspace(&self) -> SweepWorkspace {
+        let j = if self.coupled.is_some() {
+            self.lambda.len()
+        } else {
+            0
+        };
+        SweepWorkspace {
+            acc: vec![0.0; 18 * self.n_mounts],
+            lu: DenseSolve::new(j),
+        }
     }
 
     /// Evaluates the sweep at `freqs` (Hz) into `ratio` and `force` (each
-    /// `n_mounts × freqs.len()`, frequency-major: `[f * n_mounts + mount]`) using the
-    /// scratch `acc` (length [`Self::scratch_len`]). Allocates nothing.
+    /// `n_mounts × freqs.len()`, frequency-major: `[f * n_mounts + mount]`) using `ws`
+    /// (from [`Self::workspace`]). Allocates nothing.
     pub fn evaluate_into(
         &self,
         freqs: &[f64],
-        acc: &mut [f64],
+        ws: &mut SweepWorkspace,
         ratio: &mut [f64],
         force: &mut [f64],
     ) {
         let nm = self.n_mounts;
         let w = 9 * nm;
         let nj = self.lambda.len();
-        let (acc, work) = acc.split_at_mut(18 * nm);
         for (fi, &f) in freqs.iter().enumerate() {
             let om = 2.0 * std::f64::consts::PI * f;
             let om2 = om * om;
-            let (re, im) = acc.split_at_mut(w);
+            let (re, im) = ws.acc.split_at_mut(w);
             re.copy_from_slice(&self.residual);
             im.fill(0.0);
             if let Some((h, c)) = &self.coupled {
-                let (ar, rest) = work.split_at_mut(nj * (nj + 1));
-                let ai = &mut rest[..nj * (nj + 1)];
-                // augmented [A | p], A = Λ − ω²I + i(H + ω(D + C)), row-major, width nj + 1
-                let wd = nj + 1;
-                for i in 0..nj {
-                    for j in 0..nj {
+                // A q = p, A = Λ − ω²I + i(H + ω(D + C))
+                for j in 0..nj {
+                    for i in 0..nj {
                         let diag = i == j;
-                        ar[i * wd + j] = if diag { self.lambda[i] - om2 } else { 0.0 };
-                        ai[i * wd + j] = h[i * nj + j]
+                        let ar = if diag { self.lambda[i] - om2 } else { 0.0 };
+                        let ai = h[i * nj + j]
                             + om * (c[i * nj + j] + if diag { self.visc[i] } else { 0.0 });
+                        ws.lu.a[(i, j)] = c64::new(ar, ai);
                     }
-                    ar[i * wd + nj] = self.p[i];
-                    ai[i * wd + nj] = 0.0;
+                    ws.lu.q[(j, 0)] = c64::new(self.p[j], 0.0);
                 }
-                complex_solve_in_place(ar, ai, nj);
+                ws.lu.solve();
                 let with_residual = !self.residual_damping.is_empty();
                 for j in 0..nj {
-                    let (qr, qi) = (ar[j * wd + nj], ai[j * wd + nj]);
+                    let (qr, qi) = (ws.lu.q[(j, 0)].re, ws.lu.q[(j, 0)].im);
                     let r = &self.rows[j * w..(j + 1) * w];
                     for k in 0..w {
                         re[k] += r[k] * qr;
@@ -291,10 +357,10 @@ impl HarmonicModel {
     /// Evaluates the sweep (allocating the result).
     pub fn sweep(&self, freqs: &[f64]) -> SweepResult {
         let nm = self.n_mounts;
-        let mut acc = vec![0.0; self.scratch_len()];
+        let mut ws = self.workspace();
         let mut r = vec![0.0; nm * freqs.len()];
         let mut f = vec![0.0; nm * freqs.len()];
-        self.evaluate_into(freqs, &mut acc, &mut r, &mut f);
+        self.evaluate_into(freqs, &mut ws, &mut r, &mut f);
         let per = |v: &[f64]| {
             (0..nm)
                 .map(|m| (0..freqs.len()).map(|i| v[i * nm + m]).collect())
@@ -305,55 +371,6 @@ impl HarmonicModel {
             ratio: per(&r),
             force_n: per(&f),
         }
-    }
-}
-
-/// Gaussian elimination with partial pivoting on the row-major augmented complex matrix
-/// `[A | b]` (`n × (n + 1)`, real and imaginary parts separate); the solution overwrites
-/// the last column. Allocates nothing. Public for `benches/numerics.rs`.
-pub fn complex_solve_in_place(ar: &mut [f64], ai: &mut [f64], n: usize) {
-    let wd = n + 1;
-    for k in 0..n {
-        let mut piv = k;
-        let mut best = 0.0;
-        for i in k..n {
-            let v = ar[i * wd + k].powi(2) + ai[i * wd + k].powi(2);
-            if v > best {
-                best = v;
-                piv = i;
-            }
-        }
-        if piv != k {
-            for j in k..wd {
-                ar.swap(k * wd + j, piv * wd + j);
-                ai.swap(k * wd + j, piv * wd + j);
-            }
-        }
-        let (pr, pi) = (ar[k * wd + k], ai[k * wd + k]);
-        let d = 1.0 / (pr * pr + pi * pi);
-        let (ir, ii) = (pr * d, -pi * d); // 1 / pivot
-        for i in k + 1..n {
-            let (xr, xi) = (ar[i * wd + k], ai[i * wd + k]);
-            let (fr, fi) = (xr * ir - xi * ii, xr * ii + xi * ir);
-            for j in k..wd {
-                let (yr, yi) = (ar[k * wd + j], ai[k * wd + j]);
-                ar[i * wd + j] -= fr * yr - fi * yi;
-                ai[i * wd + j] -= fr * yi + fi * yr;
-            }
-        }
-    }
-    for k in (0..n).rev() {
-        let (mut sr, mut si) = (ar[k * wd + n], ai[k * wd + n]);
-        for j in k + 1..n {
-            let (xr, xi) = (ar[k * wd + j], ai[k * wd + j]);
-            let (yr, yi) = (ar[j * wd + n], ai[j * wd + n]);
-            sr -= xr * yr - xi * yi;
-            si -= xr * yi + xi * yr;
-        }
-        let (pr, pi) = (ar[k * wd + k], ai[k * wd + k]);
-        let d = 1.0 / (pr * pr + pi * pi);
-        ar[k * wd + n] = (sr * pr + si * pi) * d;
-        ai[k * wd + n] = (si * pr - sr * pi) * d;
     }
 }
 
@@ -448,34 +465,33 @@ mod tests {
     use nalgebra::Complex;
     use rand::{Rng, SeedableRng};
 
-    /// Gaussian elimination against nalgebra's complex LU on random systems (seeded).
+    /// faer's LU in the workspace against nalgebra's complex LU on random systems
+    /// (seeded), twice with the same workspace.
     #[test]
-    fn complex_solve_matches_lu() {
+    fn dense_solve_matches_nalgebra_lu() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        for n in [1, 3, 8] {
-            let a = DMatrix::from_fn(n, n, |_, _| {
-                Complex::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0))
-            });
-            let b = DVector::from_fn(n, |_, _| Complex::new(rng.random_range(-1.0..1.0), 0.0));
-            let x = a.clone().lu().solve(&b).unwrap();
-            let wd = n + 1;
-            let mut ar = vec![0.0; n * wd];
-            let mut ai = vec![0.0; n * wd];
-            for i in 0..n {
-                for j in 0..n {
-                    ar[i * wd + j] = a[(i, j)].re;
-                    ai[i * wd + j] = a[(i, j)].im;
+        for n in [1, 3, 8, 31] {
+            let mut lu = DenseSolve::new(n);
+            for _ in 0..2 {
+                let a = DMatrix::from_fn(n, n, |_, _| {
+                    Complex::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0))
+                });
+                let b = DVector::from_fn(n, |_, _| Complex::new(rng.random_range(-1.0..1.0), 0.0));
+                let x = a.clone().lu().solve(&b).unwrap();
+                for i in 0..n {
+                    for j in 0..n {
+                        lu.a[(i, j)] = c64::new(a[(i, j)].re, a[(i, j)].im);
+                    }
+                    lu.q[(i, 0)] = c64::new(b[i].re, b[i].im);
                 }
-                ar[i * wd + n] = b[i].re;
-                ai[i * wd + n] = b[i].im;
-            }
-            complex_solve_in_place(&mut ar, &mut ai, n);
-            for i in 0..n {
-                let y = Complex::new(ar[i * wd + n], ai[i * wd + n]);
-                assert!(
-                    (y - x[i]).norm() < 1e-10 * (1.0 + x[i].norm()),
-                    "n {n} row {i}"
-                );
+                lu.solve();
+                for i in 0..n {
+                    let y = Complex::new(lu.q[(i, 0)].re, lu.q[(i, 0)].im);
+                    assert!(
+                        (y - x[i]).norm() < 1e-10 * (1.0 + x[i].norm()),
+                        "n {n} row {i}"
+                    );
+                }
             }
         }
     }
