@@ -34,7 +34,10 @@
 //! a [`SweepWorkspace`], so a frequency allocates nothing. It replaced a hand-written
 //! complex Gaussian elimination: `benches/numerics.rs` measured, for the 31 kept modes
 //! of `problems/vehicle.toml`'s loss-factor sweep (fill and solve, medians), 83 µs for
-//! faer against 110 µs for ours and 146 µs for nalgebra's (allocating) complex LU.
+//! faer against 110 µs for ours and 146 µs for nalgebra's (allocating) complex LU in one
+//! run, and 66 against 64 and 79 µs in another (both on a loaded machine): ours was not
+//! clearly faster, so the maintained crate does it. The old elimination stays in the
+//! bench as the reference.
 
 use super::coupled::StageSystem;
 use super::eigen::Modes;
