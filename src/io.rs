@@ -5,11 +5,20 @@
 //! half-written file. The file's mode is `0o666` less the process umask (as a plain
 //! `File::create` gives), not the `0o600` of a bare temporary file.
 //!
+//! A run that writes a directory over time (`optimize`'s checkpoints, `robust`'s shard
+//! files) holds a [`DirLock`] on it for the whole run: an advisory lock (`File::try_lock`,
+//! `flock` on Unix) on the file `DIR/.lock`. A second run on the same directory gets
+//! [`LockError::Busy`] at once; the operating system releases the lock when the holder
+//! ends, however it ends, so a killed run never leaves a stale lock. The holder removes
+//! `.lock` when it lets go (and the directory too if it created it and left it empty),
+//! so a run that fails before writing leaves nothing behind.
+//!
 //! CSV outputs are built with the `csv` crate ([`csv_bytes`]): a field is quoted only
 //! when it must be (a comma, a quote or a line break in it; and a record's only field
 //! when it is empty). The shipped examples' names need no quotes, so their bytes are as
 //! before; a mount named `front, left` is now one quoted field, not two.
 
+use std::fs::{File, OpenOptions, TryLockError};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -116,6 +125,127 @@ where
     Ok(())
 }
 
+/// Name of the lock file inside a locked directory.
+pub const LOCK_FILE: &str = ".lock";
+
+/// Locking an output directory failed.
+#[derive(Debug, thiserror::Error)]
+pub enum LockError {
+    /// Another process holds the lock: another run is writing this directory.
+    #[error(
+        "`{}` is in use by another mountopt run (it holds `{}`); wait for that run to end or choose another directory",
+        dir.display(),
+        lock.display()
+    )]
+    Busy {
+        /// The directory.
+        dir: PathBuf,
+        /// Its lock file.
+        lock: PathBuf,
+    },
+    /// The directory or its lock file could not be created, opened or locked.
+    #[error("locking `{}`", path.display())]
+    Io {
+        /// The directory or lock file.
+        path: PathBuf,
+        /// The error.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// An advisory lock on a directory, held until dropped (see the module docs).
+#[derive(Debug)]
+pub struct DirLock {
+    file: File,
+    path: PathBuf,
+    dir: PathBuf,
+    created_dir: bool,
+}
+
+impl DirLock {
+    /// Lock `dir` (created with its parents if missing) through `dir/.lock`, without
+    /// waiting: [`LockError::Busy`] if another process holds it.
+    pub fn acquire(dir: &Path) -> Result<Self, LockError> {
+        let path = dir.join(LOCK_FILE);
+        let io = |path: &Path| {
+            let path = path.to_path_buf();
+            move |source| LockError::Io { path, source }
+        };
+        let created_dir = !dir.exists();
+        // A holder removes the file before it unlocks: a lock taken on a file that is no
+        // longer (or no more this one) at `path` is worthless, so open and lock again.
+        for _ in 0..100 {
+            std::fs::create_dir_all(dir).map_err(io(dir))?;
+            let file = match OpenOptions::new()
+                .read(true)
+                .write(true)
+                .create(true)
+                .truncate(false)
+                .open(&path)
+            {
+                Ok(f) => f,
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
+                Err(e) => return Err(io(&path)(e)),
+            };
+            match file.try_lock() {
+                Ok(()) => {}
+                Err(TryLockError::WouldBlock) => {
+                    return Err(LockError::Busy {
+                        dir: dir.to_path_buf(),
+                        lock: path,
+                    })
+                }
+                Err(TryLockError::Error(e)) => return Err(io(&path)(e)),
+            }
+            if is_same_file(&file, &path) {
+                return Ok(Self {
+                    file,
+                    path,
+                    dir: dir.to_path_buf(),
+                    created_dir,
+                });
+            }
+        }
+        Err(io(&path)(std::io::Error::other(
+            "the lock file keeps being replaced",
+        )))
+    }
+
+    /// The locked directory.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+}
+
+impl Drop for DirLock {
+    fn drop(&mut self) {
+        // Removed while still locked (see `acquire`), then unlocked by closing the file.
+        let _ = std::fs::remove_file(&self.path);
+        let _ = self.file.unlock();
+        if self.created_dir {
+            // Only succeeds if the run wrote nothing into it.
+            let _ = std::fs::remove_dir(&self.dir);
+        }
+    }
+}
+
+/// Whether the open `file` is the file now at `path`.
+#[cfg(unix)]
+fn is_same_file(file: &File, path: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (file.metadata(), std::fs::metadata(path)) {
+        (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+        _ => false,
+    }
+}
+
+/// Whether the open `file` is the file now at `path` (not checked off Unix).
+#[cfg(not(unix))]
+fn is_same_file(_file: &File, path: &Path) -> bool {
+    path.exists()
+}
+
 /// A CSV document from its header and rows, written with the `csv` crate (fields quoted
 /// only where needed).
 pub fn csv_bytes<H, R, I, S>(header: H, rows: R) -> Result<Vec<u8>, csv::Error>
@@ -183,6 +313,26 @@ mod tests {
         std::fs::write(&plain, b"x").unwrap();
         let mode = |q: &Path| std::fs::metadata(q).unwrap().permissions().mode() & 0o777;
         assert_eq!(mode(&p), mode(&plain));
+    }
+
+    #[test]
+    fn a_locked_directory_refuses_a_second_lock_and_is_left_clean() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path().join("run");
+        let held = DirLock::acquire(&d).unwrap();
+        assert!(d.join(LOCK_FILE).is_file());
+        // flock locks belong to the open file, so a second open in this process conflicts.
+        let err = DirLock::acquire(&d).unwrap_err();
+        assert!(matches!(err, LockError::Busy { .. }), "{err}");
+        assert!(err.to_string().contains("in use by another mountopt run"));
+        drop(held);
+        // The directory it created and left empty is gone; a new lock works.
+        assert!(!d.exists());
+        std::fs::create_dir(&d).unwrap();
+        std::fs::write(d.join("keep.txt"), "x").unwrap();
+        let again = DirLock::acquire(&d).unwrap();
+        drop(again);
+        assert_eq!(std::fs::read_dir(&d).unwrap().count(), 1, "only keep.txt");
     }
 
     #[test]

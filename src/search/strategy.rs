@@ -172,7 +172,7 @@ impl<'a, B: BatchObjective + ?Sized> Search<'a, B> {
             if let Some(policy) = &control.checkpoint {
                 let by_iter = policy
                     .every_iterations()
-                    .is_some_and(|k| self.state.iterations % k == 0);
+                    .is_some_and(|k| self.state.iterations.is_multiple_of(k));
                 let by_time = policy
                     .every()
                     .is_some_and(|t| last_checkpoint.elapsed() >= t);
