@@ -13,6 +13,11 @@
 //! `target_cost = −∞`; those five cost fields are therefore stored as their IEEE-754
 //! bit patterns (`f64::to_bits`; the serde adapters live with the state, [`super::state`]).
 //!
+//! A checkpoint may carry the identity of the run it belongs to ([`RunTag`]: the caller's
+//! fingerprint of the objective, the seed and the budget), given through
+//! [`CheckpointPolicy::with_run`]; the engine stores it and the caller checks it before
+//! resuming (`optimize` refuses a checkpoint of another run, or one without a tag).
+//!
 //! Writing is atomic: the JSON goes to a temporary file in the target's directory,
 //! is flushed and synced, then renamed over the target (`tempfile::NamedTempFile::persist`),
 //! so a crash never leaves a truncated checkpoint.
@@ -30,10 +35,26 @@ use super::SearchError;
 /// Format tag written into every checkpoint.
 pub const CHECKPOINT_FORMAT: &str = "mountopt-search/1";
 
+/// What run a checkpoint belongs to: set by the caller, stored, never interpreted by
+/// the engine.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RunTag {
+    /// The caller's fingerprint of what is searched (e.g. the problem's run hash).
+    pub problem_hash: String,
+    /// Root seed.
+    pub seed: u64,
+    /// Evaluation budget.
+    pub budget: u64,
+}
+
 /// The complete, resumable state of a search (see the module docs).
 #[derive(Clone, Serialize, Deserialize)]
 pub struct Checkpoint {
     format: String,
+    /// The run this checkpoint belongs to (absent in checkpoints of older versions and
+    /// of runs that set none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    run: Option<RunTag>,
     pub(crate) state: SearchState,
 }
 
@@ -41,6 +62,7 @@ impl std::fmt::Debug for Checkpoint {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Checkpoint")
             .field("format", &self.format)
+            .field("run", &self.run)
             .field("dim", &self.state.dim)
             .field("evaluations", &self.state.evaluations)
             .field("iterations", &self.state.iterations)
@@ -53,8 +75,20 @@ impl Checkpoint {
     pub(crate) fn new(state: SearchState) -> Self {
         Self {
             format: CHECKPOINT_FORMAT.to_string(),
+            run: None,
             state,
         }
+    }
+
+    /// This checkpoint bound to `run`.
+    pub fn with_run(mut self, run: Option<RunTag>) -> Self {
+        self.run = run;
+        self
+    }
+
+    /// The run this checkpoint belongs to, if it says.
+    pub fn run(&self) -> Option<&RunTag> {
+        self.run.as_ref()
     }
 
     /// Configuration of the search this checkpoint belongs to.
@@ -137,6 +171,7 @@ pub struct CheckpointPolicy {
     path: PathBuf,
     every_iterations: Option<u64>,
     every: Option<Duration>,
+    run: Option<RunTag>,
 }
 
 impl CheckpointPolicy {
@@ -146,7 +181,19 @@ impl CheckpointPolicy {
             path: path.into(),
             every_iterations: None,
             every: None,
+            run: None,
         }
+    }
+
+    /// Every checkpoint written carries `run` ([`Checkpoint::run`]).
+    pub fn with_run(mut self, run: RunTag) -> Self {
+        self.run = Some(run);
+        self
+    }
+
+    /// The run tag written into the checkpoints, if any.
+    pub fn run(&self) -> Option<&RunTag> {
+        self.run.as_ref()
     }
 
     /// Also after every `k ≥ 1` strategy iterations.

@@ -57,7 +57,7 @@ pub mod state;
 pub mod strategy;
 pub mod testfns;
 
-pub use checkpoint::{Checkpoint, CheckpointPolicy};
+pub use checkpoint::{Checkpoint, CheckpointPolicy, RunTag};
 pub use config::SearchConfig;
 pub use control::{Progress, ProgressInfo, RunControl};
 pub use objective::{BatchObjective, Evaluator, PointwiseObjective};

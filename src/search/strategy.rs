@@ -177,13 +177,17 @@ impl<'a, B: BatchObjective + ?Sized> Search<'a, B> {
                     .every()
                     .is_some_and(|t| last_checkpoint.elapsed() >= t);
                 if by_iter || by_time {
-                    self.checkpoint().save(policy.path())?;
+                    self.checkpoint()
+                        .with_run(policy.run().cloned())
+                        .save(policy.path())?;
                     last_checkpoint = Instant::now();
                 }
             }
         }
         if let Some(policy) = &control.checkpoint {
-            self.checkpoint().save(policy.path())?;
+            self.checkpoint()
+                .with_run(policy.run().cloned())
+                .save(policy.path())?;
         }
         Ok(self.result(interrupted))
     }
