@@ -3,7 +3,7 @@
 use super::{check_out_dir, InputError};
 use indicatif::{ProgressBar, ProgressStyle};
 use mountopt::error::ProblemError;
-use mountopt::optimize::run::{self, search_config};
+use mountopt::optimize::run;
 use mountopt::optimize::DesignEvaluator;
 use mountopt::search::{PhaseKind, Progress, ProgressInfo};
 use std::io::IsTerminal;
@@ -65,6 +65,25 @@ impl Progress for Reporter {
     }
 }
 
+/// The library's error with the binary's exit code: bad settings, a refused resume and a
+/// directory in use are an [`InputError`] (exit 2).
+fn input(file: &Path, e: run::OptimizeError) -> anyhow::Error {
+    use mountopt::io::LockError;
+    use run::OptimizeError as E;
+    match e {
+        E::Input(m) => InputError::Argument(m).into(),
+        E::Field(error) => InputError::Problem(ProblemError::Invalid {
+            path: file.to_path_buf(),
+            error,
+        })
+        .into(),
+        e @ (E::Resume(_) | E::Lock(LockError::Busy { .. })) => {
+            InputError::Argument(e.to_string()).into()
+        }
+        e => e.into(),
+    }
+}
+
 /// Run (or resume) an optimization; returns whether it was interrupted.
 pub fn optimize(
     file: &Path,
@@ -88,12 +107,6 @@ pub fn optimize(
             error,
         })
     })?;
-    let config = search_config(&ev, seed, budget).map_err(|error| {
-        InputError::Problem(ProblemError::Invalid {
-            path: file.to_path_buf(),
-            error,
-        })
-    })?;
     let robust = run::robust_objective(&ev).map_err(|error| {
         InputError::Problem(ProblemError::Invalid {
             path: file.to_path_buf(),
@@ -107,6 +120,9 @@ pub fn optimize(
         (Some(d), _) | (None, Some(d)) => d.to_path_buf(),
         (None, None) => Path::new("results").join(&problem.name),
     };
+    let mut prepared =
+        run::prepare(&ev, &dir, resume.is_some(), seed, budget).map_err(|e| input(file, e))?;
+    let config = prepared.config().clone();
     let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst));
     let mut reporter = Reporter::new(quiet, config.budget());
     if !quiet {
@@ -119,19 +135,14 @@ pub fn optimize(
             dir.display()
         );
     }
-    let outcome = match run::optimize(
+    let outcome = run::run(
         &ev,
         robust.as_ref(),
-        config,
-        &dir,
-        resume.is_some(),
+        &mut prepared,
         Some(&STOP),
         Some(&mut reporter),
-    ) {
-        Ok(o) => o,
-        Err(run::OptimizeError::Input(m)) => return Err(InputError::Argument(m).into()),
-        Err(e) => return Err(e.into()),
-    };
+    )
+    .map_err(|e| input(file, e))?;
     if let Some(b) = &reporter.bar {
         b.finish_and_clear();
     }
@@ -168,6 +179,7 @@ pub fn optimize(
         outcome.wall_seconds,
         dir.display()
     );
+    drop(prepared);
     if outcome.result.interrupted {
         eprintln!(
             "interrupted: best so far written; continue with `mountopt optimize {} --resume {}`",

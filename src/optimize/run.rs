@@ -4,9 +4,17 @@
 //! binary writes them with [`crate::io::write_outputs`]).
 //!
 //! Files in the output directory: `checkpoint.json` (search state, rewritten every
-//! `checkpoint_seconds`), `run.json` (hash of the problem file and its catalogues, seed,
-//! budget: a resume must match it), and at the end `best.toml`, `summary.json`,
-//! `history.csv`, `mounts.csv`.
+//! `checkpoint_seconds`, tagged with its run's identity: run hash, seed, budget),
+//! `run.json` (hash of the problem file and its catalogues, seed, budget), and at the end
+//! `best.toml`, `summary.json`, `history.csv`, `mounts.csv`.
+//!
+//! A run is [`prepare`]d, then [`run`]: [`Prepared`] holds the directory's [`DirLock`]
+//! (a second run on the same directory is refused, [`OptimizeError::Lock`]) and, for a
+//! resume, the checked checkpoint. A resume takes seed and budget from `run.json` unless
+//! given (then they must be the same), and refuses ([`ResumeError`]) a `run.json` of
+//! another problem, and a checkpoint whose tag is not `run.json`'s run or that has no tag
+//! (checkpoints of mountopt versions before the tag cannot be resumed). Nothing is written
+//! before every check has passed.
 //!
 //! With `[optimize.vehicle]` ([`super::vehicle`]) the run ends with the full-vehicle step:
 //! the design written as the best is then the vehicle-best candidate, and `summary.json`
@@ -17,12 +25,12 @@ use super::output;
 use super::robust::{RobustFigures, RobustObjective, RobustSettings};
 use super::vehicle::{after_search, VehicleOutcome};
 use crate::error::FieldError;
-use crate::io::{write_atomic, Output};
+use crate::io::{write_atomic, DirLock, LockError, Output};
 use crate::problem::raw::ProblemFile;
 use crate::robust::fnv1a64_hex;
 use crate::search::{
-    resume, search, Checkpoint, CheckpointPolicy, Progress, RunControl, SearchConfig, SearchError,
-    SearchResult,
+    resume, search, Checkpoint, CheckpointPolicy, Progress, RunControl, RunTag, SearchConfig,
+    SearchError, SearchResult,
 };
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -41,6 +49,16 @@ pub enum OptimizeError {
     /// Bad settings or a resume that does not match (exit code 2).
     #[error("{0}")]
     Input(String),
+    /// A setting of the problem is invalid (exit code 2, with the problem file).
+    #[error(transparent)]
+    Field(#[from] FieldError),
+    /// A resume that does not match its directory (exit code 2).
+    #[error(transparent)]
+    Resume(#[from] ResumeError),
+    /// The output directory is in use by another run ([`LockError::Busy`], exit code 2)
+    /// or cannot be locked.
+    #[error(transparent)]
+    Lock(#[from] LockError),
     /// The search engine failed (its message follows in the error chain).
     #[error("search failed")]
     Search(#[from] SearchError),
@@ -51,6 +69,90 @@ pub enum OptimizeError {
         path: PathBuf,
         /// The error.
         source: std::io::Error,
+    },
+}
+
+/// Why `--resume DIR` refuses (exit code 2).
+#[derive(Debug, thiserror::Error)]
+pub enum ResumeError {
+    /// The directory holds no readable `run.json`.
+    #[error("--resume `{}`: cannot read run.json ({source}); is this an optimize output directory?", dir.display())]
+    NoRun {
+        /// The directory.
+        dir: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+    /// `run.json` does not parse.
+    #[error("--resume: `{}`: {message}", path.display())]
+    BadRecord {
+        /// The file.
+        path: PathBuf,
+        /// The parser's message.
+        message: String,
+    },
+    /// `run.json` belongs to another problem (file or catalogues changed).
+    #[error(
+        "--resume `{}`: the checkpoint belongs to a different problem (problem {saved_problem:?}, hash {saved_hash}; this file is {problem:?}, hash {hash})",
+        dir.display()
+    )]
+    OtherProblem {
+        /// The directory.
+        dir: PathBuf,
+        /// Problem name in `run.json`.
+        saved_problem: String,
+        /// Run hash in `run.json`.
+        saved_hash: String,
+        /// This problem's name.
+        problem: String,
+        /// This problem's run hash.
+        hash: String,
+    },
+    /// `--seed` or `--budget` given, and not those of the run.
+    #[error(
+        "--resume `{}`: the checkpoint was made with seed {saved_seed} and budget {saved_budget}, not seed {seed} and budget {budget}; \
+         pass the same --seed and --budget, or neither (a resume takes them from run.json)",
+        dir.display()
+    )]
+    OtherSettings {
+        /// The directory.
+        dir: PathBuf,
+        /// Seed in `run.json`.
+        saved_seed: u64,
+        /// Budget in `run.json`.
+        saved_budget: u64,
+        /// Seed asked for.
+        seed: u64,
+        /// Budget asked for.
+        budget: u64,
+    },
+    /// `checkpoint.json` is missing or unreadable.
+    #[error("--resume `{}`: {source}", path.display())]
+    Checkpoint {
+        /// The file.
+        path: PathBuf,
+        /// The error.
+        source: SearchError,
+    },
+    /// The checkpoint has no run tag: written by an older version.
+    #[error(
+        "--resume `{}`: the checkpoint does not say which run it belongs to (a checkpoint of an older mountopt version, before checkpoints were tied to their run); it cannot be resumed: start the run again",
+        path.display()
+    )]
+    Untagged {
+        /// The file.
+        path: PathBuf,
+    },
+    /// The checkpoint belongs to another run than `run.json` (two runs on one directory).
+    #[error(
+        "--resume `{}`: the checkpoint belongs to another run than run.json ({what}); it cannot be resumed: start the run again",
+        path.display()
+    )]
+    OtherRun {
+        /// The file.
+        path: PathBuf,
+        /// What differs.
+        what: String,
     },
 }
 
@@ -151,7 +253,177 @@ fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> OptimizeError + '_ {
     }
 }
 
-/// Run (or resume) the search, checkpointing into `dir`.
+/// A run ready to start: its directory locked, its settings resolved, and for a resume
+/// the checked checkpoint. Keep it until the outputs are written: dropping it releases
+/// the directory.
+#[derive(Debug)]
+pub struct Prepared {
+    lock: DirLock,
+    config: SearchConfig,
+    record: RunRecord,
+    checkpoint: Option<Checkpoint>,
+}
+
+impl Prepared {
+    /// The search settings (for a resume: the checkpointed run's).
+    pub fn config(&self) -> &SearchConfig {
+        &self.config
+    }
+
+    /// The output directory.
+    pub fn dir(&self) -> &Path {
+        self.lock.dir()
+    }
+
+    /// Whether this run continues a checkpoint.
+    pub fn resumes(&self) -> bool {
+        self.checkpoint.is_some()
+    }
+}
+
+impl RunRecord {
+    fn tag(&self) -> RunTag {
+        RunTag {
+            problem_hash: self.problem_hash.clone(),
+            seed: self.seed,
+            budget: self.budget,
+        }
+    }
+}
+
+fn record(ev: &DesignEvaluator, seed: u64, budget: u64) -> RunRecord {
+    RunRecord {
+        problem: ev.problem.name.clone(),
+        problem_hash: run_hash(ev),
+        seed,
+        budget,
+        version: env!("CARGO_PKG_VERSION").to_string(),
+    }
+}
+
+/// Lock `dir` and resolve the run: a new run with `seed` and `budget` (else the
+/// problem's), or with `resume` the run checkpointed in `dir`, its seed and budget from
+/// `run.json` unless given (see the module docs for the checks). Writes nothing but the
+/// lock file (removed again when the [`Prepared`] is dropped).
+pub fn prepare(
+    ev: &DesignEvaluator,
+    dir: &Path,
+    resume_run: bool,
+    seed: Option<u64>,
+    budget: Option<u64>,
+) -> Result<Prepared, OptimizeError> {
+    if !resume_run {
+        let config = search_config(ev, seed, budget)?;
+        let record = record(ev, config.seed(), config.budget());
+        let lock = DirLock::acquire(dir)?;
+        return Ok(Prepared {
+            lock,
+            config,
+            record,
+            checkpoint: None,
+        });
+    }
+    let rec_path = dir.join("run.json");
+    if !dir.is_dir() {
+        return Err(ResumeError::NoRun {
+            dir: dir.to_path_buf(),
+            source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such directory"),
+        }
+        .into());
+    }
+    let lock = DirLock::acquire(dir)?;
+    let text = std::fs::read_to_string(&rec_path).map_err(|source| ResumeError::NoRun {
+        dir: dir.to_path_buf(),
+        source,
+    })?;
+    let saved: RunRecord = serde_json::from_str(&text).map_err(|e| ResumeError::BadRecord {
+        path: rec_path.clone(),
+        message: e.to_string(),
+    })?;
+    let hash = run_hash(ev);
+    if saved.problem_hash != hash {
+        return Err(ResumeError::OtherProblem {
+            dir: dir.to_path_buf(),
+            saved_problem: saved.problem,
+            saved_hash: saved.problem_hash,
+            problem: ev.problem.name.clone(),
+            hash,
+        }
+        .into());
+    }
+    let (s, b) = (seed.unwrap_or(saved.seed), budget.unwrap_or(saved.budget));
+    if (s, b) != (saved.seed, saved.budget) {
+        return Err(ResumeError::OtherSettings {
+            dir: dir.to_path_buf(),
+            saved_seed: saved.seed,
+            saved_budget: saved.budget,
+            seed: s,
+            budget: b,
+        }
+        .into());
+    }
+    let config = search_config(ev, Some(s), Some(b))?;
+    let record = record(ev, s, b);
+    let ck_path = dir.join("checkpoint.json");
+    let checkpoint = Checkpoint::load(&ck_path).map_err(|source| ResumeError::Checkpoint {
+        path: ck_path.clone(),
+        source,
+    })?;
+    check_checkpoint(&checkpoint, &record, &config, &ck_path)?;
+    Ok(Prepared {
+        lock,
+        config,
+        record,
+        checkpoint: Some(checkpoint),
+    })
+}
+
+/// The checkpoint must be tagged with `run.json`'s run and hold its search settings.
+fn check_checkpoint(
+    ck: &Checkpoint,
+    record: &RunRecord,
+    config: &SearchConfig,
+    path: &Path,
+) -> Result<(), ResumeError> {
+    let tag = ck.run().ok_or_else(|| ResumeError::Untagged {
+        path: path.to_path_buf(),
+    })?;
+    let want = record.tag();
+    let mut what = Vec::new();
+    if tag.problem_hash != want.problem_hash {
+        what.push(format!(
+            "problem hash {} in the checkpoint, {} in run.json",
+            tag.problem_hash, want.problem_hash
+        ));
+    }
+    if tag.seed != want.seed {
+        what.push(format!(
+            "seed {} in the checkpoint, seed {} in run.json",
+            tag.seed, want.seed
+        ));
+    }
+    if tag.budget != want.budget {
+        what.push(format!(
+            "budget {} in the checkpoint, budget {} in run.json",
+            tag.budget, want.budget
+        ));
+    }
+    if what.is_empty() && ck.config() != config {
+        what.push("its search settings are not the problem's".into());
+    }
+    if what.is_empty() {
+        Ok(())
+    } else {
+        Err(ResumeError::OtherRun {
+            path: path.to_path_buf(),
+            what: what.join("; "),
+        })
+    }
+}
+
+/// Run (or resume) the search, checkpointing into `dir`: [`prepare`] with the seed and
+/// budget of `config`, then [`run`]. The directory's lock is released on return; a
+/// caller that writes the outputs into `dir` afterwards should use the two steps.
 pub fn optimize(
     ev: &DesignEvaluator,
     robust_obj: Option<&RobustObjective>,
@@ -161,58 +433,40 @@ pub fn optimize(
     stop: Option<&AtomicBool>,
     progress: Option<&mut dyn Progress>,
 ) -> Result<Outcome, OptimizeError> {
-    let record = RunRecord {
-        problem: ev.problem.name.clone(),
-        problem_hash: run_hash(ev),
-        seed: config.seed(),
-        budget: config.budget(),
-        version: env!("CARGO_PKG_VERSION").to_string(),
-    };
+    let mut p = prepare(
+        ev,
+        dir,
+        resume_run,
+        Some(config.seed()),
+        Some(config.budget()),
+    )?;
+    if !resume_run {
+        p.config = config;
+    }
+    run(ev, robust_obj, &mut p, stop, progress)
+}
+
+/// Run the prepared search: write `run.json`, search (or resume) with checkpoints tagged
+/// with the run, and assess the result. `prepared` keeps the directory locked.
+pub fn run(
+    ev: &DesignEvaluator,
+    robust_obj: Option<&RobustObjective>,
+    prepared: &mut Prepared,
+    stop: Option<&AtomicBool>,
+    progress: Option<&mut dyn Progress>,
+) -> Result<Outcome, OptimizeError> {
+    let dir = prepared.dir().to_path_buf();
+    let config = prepared.config.clone();
+    let record = &prepared.record;
     let ck_path = dir.join("checkpoint.json");
     let rec_path = dir.join("run.json");
-    let checkpoint = if resume_run {
-        let text = std::fs::read_to_string(&rec_path).map_err(|e| {
-            OptimizeError::Input(format!(
-                "--resume `{}`: cannot read run.json ({e}); is this an optimize output directory?",
-                dir.display()
-            ))
-        })?;
-        let saved: RunRecord = serde_json::from_str(&text)
-            .map_err(|e| OptimizeError::Input(format!("`{}`: {e}", rec_path.display())))?;
-        if saved.problem_hash != record.problem_hash {
-            return Err(OptimizeError::Input(format!(
-                "--resume `{}`: the checkpoint belongs to a different problem (problem {:?}, hash {}; this file is {:?}, hash {})",
-                dir.display(),
-                saved.problem,
-                saved.problem_hash,
-                record.problem,
-                record.problem_hash
-            )));
-        }
-        if saved.seed != record.seed || saved.budget != record.budget {
-            return Err(OptimizeError::Input(format!(
-                "--resume `{}`: the checkpoint was made with seed {} and budget {}, not seed {} and budget {}; \
-                 pass the same --seed and --budget (or none)",
-                dir.display(),
-                saved.seed,
-                saved.budget,
-                record.seed,
-                record.budget
-            )));
-        }
-        Some(
-            Checkpoint::load(&ck_path).map_err(|e| {
-                OptimizeError::Input(format!("--resume `{}`: {e}", ck_path.display()))
-            })?,
-        )
-    } else {
-        None
-    };
-    std::fs::create_dir_all(dir).map_err(io_err(dir))?;
-    let rec_json = serde_json::to_string_pretty(&record).unwrap_or_default();
+    let checkpoint = prepared.checkpoint.take();
+    let rec_json = serde_json::to_string_pretty(record).unwrap_or_default();
     write_atomic(&rec_path, rec_json.as_bytes()).map_err(io_err(&rec_path))?;
 
-    let policy = CheckpointPolicy::new(&ck_path).with_every_seconds(checkpoint_seconds(ev))?;
+    let policy = CheckpointPolicy::new(&ck_path)
+        .with_every_seconds(checkpoint_seconds(ev))?
+        .with_run(record.tag());
     let mut control = RunControl::new().with_checkpoint(policy);
     if let Some(s) = stop {
         control = control.with_stop(s);
