@@ -5,7 +5,7 @@ use super::{check_out_dir, InputError};
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use mountopt::error::ProblemError;
-use mountopt::io::{write_atomic_with, write_outputs};
+use mountopt::io::{write_atomic_with, write_outputs, DirLock, LockError};
 use mountopt::robust::{Method, Shard};
 use mountopt::tolerance::run::{self, Overrides, RunOutcome, ToleranceRun, ToleranceRunError};
 use mountopt::tolerance::sweep::summary_table;
@@ -28,6 +28,14 @@ fn input(file: &Path, e: ToleranceRunError) -> anyhow::Error {
         }
         e => e.into(),
     }
+}
+
+/// Lock an output directory for this run: another run on it is an [`InputError`].
+fn lock(dir: &Path) -> anyhow::Result<DirLock> {
+    DirLock::acquire(dir).map_err(|e| match e {
+        e @ LockError::Busy { .. } => InputError::Argument(e.to_string()).into(),
+        e => e.into(),
+    })
 }
 
 fn write_run(dir: &Path, o: &RunOutcome) -> anyhow::Result<()> {
@@ -87,6 +95,8 @@ pub fn robust(a: &RobustArgs) -> anyhow::Result<bool> {
         Some(d) => d.to_path_buf(),
         None => Path::new("results").join(format!("{}-robust", problem.name)),
     };
+    // Held until the files are written: two runs never mix their files in one directory.
+    let _lock = lock(&dir)?;
     let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst));
     let range = job.range();
     let bar = (!a.quiet && std::io::stderr().is_terminal()).then(|| {
@@ -147,6 +157,7 @@ pub fn robust(a: &RobustArgs) -> anyhow::Result<bool> {
 /// Merge shard directories into one result.
 pub fn merge(dirs: &[PathBuf], out: &Path) -> anyhow::Result<()> {
     check_out_dir(Some(out))?;
+    let _lock = lock(out)?;
     let merged = run::merge(dirs).map_err(|e| match e {
         ToleranceRunError::Input(m) => InputError::Argument(m).into(),
         e => anyhow::Error::new(e),

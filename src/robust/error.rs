@@ -144,6 +144,9 @@ pub enum RobustError {
         /// Range expected from the shard spec.
         expected: String,
     },
+    /// A partial's numbers do not agree with each other (an edited or damaged file).
+    #[error("inconsistent partial result: {0}")]
+    InconsistentPartial(String),
     /// Reading or writing a partial failed.
     #[error("{path}: {message}")]
     Io {

@@ -9,6 +9,12 @@
 //! a merge never silently mixes runs. The merged counts, histograms, violation counts and
 //! extremes equal the single-process run's exactly; the moments equal them to rounding
 //! (Chan's merge in a different order; see `stats`).
+//!
+//! A partial read from a file is only as good as the file: [`Partial::check_consistency`]
+//! verifies what its numbers imply about each other (every output saw every sample of the
+//! range; each histogram holds its output's count; extremes, under/overflow, first and
+//! last filled bin, and violation counts agree), and [`Partial::checksum`] fingerprints
+//! its content for the run's `meta.json`, so that an edited mean is caught too.
 
 use super::error::{Result, RobustError};
 use super::output::{OutputAccumulator, OutputSummary};
@@ -88,6 +94,32 @@ impl Partial {
         self.outputs.iter().map(|o| o.summary()).collect()
     }
 
+    /// FNV-1a fingerprint ([`fnv1a64_hex`]) of the content: of [`Partial::to_json`], so
+    /// the same numbers give the same checksum however the file was laid out.
+    pub fn checksum(&self) -> String {
+        fnv1a64_hex(self.to_json().as_bytes())
+    }
+
+    /// Check that the numbers agree with each other (see the module docs); the error
+    /// names the output and what does not agree.
+    pub fn check_consistency(&self) -> Result<()> {
+        let bad = |m: String| Err(RobustError::InconsistentPartial(m));
+        let (r, total) = (&self.range, self.identity.total_samples);
+        if r.start > r.end || r.end > total {
+            return bad(format!(
+                "range {}..{} is not inside 0..{total}",
+                r.start, r.end
+            ));
+        }
+        let n = self.samples();
+        for o in &self.outputs {
+            if let Err(m) = check_output(o, n) {
+                return bad(format!("output `{}`: {m}", o.name));
+            }
+        }
+        Ok(())
+    }
+
     /// Compact JSON text (floats round-trip exactly: serde_json's `float_roundtrip`).
     pub fn to_json(&self) -> String {
         serde_json::to_string(self).expect("a Partial always serialises")
@@ -123,6 +155,89 @@ impl Partial {
             e => e,
         })
     }
+}
+
+/// The bin of a value in `[lo, hi]`, as [`super::histogram::Histogram::push`] finds it.
+fn bin_of(h: &super::histogram::Histogram, x: f64) -> usize {
+    (((x - h.lo) * h.scale()) as usize).min(h.bins() - 1)
+}
+
+/// What one output's numbers imply about each other, for a shard of `n` samples.
+fn check_output(o: &OutputAccumulator, n: u64) -> std::result::Result<(), String> {
+    let m = &o.moments;
+    let h = &o.histogram;
+    let seen = u128::from(m.count) + u128::from(o.non_finite);
+    if seen != u128::from(n) {
+        return Err(format!(
+            "{} finite + {} non-finite values, but the shard has {n} samples",
+            m.count, o.non_finite
+        ));
+    }
+    let binned = h.counts.iter().map(|&c| u128::from(c)).sum::<u128>()
+        + u128::from(h.underflow)
+        + u128::from(h.overflow);
+    if binned != u128::from(m.count) {
+        return Err(format!(
+            "the histogram holds {binned} values, the count is {}",
+            m.count
+        ));
+    }
+    if h.counts.is_empty() || h.lo.partial_cmp(&h.hi) != Some(std::cmp::Ordering::Less) {
+        return Err(format!(
+            "histogram [{}, {}] with {} bins",
+            h.lo,
+            h.hi,
+            h.bins()
+        ));
+    }
+    let v = &o.violations;
+    if m.count == 0 {
+        return if v.below + v.above == 0 && m.m2 == 0.0 {
+            Ok(())
+        } else {
+            Err("no values, but violations or a spread".into())
+        };
+    }
+    if !(m.min.is_finite() && m.max.is_finite() && m.min <= m.max) {
+        return Err(format!("extremes min {} max {}", m.min, m.max));
+    }
+    if !(m.mean.is_finite() && m.m2.is_finite() && m.m2 >= 0.0) {
+        return Err(format!("mean {} and m2 {}", m.mean, m.m2));
+    }
+    if (h.underflow > 0) != (m.min < h.lo) || (h.overflow > 0) != (m.max > h.hi) {
+        return Err(format!(
+            "underflow {} / overflow {} do not agree with min {} / max {} and the histogram range [{}, {}]",
+            h.underflow, h.overflow, m.min, m.max, h.lo, h.hi
+        ));
+    }
+    let first = h.counts.iter().position(|&c| c > 0);
+    let last = h.counts.iter().rposition(|&c| c > 0);
+    if m.min >= h.lo && m.min <= h.hi && first != Some(bin_of(h, m.min)) {
+        return Err(format!(
+            "the first filled bin is {first:?}, the minimum {} is in bin {}",
+            m.min,
+            bin_of(h, m.min)
+        ));
+    }
+    if m.max >= h.lo && m.max <= h.hi && last != Some(bin_of(h, m.max)) {
+        return Err(format!(
+            "the last filled bin is {last:?}, the maximum {} is in bin {}",
+            m.max,
+            bin_of(h, m.max)
+        ));
+    }
+    let below = v.limits.lower.is_some_and(|l| m.min < l);
+    let above = v.limits.upper.is_some_and(|u| m.max > u);
+    if (v.below > 0) != below
+        || (v.above > 0) != above
+        || u128::from(v.below) + u128::from(v.above) > u128::from(m.count)
+    {
+        return Err(format!(
+            "violations below {} / above {} do not agree with min {} / max {}, the limits and the count {}",
+            v.below, v.above, m.min, m.max, m.count
+        ));
+    }
+    Ok(())
 }
 
 fn same<T: PartialEq + std::fmt::Display>(field: &'static str, a: T, b: T) -> Result<()> {
@@ -204,6 +319,76 @@ pub fn merge_partials(parts: &[Partial]) -> Result<Partial> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn partial() -> Partial {
+        use crate::robust::{Histogram, Limits};
+        let mut o = OutputAccumulator::new(
+            "f",
+            Histogram::new(0.0, 10.0, 10).unwrap(),
+            Limits {
+                lower: Some(1.0),
+                upper: Some(9.0),
+            },
+        )
+        .unwrap();
+        for x in [0.5, 2.0, 2.5, 8.0, 12.0, f64::NAN] {
+            o.push(x);
+        }
+        Partial {
+            format: PARTIAL_FORMAT,
+            identity: RunIdentity {
+                problem_name: "p".into(),
+                problem_hash: "h".into(),
+                seed: 1,
+                method: Method::MonteCarlo,
+                total_samples: 10,
+                spec_hash: "s".into(),
+                crate_version: "0".into(),
+            },
+            shard: Shard { index: 0, count: 2 },
+            range: 0..6,
+            complete: true,
+            outputs: vec![o.clone(), o],
+        }
+    }
+
+    #[test]
+    fn consistency_catches_edited_counts_bins_and_extremes() {
+        let p = partial();
+        p.check_consistency().unwrap();
+        type Edit = fn(&mut Partial);
+        let edits: [(&str, Edit); 7] = [
+            ("count", |p| p.outputs[1].moments.count += 1),
+            ("bin", |p| p.outputs[0].histogram.counts[5] += 1),
+            ("range", |p| p.range = 0..7),
+            ("min", |p| p.outputs[0].moments.min = 1.5),
+            ("max", |p| p.outputs[0].moments.max = 9.5),
+            ("violations", |p| p.outputs[0].violations.below = 0),
+            ("moved count", |p| {
+                let c = &mut p.outputs[0].histogram.counts;
+                c[0] -= 1;
+                c[1] += 1;
+            }),
+        ];
+        for (what, edit) in edits {
+            let mut q = p.clone();
+            edit(&mut q);
+            let e = q.check_consistency().unwrap_err();
+            assert!(
+                matches!(e, RobustError::InconsistentPartial(_)),
+                "{what}: {e}"
+            );
+        }
+        // A mean inside the extremes is consistent: only the checksum tells.
+        let mut q = p.clone();
+        q.outputs[0].moments.mean += 0.25;
+        q.check_consistency().unwrap();
+        assert_ne!(q.checksum(), p.checksum());
+        assert_eq!(
+            Partial::from_json(&p.to_json()).unwrap().checksum(),
+            p.checksum()
+        );
+    }
 
     #[test]
     fn fnv_reference_values() {

@@ -4,8 +4,9 @@
 //! sample, the merge of shard results with its identity check, and the output files as
 //! named [`Output`]s for [`crate::io::write_outputs`].
 //!
-//! Files of a run directory: `meta.json` ([`SweepMeta`]: problem, nominal modes,
-//! parameters; merge checks it), `partial.json` (the shard's streaming statistics), and
+//! Files of a run directory: `meta.json` ([`MetaFile`]: the [`SweepMeta`] — problem,
+//! nominal modes, parameters; merge checks it — and the checksum of `partial.json`'s
+//! content), `partial.json` (the shard's streaming statistics), and
 //! for a whole, complete run (or a merge) `robust.json` ([`report`]); with
 //! `--keep-samples`, `samples.csv` (one row per sample: index, parameters, outputs).
 //!
@@ -21,10 +22,23 @@ use crate::robust::{
     merge_partials, sweep_blocks, Method, Partial, RobustError, Sampler, Shard, SweepOptions,
     SweepSpec,
 };
+use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
+
+/// `meta.json`: the sweep's [`SweepMeta`] and the [`Partial::checksum`] of the
+/// directory's `partial.json`, which [`read_shard`] verifies.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MetaFile {
+    /// What the report needs besides the statistics.
+    #[serde(flatten)]
+    pub meta: SweepMeta,
+    /// Checksum of `partial.json`'s content (absent in files of older versions).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub partial_checksum: Option<String>,
+}
 
 /// Samples per chunk (a unit of parallel work and of in-order accumulation). Fixed: the
 /// same for every shard, so merged results equal one run.
@@ -201,8 +215,12 @@ impl ToleranceRun {
 /// The files of a run (or merge) directory: `meta.json`, `partial.json`, and
 /// `robust.json` when there is a report.
 pub fn outputs(o: &RunOutcome) -> serde_json::Result<Vec<Output>> {
+    let meta = MetaFile {
+        meta: o.meta.clone(),
+        partial_checksum: Some(o.partial.checksum()),
+    };
     let mut files = vec![
-        Output::json("meta.json", &o.meta)?,
+        Output::json("meta.json", &meta)?,
         Output::new("partial.json", o.partial.to_json()),
     ];
     if let Some(r) = &o.report {
@@ -211,16 +229,38 @@ pub fn outputs(o: &RunOutcome) -> serde_json::Result<Vec<Output>> {
     Ok(files)
 }
 
-/// Read one shard directory: `partial.json` and `meta.json`.
+/// Read one shard directory: `partial.json` and `meta.json`, and check them: the
+/// partial's numbers agree with each other ([`Partial::check_consistency`]) and its
+/// content is the one `meta.json` has the checksum of. Errors name the file.
 pub fn read_shard(dir: &Path) -> Result<(Partial, SweepMeta), ToleranceRunError> {
-    let bad = |m: String| ToleranceRunError::Input(format!("merge: `{}`{m}", dir.display()));
-    let p = Partial::read_json(&dir.join("partial.json")).map_err(|e| bad(format!(": {e}")))?;
-    let text = std::fs::read_to_string(dir.join("meta.json"))
-        .map_err(|e| bad(format!(": cannot read meta.json: {e}")))?;
-    let m: SweepMeta = serde_json::from_str(&text).map_err(|e| {
-        ToleranceRunError::Input(format!("merge: `{}/meta.json`: {e}", dir.display()))
-    })?;
-    Ok((p, m))
+    let file = dir.join("partial.json");
+    let meta_file = dir.join("meta.json");
+    let bad =
+        |f: &Path, m: String| ToleranceRunError::Input(format!("merge: `{}`: {m}", f.display()));
+    let p = Partial::read_json(&file).map_err(|e| bad(&file, e.to_string()))?;
+    let text = std::fs::read_to_string(&meta_file)
+        .map_err(|e| bad(&meta_file, format!("cannot read it: {e}")))?;
+    let m: MetaFile = serde_json::from_str(&text).map_err(|e| bad(&meta_file, e.to_string()))?;
+    p.check_consistency()
+        .map_err(|e| bad(&file, e.to_string()))?;
+    let Some(recorded) = &m.partial_checksum else {
+        return Err(bad(
+            &meta_file,
+            "no `partial_checksum` (a shard of an older mountopt version): run the shard again"
+                .into(),
+        ));
+    };
+    let actual = p.checksum();
+    if *recorded != actual {
+        return Err(bad(
+            &file,
+            format!(
+                "its content has checksum {actual}, but `{}` records {recorded}: the file was changed after the run (or comes from another run)",
+                meta_file.display()
+            ),
+        ));
+    }
+    Ok((p, m.meta))
 }
 
 /// Merge shard directories into one result: every shard must come from the same problem
