@@ -72,7 +72,8 @@ enum Command {
         /// Output directory (default results/<name>-robust/).
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
-        /// Also write every sample to samples.csv.
+        /// Also write every sample to samples.csv (a sample that could not be solved has
+        /// empty output cells).
         #[arg(long)]
         keep_samples: bool,
         /// No progress bar.

@@ -628,11 +628,12 @@ pub fn outputs(ev: &DesignEvaluator, o: &Outcome) -> Result<Vec<Output>, Optimiz
         robust: o.robust,
         vehicle: o.vehicle.as_ref(),
     };
-    let summary_json = serde_json::to_string_pretty(&summary)
-        .map_err(|e| OptimizeError::Input(format!("serialising summary.json: {e}")))?;
+    // Output::json refuses a non-finite number (crate::finite), naming its key.
+    let summary_json = Output::json("summary.json", &summary)
+        .map_err(|e| OptimizeError::Input(format!("the results are not finite: {e}")))?;
     Ok(vec![
         Output::new("best.toml", format!("{header}{toml_text}")),
-        Output::new("summary.json", summary_json),
+        summary_json,
         Output::new(
             "history.csv",
             output::history_csv(&o.result.history)

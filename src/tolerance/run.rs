@@ -203,7 +203,14 @@ impl ToleranceRun {
             self.sweep.evaluate(&mut state, &values, &mut out);
             let mut row = vec![k.to_string()];
             row.extend(values.iter().map(|v| format!("{v:e}")));
-            row.extend(out.iter().map(|v| format!("{v:e}")));
+            // A sample that could not be solved has no outputs: empty cells, not `NaN`.
+            row.extend(out.iter().map(|v| {
+                if v.is_finite() {
+                    format!("{v:e}")
+                } else {
+                    String::new()
+                }
+            }));
             csv.write_record(&row).map_err(csv_err)?;
         }
         csv.flush()
