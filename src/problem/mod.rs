@@ -11,6 +11,8 @@
 //! (`best.toml`, in the source's units) and the run identity (the hash that checkpoints
 //! and robust partials carry) read. Nothing after the loader validates input again.
 
+pub mod exact;
+pub mod input;
 pub mod raw;
 pub mod raw_optimize;
 pub mod raw_tolerance;
@@ -198,11 +200,17 @@ fn format_toml_error(
     }
 }
 
-/// Read, parse and validate a problem file.
+/// Read (at most [`input::max_input_bytes`], UTF-8), parse and validate a problem file.
 pub fn load(path: &Path) -> Result<LoadedProblem, ProblemError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ProblemError::Io {
-        path: path.to_path_buf(),
-        source,
+    let text = input::read_text(path).map_err(|e| match e {
+        input::ReadError::Io(source) => ProblemError::Io {
+            path: path.to_path_buf(),
+            source,
+        },
+        input::ReadError::Utf8(message) => ProblemError::Parse {
+            path: path.to_path_buf(),
+            message,
+        },
     })?;
     from_str(&text, Format::from_path(path), path)
 }

@@ -82,6 +82,15 @@ pub struct InertiaSpec {
     pub yz: f64,
 }
 
+/// `inertia` as a table `{ xx, yy, zz, xy, xz, yz }` only (serde would also take the six
+/// numbers positionally, and TOML would drop anything after them).
+fn inertia_table<'de, D: serde::Deserializer<'de>>(d: D) -> Result<InertiaSpec, D::Error> {
+    super::exact::table(
+        d,
+        "a table { xx, yy, zz } with optional xy, xz, yz (e.g. inertia = { xx = 4.0e7, yy = 1.3e7, zz = 8.0e6 })",
+    )
+}
+
 /// `[powertrain]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -89,8 +98,10 @@ pub struct PowertrainSpec {
     /// Mass.
     pub mass: f64,
     /// Centre of gravity in vehicle axes.
+    #[serde(deserialize_with = "super::exact::array")]
     pub cg: [f64; 3],
-    /// Inertia about the CG, in vehicle axes.
+    /// Inertia about the CG, in vehicle axes (a table only: no positional form).
+    #[serde(deserialize_with = "inertia_table")]
     pub inertia: InertiaSpec,
     /// Convention of the products of inertia (required: data sheets differ).
     pub products_of_inertia: ProductsOfInertia,
@@ -137,19 +148,39 @@ pub struct CriteriaSpec {
 #[serde(deny_unknown_fields)]
 pub struct OrientationSpec {
     /// Z-X-Z Euler angles, `R = Rz(a)·Rx(b)·Rz(c)`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "super::exact::opt_array",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub euler_zxz: Option<[f64; 3]>,
     /// Z-Y-X Tait–Bryan angles, `R = Rz(a)·Ry(b)·Rx(c)`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "super::exact::opt_array",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub euler_zyx: Option<[f64; 3]>,
     /// X-Y-Z Tait–Bryan angles, `R = Rx(a)·Ry(b)·Rz(c)`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "super::exact::opt_array",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub euler_xyz: Option<[f64; 3]>,
     /// Local u axis in vehicle coordinates (with `v`; `w = u × v`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "super::exact::opt_array",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub u: Option<[f64; 3]>,
     /// Local v axis in vehicle coordinates.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "super::exact::opt_array",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub v: Option<[f64; 3]>,
 }
 
@@ -160,8 +191,10 @@ pub struct MountSpec {
     /// Unique name.
     pub name: String,
     /// Elastic centre of the mount in vehicle axes (same frame as the CG).
+    #[serde(deserialize_with = "super::exact::array")]
     pub position: [f64; 3],
     /// Rates `[ku, kv, kw]` along the local axes.
+    #[serde(deserialize_with = "super::exact::array")]
     pub stiffness: [f64; 3],
     /// Local axes; omitted means aligned with the vehicle axes.
     #[serde(default, skip_serializing_if = "Option::is_none")]

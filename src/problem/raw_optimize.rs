@@ -5,13 +5,46 @@
 use serde::{Deserialize, Serialize};
 
 /// One number for all three components, or three numbers.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum OneOrThree {
     /// The same value for x, y, z (or u, v, w, or the three angles).
     One(f64),
     /// One value per component.
     Three([f64; 3]),
+}
+
+/// A number, or an array of exactly three numbers (anything else is an error saying
+/// so, not serde's "did not match any variant of untagged enum").
+impl<'de> Deserialize<'de> for OneOrThree {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = OneOrThree;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str(
+                    "a number (the same for all three components) or an array of exactly 3 numbers",
+                )
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<OneOrThree, E> {
+                Ok(OneOrThree::One(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<OneOrThree, E> {
+                Ok(OneOrThree::One(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<OneOrThree, E> {
+                Ok(OneOrThree::One(v as f64))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                seq: A,
+            ) -> Result<OneOrThree, A::Error> {
+                super::exact::array(serde::de::value::SeqAccessDeserializer::new(seq))
+                    .map(OneOrThree::Three)
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 impl OneOrThree {
@@ -37,7 +70,11 @@ pub struct BoundsSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max: Option<OneOrThree>,
     /// `[lo, hi]` factors of the nominal value (rates only).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "super::exact::opt_array",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub factor: Option<[f64; 2]>,
     /// ± around nominal (file units), per component or one for all.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -75,13 +112,25 @@ pub struct MountDesignSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub position: Option<BoundsSpec>,
     /// Limits `[lo, hi]` on ku/kv.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "super::exact::opt_array",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub ratio_uv: Option<[f64; 2]>,
     /// Limits on ku/kw.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "super::exact::opt_array",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub ratio_uw: Option<[f64; 2]>,
     /// Limits on kv/kw.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "super::exact::opt_array",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub ratio_vw: Option<[f64; 2]>,
     /// A supplier catalogue (CSV, path relative to the problem file): the mount picks one
     /// part; replaces `stiffness`.
@@ -112,7 +161,11 @@ pub struct ObjectiveSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub frame: Option<FrameName>,
     /// Decoupling weights `w_j` per mode (default all 1).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "super::exact::opt_array",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub weights: Option<[f64; 6]>,
     /// Decoupling form: `"max"` (`Σ w_j (1 − max_k KE_kj)`, default), `"threshold"`
     /// (`Σ w_j max(0, t − max_k KE_kj)`), or `"none"`.

@@ -133,6 +133,7 @@ pub struct NodeSpec {
     /// Unique name.
     pub name: String,
     /// Position, vehicle axes, `units.length`.
+    #[serde(deserialize_with = "super::exact::array")]
     pub position: [f64; 3],
 }
 
@@ -147,7 +148,11 @@ pub struct MemberSpec {
     /// End node.
     pub end: String,
     /// Section depth direction (default: the vertical axis of `[axes]`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "super::exact::opt_array",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub up: Option<[f64; 3]>,
     /// Overrides `[vehicle.section]`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -197,16 +202,28 @@ pub struct CornerSpec {
 #[serde(deny_unknown_fields)]
 pub struct TransmissibilitySpec {
     /// Force point, vehicle axes, `units.length` (default: the powertrain CG).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "super::exact::opt_array",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub force_point: Option<[f64; 3]>,
     /// Force direction (normalised; default: down, −vertical).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "super::exact::opt_array",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub force_direction: Option<[f64; 3]>,
     /// Force amplitude, N (default 10).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub amplitude_n: Option<f64>,
     /// Sweep range `[from, to]`, Hz (default `[1, 100]`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        deserialize_with = "super::exact::opt_array",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub frequency_range_hz: Option<[f64; 2]>,
     /// Number of sweep frequencies, linearly spaced (default 991: 0.1 Hz steps on 1–100).
     #[serde(default, skip_serializing_if = "Option::is_none")]
