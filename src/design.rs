@@ -26,11 +26,24 @@ use crate::error::FieldError;
 use crate::geometry::EulerSequence;
 use crate::model::{Mount, MountLayout, Problem};
 use crate::mount_rate::RateModel;
+use crate::problem::input::read_bytes;
 use crate::problem::raw_optimize::{BoundsSpec, MirrorSpec, MountDesignSpec, OptimizeSpec, Scale};
+use crate::problem::validate::{within, MAX_ANGLE_RAD, MAX_POSITION_M, MAX_RATE_N_PER_M};
 use crate::units::Units;
 use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
+use std::collections::HashMap;
 use std::path::Path;
+
+/// Largest number of parts in a supplier catalogue: 100 000 (a part variable picks one
+/// by index; the file is also bounded in bytes, see [`crate::problem::input`]).
+pub const MAX_CATALOGUE_PARTS: usize = 100_000;
+/// Largest rate tolerance of a catalogue part, as a fraction of its rate: 1 (±100 %;
+/// beyond it a sampled rate would change sign).
+pub const MAX_PART_TOLERANCE: f64 = 1.0;
+/// Smallest lower bound of a rate on a log scale, N/m: 10⁻⁶ (`lo·(hi/lo)^u` must not
+/// overflow; a micro-newton per metre is no rate at all).
+pub const MIN_LOG_RATE_N_PER_M: f64 = 1e-6;
 
 /// Which parameter a design variable sets.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -257,24 +270,27 @@ fn bounds3(
 
 /// Read a supplier catalogue: header `part,ku,kv,kw` with optional `tol_ku,tol_kv,tol_kw`
 /// (fractions, e.g. 0.1); rates in the problem's stiffness unit.
+///
+/// The file is read with the input bound ([`read_bytes`]) and may hold at most
+/// [`MAX_CATALOGUE_PARTS`] parts. Errors never quote a file whose header is not a
+/// catalogue's (the path may name any file).
 pub fn read_catalogue(path: &Path, stiffness_to_si: f64) -> Result<Catalogue, String> {
     let shown = path.display().to_string();
+    let bytes = read_bytes(path).map_err(|e| format!("cannot read catalogue `{shown}`: {e}"))?;
     let mut rdr = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .comment(Some(b'#'))
-        .from_path(path)
-        .map_err(|e| format!("cannot read catalogue `{shown}`: {e}"))?;
-    let headers = rdr
-        .headers()
-        .map_err(|e| format!("catalogue `{shown}`: {e}"))?
-        .clone();
+        .from_reader(bytes.as_slice());
+    let not_a_catalogue = || {
+        format!(
+            "catalogue `{shown}`: the first line is not a catalogue header: expected the columns part, ku, kv, kw (optional tol_ku, tol_kv, tol_kw)"
+        )
+    };
+    let headers = rdr.headers().map_err(|_| not_a_catalogue())?.clone();
     let col = |name: &str| headers.iter().position(|h| h == name);
     let (Some(cp), Some(cu), Some(cv), Some(cw)) = (col("part"), col("ku"), col("kv"), col("kw"))
     else {
-        return Err(format!(
-            "catalogue `{shown}`: expected a header with columns part, ku, kv, kw (optional tol_ku, tol_kv, tol_kw), found {:?}",
-            headers.iter().collect::<Vec<_>>()
-        ));
+        return Err(not_a_catalogue());
     };
     let tol = [col("tol_ku"), col("tol_kv"), col("tol_kw")];
     if tol.iter().any(Option::is_some) && !tol.iter().all(Option::is_some) {
@@ -283,22 +299,30 @@ pub fn read_catalogue(path: &Path, stiffness_to_si: f64) -> Result<Catalogue, St
         ));
     }
     let mut parts: Vec<Part> = Vec::new();
-    let mut lines: Vec<usize> = Vec::new();
+    let mut lines: HashMap<String, usize> = HashMap::new();
     for (i, rec) in rdr.records().enumerate() {
         // The file's own line number (comment lines count); the csv error carries its own.
         let rec = rec.map_err(|e| format!("catalogue `{shown}`: {e}"))?;
         let line = rec.position().map_or(i as u64 + 2, |p| p.line()) as usize;
-        let num = |c: usize, name: &str| -> Result<f64, String> {
+        if parts.len() == MAX_CATALOGUE_PARTS {
+            return Err(format!(
+                "catalogue `{shown}`, line {line}: more than {MAX_CATALOGUE_PARTS} parts (the limit of a catalogue)"
+            ));
+        }
+        // A cell as a number, times `to_si`, in [0, max] (`unit`, SI).
+        let num = |c: usize, name: &str, to_si: f64, max: f64, unit: &str| -> Result<f64, String> {
             let t = rec.get(c).unwrap_or("");
             let v: f64 = t.parse().map_err(|_| {
+                let t: String = t.chars().take(40).collect();
                 format!("catalogue `{shown}`, line {line}, column `{name}`: expected a number, found {t:?}")
             })?;
-            if !v.is_finite() || v < 0.0 {
+            let si = v * to_si;
+            if !(0.0..=max).contains(&si) {
                 return Err(format!(
-                    "catalogue `{shown}`, line {line}, column `{name}`: expected a finite value >= 0, found {v}"
+                    "catalogue `{shown}`, line {line}, column `{name}`: expected a value from 0 to {max:e}{unit} (after conversion to SI), found {si:e}"
                 ));
             }
-            Ok(v)
+            Ok(si)
         };
         let part = rec.get(cp).unwrap_or("").to_string();
         if part.is_empty() {
@@ -307,22 +331,24 @@ pub fn read_catalogue(path: &Path, stiffness_to_si: f64) -> Result<Catalogue, St
             ));
         }
         // The supplier sheet names parts by number: it must be unambiguous.
-        if let Some(k) = parts.iter().position(|p| p.part == part) {
+        if let Some(k) = lines.get(&part) {
             return Err(format!(
-                "catalogue `{shown}`, line {line}: part number {part:?} already given on line {}",
-                lines[k]
+                "catalogue `{shown}`, line {line}: part number {part:?} already given on line {k}"
             ));
         }
-        lines.push(line);
+        lines.insert(part.clone(), line);
+        let (k, kmax, t, tmax) = (stiffness_to_si, MAX_RATE_N_PER_M, 1.0, MAX_PART_TOLERANCE);
         let rates = [
-            num(cu, "ku")? * stiffness_to_si,
-            num(cv, "kv")? * stiffness_to_si,
-            num(cw, "kw")? * stiffness_to_si,
+            num(cu, "ku", k, kmax, " N/m")?,
+            num(cv, "kv", k, kmax, " N/m")?,
+            num(cw, "kw", k, kmax, " N/m")?,
         ];
         let tolerance = match tol {
-            [Some(a), Some(b), Some(c)] => {
-                Some([num(a, "tol_ku")?, num(b, "tol_kv")?, num(c, "tol_kw")?])
-            }
+            [Some(a), Some(b), Some(c)] => Some([
+                num(a, "tol_ku", t, tmax, "")?,
+                num(b, "tol_kv", t, tmax, "")?,
+                num(c, "tol_kw", t, tmax, "")?,
+            ]),
             _ => None,
         };
         parts.push(Part {
@@ -451,13 +477,17 @@ impl SpaceBuilder {
                             format!("rates must stay >= 0; {} would reach {lo}", RATE[a]),
                         ));
                     }
+                    within(&f, &[lo, hi], MAX_RATE_N_PER_M, "a rate bound", "N/m")?;
                     if lo == hi {
                         continue;
                     }
-                    if scale == Scale::Log && lo <= 0.0 {
+                    if scale == Scale::Log && lo < MIN_LOG_RATE_N_PER_M {
                         return Err(FieldError::new(
                             &f,
-                            "a log scale needs lower bounds > 0; set scale = \"linear\"",
+                            format!(
+                                "a log scale needs lower bounds of at least {MIN_LOG_RATE_N_PER_M:e} N/m (its limit: lo·(hi/lo)^u must not overflow), found {lo:e} N/m for {}; set scale = \"linear\"",
+                                RATE[a]
+                            ),
                         ));
                     }
                     self.variables.push(Variable {
@@ -490,6 +520,7 @@ impl SpaceBuilder {
         }
         let bs = bounds3(f, b, angles.1, angle_to_si, false)?;
         for (a, &(lo, hi)) in bs.iter().enumerate() {
+            within(f, &[lo, hi], MAX_ANGLE_RAD, "an angle bound", "rad")?;
             if lo == hi {
                 continue;
             }
@@ -521,6 +552,7 @@ impl SpaceBuilder {
         }
         let bs = bounds3(f, b, mount.position.into(), length_to_si, false)?;
         for (a, &(lo, hi)) in bs.iter().enumerate() {
+            within(f, &[lo, hi], MAX_POSITION_M, "a position bound", "m")?;
             if lo == hi {
                 continue;
             }
@@ -802,11 +834,19 @@ fn mirror(
             "expected a finite number",
         ));
     }
+    let offset = ms.offset * length_to_si;
+    within(
+        &format!("{field}.offset"),
+        &[offset],
+        MAX_POSITION_M,
+        "an offset",
+        "m",
+    )?;
     Ok(Mirror {
         mount,
         source,
         normal,
-        offset: ms.offset * length_to_si,
+        offset,
         reflection: Matrix3::identity() - 2.0 * normal * normal.transpose(),
     })
 }

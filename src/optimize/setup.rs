@@ -41,6 +41,26 @@ pub const NM_SD_TOLERANCE: f64 = 1e-11;
 pub const DEFAULT_CHECKPOINT_SECONDS: f64 = 30.0;
 /// Default number of candidates re-ranked on the vehicle with `evaluate = "final"`.
 pub const DEFAULT_CANDIDATES: usize = 5;
+/// Largest accepted `optimize.solver.particles`: every particle holds a position, a
+/// velocity and a best point of the design's dimension; 10 000 is far past any useful
+/// swarm (the default is 20).
+pub const MAX_PARTICLES: usize = 10_000;
+/// Largest accepted `optimize.solver.polish` (candidates polished per round, each with a
+/// simplex of `n + 1` points): 1000.
+pub const MAX_POLISH: usize = 1000;
+/// Largest accepted `optimize.solver.restarts`: 10⁶ swarms.
+pub const MAX_RESTARTS: usize = 1_000_000;
+/// Largest accepted `optimize.solver.checkpoint_seconds`: one year (31 536 000 s); a
+/// larger interval is "never" and would overflow the timer.
+pub const MAX_CHECKPOINT_SECONDS: f64 = 31_536_000.0;
+/// Largest accepted `optimize.robust.samples` (samples per design, all held and
+/// evaluated for every design): 100 000.
+pub const MAX_ROBUST_SAMPLES: usize = 100_000;
+/// Largest accepted `optimize.robust.k` (the cost is `mean + k·std`): 100 standard
+/// deviations.
+pub const MAX_ROBUST_K: f64 = 100.0;
+/// Largest accepted `optimize.vehicle.candidates` (each is a full vehicle solve): 1000.
+pub const MAX_CANDIDATES: usize = 1000;
 /// The vehicle stage the optimizer evaluates: the complete vehicle (frame, suspension,
 /// unsprung masses, tyres).
 pub const VEHICLE_STAGE: u8 = 4;
@@ -145,6 +165,42 @@ pub fn search_config(
     let bad = |field: &str, e: SearchError| {
         FieldError::new(format!("optimize.solver.{field}"), e.to_string())
     };
+    let at_most = |field: &str, value: Option<usize>, max: usize| match value {
+        Some(v) if v > max => Err(FieldError::new(
+            format!("optimize.solver.{field}"),
+            format!("expected at most {max}, found {v}"),
+        )),
+        _ => Ok(()),
+    };
+    at_most("particles", s.particles, MAX_PARTICLES)?;
+    at_most("polish", s.polish, MAX_POLISH)?;
+    at_most("restarts", s.restarts, MAX_RESTARTS)?;
+    if let Some(t) = s.checkpoint_seconds {
+        if !(t.is_finite() && t > 0.0 && t <= MAX_CHECKPOINT_SECONDS) {
+            return Err(FieldError::new(
+                "optimize.solver.checkpoint_seconds",
+                format!(
+                    "expected a number of seconds > 0 and at most {MAX_CHECKPOINT_SECONDS} (one year), found {t}"
+                ),
+            ));
+        }
+    }
+    // One swarm's initialisation evaluates every particle once: the budget must cover it.
+    let particles = s.particles.unwrap_or(DEFAULT_PARTICLES);
+    let total = budget.or(s.budget).unwrap_or(DEFAULT_BUDGET);
+    if total < particles as u64 {
+        let key = if budget.is_some() {
+            "--budget"
+        } else {
+            "optimize.solver.budget"
+        };
+        return Err(FieldError::new(
+            key,
+            format!(
+                "expected at least {particles} evaluations (one swarm of optimize.solver.particles = {particles}), found {total}"
+            ),
+        ));
+    }
     // Tuned on the shipped yardsticks (README): many short rounds of small swarms, each
     // round's best two candidates polished by Nelder–Mead, and a final refinement.
     let n = dim as u64;
@@ -168,14 +224,6 @@ pub fn search_config(
         c = c
             .with_max_restarts(r as u64)
             .map_err(|e| bad("restarts", e))?;
-    }
-    if let Some(t) = s.checkpoint_seconds {
-        if !(t.is_finite() && t > 0.0) {
-            return Err(FieldError::new(
-                "optimize.solver.checkpoint_seconds",
-                format!("expected a finite number of seconds > 0, found {t}"),
-            ));
-        }
     }
     Ok(c)
 }
@@ -211,17 +259,19 @@ fn robust_settings(
         ));
     }
     let samples = spec.samples.unwrap_or(32);
-    if samples < 2 {
+    if !(2..=MAX_ROBUST_SAMPLES).contains(&samples) {
         return Err(FieldError::new(
             format!("{f}.samples"),
-            "expected at least 2 samples",
+            format!(
+                "expected at least 2 and at most {MAX_ROBUST_SAMPLES} samples, found {samples}"
+            ),
         ));
     }
     let k = spec.k.unwrap_or(3.0);
-    if !(k.is_finite() && k >= 0.0) {
+    if !(k.is_finite() && (0.0..=MAX_ROBUST_K).contains(&k)) {
         return Err(FieldError::new(
             format!("{f}.k"),
-            format!("expected k >= 0, found {k}"),
+            format!("expected 0 <= k <= {MAX_ROBUST_K}, found {k}"),
         ));
     }
     if let Some(p) = spec.max_violation_probability {
@@ -232,12 +282,19 @@ fn robust_settings(
             ));
         }
     }
+    let rho = spec.rho.unwrap_or(100.0);
+    if !(rho.is_finite() && rho >= 0.0) {
+        return Err(FieldError::new(
+            format!("{f}.rho"),
+            format!("expected a finite weight >= 0, found {rho}"),
+        ));
+    }
     Ok(RobustSettings {
         samples,
         seed: spec.seed.unwrap_or(0),
         k,
         max_violation_probability: spec.max_violation_probability,
-        rho: spec.rho.unwrap_or(100.0),
+        rho,
     })
 }
 
@@ -262,10 +319,12 @@ fn vehicle_settings(
         ));
     }
     let candidates = spec.candidates.unwrap_or(DEFAULT_CANDIDATES);
-    if candidates == 0 {
+    if !(1..=MAX_CANDIDATES).contains(&candidates) {
         return Err(FieldError::new(
             format!("{f}.candidates"),
-            "expected at least 1 candidate, found 0",
+            format!(
+                "expected at least 1 and at most {MAX_CANDIDATES} candidates, found {candidates}"
+            ),
         ));
     }
     Ok(VehicleSettings {

@@ -2,6 +2,8 @@
 //!
 //! Checked once here, never again in the core: finite numbers, positive mass, an inertia
 //! tensor that is symmetric positive definite, non-negative rates, orthonormal axes,
+//! magnitudes within the physical bounds below (checked in SI, after unit conversion, so
+//! that no product the physics forms — `k·r²`, `m·g`, `k/m` — can overflow),
 //! unique mount names, distinct vertical and crank axes, and a stiffness matrix that
 //! restrains all six rigid-body motions. Suspicious but physically possible input is
 //! accepted with a warning (e.g. principal moments breaking the triangle inequality, as in
@@ -18,6 +20,79 @@ use nalgebra::{DMatrix, Matrix3, Matrix6, SymmetricEigen, Unit, Vector3, Vector6
 
 /// Largest accepted deviation from unit length / orthogonality of explicit mount axes.
 pub const AXES_TOLERANCE: f64 = 1e-4;
+
+/// Largest accepted coordinate of a position (CG, mount, frame node, force point,
+/// mirror plane, design-space bound), m, in magnitude: 1 km. A powertrain is a metre or
+/// two across; a kilometre is a unit mistake, and the bound keeps `k·r²` finite.
+pub const MAX_POSITION_M: f64 = 1e3;
+/// Smallest accepted mass (powertrain, unsprung), kg: 1 g.
+pub const MIN_MASS_KG: f64 = 1e-3;
+/// Largest accepted mass, kg: 1000 t.
+pub const MAX_MASS_KG: f64 = 1e6;
+/// Largest accepted rate (mount, suspension, tyre, design bound, catalogue part), N/m:
+/// 10¹² (a solid steel bar 1 m² × 1 m long is 2·10¹¹ N/m).
+pub const MAX_RATE_N_PER_M: f64 = 1e12;
+/// Smallest accepted principal moment of inertia, kg·m²: 10⁻⁹ (1 g at 1 mm).
+pub const MIN_INERTIA_KG_M2: f64 = 1e-9;
+/// Largest accepted principal moment of inertia, kg·m²: 10¹² ([`MAX_MASS_KG`] at
+/// [`MAX_POSITION_M`]).
+pub const MAX_INERTIA_KG_M2: f64 = 1e12;
+/// Largest accepted gravitational acceleration, m/s²: 1000 (about 100 g).
+pub const MAX_GRAVITY_M_S2: f64 = 1e3;
+/// Largest accepted torque, N·m: `engine.max_torque`, and the reaction torque
+/// `max_torque × gear_ratio`: 10⁸ (the largest marine diesels make about 10⁷).
+pub const MAX_TORQUE_N_M: f64 = 1e8;
+/// Largest accepted idle speed, rpm: 10⁵.
+pub const MAX_IDLE_RPM: f64 = 1e5;
+/// Largest accepted angle (Euler angles, their design bounds and tolerances), rad, in
+/// magnitude: 1000 (about 160 turns; any orientation is within ±π).
+pub const MAX_ANGLE_RAD: f64 = 1e3;
+
+/// `values` (SI) must lie within `±max` (`unit`); `what` names the quantity.
+pub fn within(
+    field: &str,
+    values: &[f64],
+    max: f64,
+    what: &str,
+    unit: &str,
+) -> Result<(), FieldError> {
+    match values.iter().position(|v| v.is_nan() || v.abs() > max) {
+        None => Ok(()),
+        Some(i) => {
+            let at = if values.len() > 1 {
+                format!(" at index {i}")
+            } else {
+                String::new()
+            };
+            Err(FieldError::new(
+                field,
+                format!(
+                    "{what} of {:e} {unit}{at} (after conversion to SI) is beyond the limit of {max:e} {unit}; check the value and its unit",
+                    values[i]
+                ),
+            ))
+        }
+    }
+}
+
+/// `value` (SI) must lie in `[min, max]` (`unit`); `what` names the quantity.
+pub fn in_range(
+    field: &str,
+    value: f64,
+    (min, max): (f64, f64),
+    what: &str,
+    unit: &str,
+) -> Result<(), FieldError> {
+    if value >= min && value <= max {
+        return Ok(());
+    }
+    Err(FieldError::new(
+        field,
+        format!(
+            "{what} of {value:e} {unit} (after conversion to SI) is outside the accepted range {min:e} to {max:e} {unit}; check the value and its unit"
+        ),
+    ))
+}
 
 fn finite(field: &str, values: &[f64]) -> Result<(), FieldError> {
     match values.iter().position(|v| !v.is_finite()) {
@@ -111,6 +186,22 @@ fn powertrain(file: &ProblemFile, warnings: &mut Vec<String>) -> Result<Powertra
         ));
     }
     finite("powertrain.cg", &p.cg)?;
+    let mass = p.mass * u.mass_to_si();
+    in_range(
+        "powertrain.mass",
+        mass,
+        (MIN_MASS_KG, MAX_MASS_KG),
+        "a mass",
+        "kg",
+    )?;
+    let cg = Vector3::from(p.cg) * u.length_to_si();
+    within(
+        "powertrain.cg",
+        cg.as_slice(),
+        MAX_POSITION_M,
+        "a coordinate",
+        "m",
+    )?;
     let i = &p.inertia;
     for (key, v) in [
         ("xx", i.xx),
@@ -137,6 +228,18 @@ fn powertrain(file: &ProblemFile, warnings: &mut Vec<String>) -> Result<Powertra
         s * i.yz,
         i.zz,
     ) * u.inertia_to_si();
+    if let Some(k) = j
+        .iter()
+        .position(|v| v.is_nan() || v.abs() > MAX_INERTIA_KG_M2)
+    {
+        return Err(FieldError::new(
+            "powertrain.inertia",
+            format!(
+                "an inertia entry of {:e} kg*m^2 (after conversion to SI) is beyond the limit of {MAX_INERTIA_KG_M2:e} kg*m^2; check the values and units.inertia",
+                j[k]
+            ),
+        ));
+    }
     let principal = SymmetricEigen::new(j).eigenvalues;
     let (pmin, pmax) = (principal.min(), principal.max());
     if pmin <= 0.0 || j.cholesky().is_none() {
@@ -146,6 +249,14 @@ fn powertrain(file: &ProblemFile, warnings: &mut Vec<String>) -> Result<Powertra
                 "the inertia tensor is not positive definite (principal moments {:.4e}, {:.4e}, {:.4e} kg*m^2); \
                  check the values and `products_of_inertia` (\"integral\" means Ixy = ∫xy dm)",
                 principal[0], principal[1], principal[2]
+            ),
+        ));
+    }
+    if pmin < MIN_INERTIA_KG_M2 {
+        return Err(FieldError::new(
+            "powertrain.inertia",
+            format!(
+                "the smallest principal moment, {pmin:e} kg*m^2 (after conversion to SI), is below the limit of {MIN_INERTIA_KG_M2:e} kg*m^2; check the values and units.inertia"
             ),
         ));
     }
@@ -160,8 +271,8 @@ fn powertrain(file: &ProblemFile, warnings: &mut Vec<String>) -> Result<Powertra
         ));
     }
     Ok(Powertrain {
-        mass: p.mass * u.mass_to_si(),
-        cg: Vector3::from(p.cg) * u.length_to_si(),
+        mass,
+        cg,
         inertia: j,
     })
 }
@@ -189,6 +300,13 @@ fn engine(file: &ProblemFile) -> Result<Engine, FieldError> {
             format!("expected a speed > 0 rpm, found {}", e.idle_rpm),
         ));
     }
+    within(
+        "engine.idle_rpm",
+        &[e.idle_rpm],
+        MAX_IDLE_RPM,
+        "a speed",
+        "rpm",
+    )?;
     if let Some(t) = e.max_torque {
         finite("engine.max_torque", &[t])?;
         if t <= 0.0 {
@@ -211,6 +329,22 @@ fn engine(file: &ProblemFile) -> Result<Engine, FieldError> {
             "engine.gear_ratio",
             "given without engine.max_torque, which it multiplies",
         ));
+    }
+    if let Some(t) = e.max_torque {
+        let t = t * u.torque_to_si();
+        within("engine.max_torque", &[t], MAX_TORQUE_N_M, "a torque", "N*m")?;
+        let key = if e.gear_ratio.is_some() {
+            "engine.gear_ratio"
+        } else {
+            "engine.max_torque"
+        };
+        within(
+            key,
+            &[t * gear_ratio],
+            MAX_TORQUE_N_M,
+            "a reaction torque (max_torque x gear_ratio)",
+            "N*m",
+        )?;
     }
     Ok(Engine {
         cylinders: e.cylinders,
@@ -262,6 +396,13 @@ fn criteria(file: &ProblemFile) -> Result<Criteria, FieldError> {
                 format!("expected an acceleration > 0 m/s^2, found {g}"),
             ));
         }
+        within(
+            "criteria.gravity",
+            &[g],
+            MAX_GRAVITY_M_S2,
+            "an acceleration",
+            "m/s^2",
+        )?;
         criteria.gravity = g;
     }
     Ok(criteria)
@@ -308,6 +449,20 @@ fn mounts(
         let (axes, source) = orientation(&path, m.orientation.as_ref(), u.angle_to_si())?;
         let rates = Vector3::from(m.stiffness) * u.stiffness_to_si();
         let position = Vector3::from(m.position) * u.length_to_si();
+        within(
+            &format!("{path}.position"),
+            position.as_slice(),
+            MAX_POSITION_M,
+            "a coordinate",
+            "m",
+        )?;
+        within(
+            &format!("{path}.stiffness"),
+            rates.as_slice(),
+            MAX_RATE_N_PER_M,
+            "a rate",
+            "N/m",
+        )?;
         let (kmin, kmax) = (rates.min(), rates.max());
         if kmax > 0.0 && (kmin <= 0.0 || kmax / kmin > 15.0) {
             warnings.push(format!(
@@ -356,8 +511,10 @@ fn orientation(
         ));
     }
     if let Some((seq, Some(a))) = given.first().map(|g| **g) {
-        finite(&format!("{field}.{}", seq.key()), &a)?;
+        let key = format!("{field}.{}", seq.key());
+        finite(&key, &a)?;
         let rad = a.map(|x| x * angle_to_si);
+        within(&key, &rad, MAX_ANGLE_RAD, "an angle", "rad")?;
         return Ok((seq.matrix(rad), OrientationSource::Euler(seq, rad)));
     }
     let (Some(uu), Some(vv)) = (o.u, o.v) else {

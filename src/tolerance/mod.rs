@@ -26,6 +26,9 @@ use crate::problem::raw_optimize::OneOrThree;
 use crate::problem::raw_tolerance::{
     DistributionSpec, MountToleranceSpec, PowertrainToleranceSpec, ToleranceSpec,
 };
+use crate::problem::validate::{
+    within, MAX_ANGLE_RAD, MAX_INERTIA_KG_M2, MAX_MASS_KG, MAX_POSITION_M, MAX_RATE_N_PER_M,
+};
 use crate::robust::{CorrelationGroup, Distribution, Parameter, Scale};
 use crate::units::Units;
 
@@ -67,10 +70,18 @@ pub struct Tolerances {
     pub max_deflection_m: Option<f64>,
 }
 
+/// Largest accepted relative tolerance (`*_percent` forms), %: 1000 (ten times the
+/// nominal value; a manufacturing tolerance is a few percent).
+pub const MAX_RELATIVE_TOLERANCE_PERCENT: f64 = 1000.0;
+
+/// A quantity's factor to SI, the largest accepted absolute tolerance of it (SI; the
+/// bound of the quantity itself, from [`crate::problem::validate`]) and its SI unit.
+type Quantity = (f64, f64, &'static str);
+
 fn dist(
     field: &str,
     d: &DistributionSpec,
-    to_si: f64,
+    (to_si, max_si, unit): Quantity,
     allow_absolute: bool,
     allow_relative: bool,
 ) -> Result<[(Scale, Distribution); 3], FieldError> {
@@ -118,6 +129,23 @@ fn dist(
     } else {
         (Scale::Absolute, to_si)
     };
+    if relative {
+        within(
+            &format!("{field}.{key}"),
+            &v,
+            MAX_RELATIVE_TOLERANCE_PERCENT,
+            "a relative tolerance",
+            "%",
+        )?;
+    } else {
+        within(
+            &format!("{field}.{key}"),
+            &v.map(|x| x * to_si),
+            max_si,
+            "a tolerance",
+            unit,
+        )?;
+    }
     let trunc = d.truncate_sigma;
     if let Some(k) = trunc {
         if !(k.is_finite() && k > 0.0) {
@@ -188,13 +216,8 @@ impl Builder {
     ) -> Result<(), FieldError> {
         let name = &m.name;
         if let Some(d) = &ms.stiffness {
-            let ds = dist(
-                &format!("{f}.stiffness"),
-                d,
-                u.stiffness_to_si(),
-                true,
-                true,
-            )?;
+            let q = (u.stiffness_to_si(), MAX_RATE_N_PER_M, "N/m");
+            let ds = dist(&format!("{f}.stiffness"), d, q, true, true)?;
             let names = ["ku", "kv", "kw"].map(|k| format!("{name}.{k}"));
             for a in 0..3 {
                 self.push(
@@ -209,7 +232,13 @@ impl Builder {
             }
         }
         if let Some(d) = &ms.stiffness_factor {
-            let ds = dist(&format!("{f}.stiffness_factor"), d, 1.0, false, true)?;
+            let ds = dist(
+                &format!("{f}.stiffness_factor"),
+                d,
+                (1.0, 1.0, ""),
+                false,
+                true,
+            )?;
             if ds[0] != ds[1] || ds[0] != ds[2] {
                 return Err(FieldError::new(
                     format!("{f}.stiffness_factor"),
@@ -224,7 +253,8 @@ impl Builder {
             );
         }
         if let Some(d) = &ms.position {
-            let ds = dist(&format!("{f}.position"), d, u.length_to_si(), true, false)?;
+            let q = (u.length_to_si(), MAX_POSITION_M, "m");
+            let ds = dist(&format!("{f}.position"), d, q, true, false)?;
             for a in 0..3 {
                 let axis = ["x", "y", "z"][a];
                 self.push(
@@ -236,7 +266,8 @@ impl Builder {
             }
         }
         if let Some(d) = &ms.angles {
-            let ds = dist(&format!("{f}.angles"), d, u.angle_to_si(), true, false)?;
+            let q = (u.angle_to_si(), MAX_ANGLE_RAD, "rad");
+            let ds = dist(&format!("{f}.angles"), d, q, true, false)?;
             for (k, d) in ds.iter().enumerate() {
                 self.push(
                     format!("{name}.{}[{k}]", angles.0.key()),
@@ -258,12 +289,14 @@ impl Builder {
     ) -> Result<bool, FieldError> {
         let mut mass_varies = false;
         if let Some(d) = &p.mass {
-            let ds = dist("tolerance.powertrain.mass", d, u.mass_to_si(), true, true)?;
+            let q = (u.mass_to_si(), MAX_MASS_KG, "kg");
+            let ds = dist("tolerance.powertrain.mass", d, q, true, true)?;
             self.push("powertrain.mass".into(), pt.mass, ds[0], Target::Mass);
             mass_varies = true;
         }
         if let Some(d) = &p.cg {
-            let ds = dist("tolerance.powertrain.cg", d, u.length_to_si(), true, false)?;
+            let q = (u.length_to_si(), MAX_POSITION_M, "m");
+            let ds = dist("tolerance.powertrain.cg", d, q, true, false)?;
             for a in 0..3 {
                 self.push(
                     format!("powertrain.cg.{}", ["x", "y", "z"][a]),
@@ -274,13 +307,8 @@ impl Builder {
             }
         }
         if let Some(d) = &p.inertia {
-            let ds = dist(
-                "tolerance.powertrain.inertia",
-                d,
-                u.inertia_to_si(),
-                true,
-                true,
-            )?;
+            let q = (u.inertia_to_si(), MAX_INERTIA_KG_M2, "kg*m^2");
+            let ds = dist("tolerance.powertrain.inertia", d, q, true, true)?;
             for a in 0..3 {
                 let key = ["xx", "yy", "zz"][a];
                 self.push(

@@ -32,6 +32,7 @@ use super::frame::{
 };
 use super::lanczos::{self, modes_below as lanczos_modes_below};
 use super::spec::{VehicleError, VehicleModel};
+use crate::error::FieldError;
 use crate::frames::COORDINATE_NAMES;
 use crate::model::{MountLayout, Problem};
 use crate::problem::raw_vehicle::FrameVariant;
@@ -502,7 +503,28 @@ pub fn stage1_shapes(
     vehicle: &VehicleModel,
 ) -> Result<Matrix6<f64>, VehicleError> {
     let sys = assemble_stage(problem, vehicle, 1, FrameVariant::Flexible)?;
-    let modes = GeneralizedEigen::new(6).solve(&sys.k, &sys.m, &EigenOptions::default())?;
+    let mut modes = GeneralizedEigen::new(6).solve(&sys.k, &sys.m, &EigenOptions::default())?;
+    if modes.shapes.ncols() < 6 {
+        // The inverted formulation drops directions whose mass is at roundoff level
+        // next to the others (a mass many orders below the inertia): the 6×6 mass
+        // matrix is positive definite, so its Cholesky form keeps all six.
+        let opts = EigenOptions {
+            formulation: super::eigen::Formulation::MassCholesky,
+            ..EigenOptions::default()
+        };
+        modes = GeneralizedEigen::new(6).solve(&sys.k, &sys.m, &opts)?;
+    }
+    if modes.shapes.ncols() < 6 {
+        return Err(FieldError::new(
+            "powertrain",
+            format!(
+                "only {} of the 6 rigid-body modes of the powertrain on its mounts can be resolved: \
+                 the mass and the moments of inertia differ by too many orders of magnitude",
+                modes.shapes.ncols()
+            ),
+        )
+        .into());
+    }
     Ok(Matrix6::from_fn(|i, j| modes.shapes[(i, j)]))
 }
 

@@ -13,10 +13,14 @@
 use super::beam::{BeamTheory, TorsionalMass};
 use super::frame::{Dof, FrameError, FrameModel, FrameSpec, Material, Member, Node};
 use super::section::Section;
+use crate::error::FieldError;
 use crate::model::{Mount, Problem};
 use crate::problem::raw_vehicle::{
     AxisName, BeamTheorySpec, FrameVariant, MaterialSpec, SectionSpec, TorsionalMassSpec,
     TransmissibilitySpec, VehicleSpec,
+};
+use crate::problem::validate::{
+    in_range, within, MAX_MASS_KG, MAX_POSITION_M, MAX_RATE_N_PER_M, MIN_MASS_KG,
 };
 use nalgebra::Vector3;
 use thiserror::Error;
@@ -79,10 +83,34 @@ pub enum VehicleError {
         /// Which motion dominates.
         motion: String,
     },
+    /// A value beyond its physical bound (the key path and the bound in the message).
+    #[error(transparent)]
+    Field(#[from] FieldError),
     /// The eigen solve failed.
     #[error("eigen solve: {0}")]
     Eigen(#[from] super::eigen::EigenError),
 }
+
+/// Largest accepted Young's modulus, GPa: 10⁴ (diamond is about 1200).
+pub const MAX_YOUNGS_MODULUS_GPA: f64 = 1e4;
+/// Largest accepted density, kg/m³: 10⁵ (osmium, the densest element, is 22 590).
+pub const MAX_DENSITY_KG_M3: f64 = 1e5;
+/// Largest accepted `rigid_factor` (E multiplier of the rigid variant): 10⁶.
+pub const MAX_RIGID_FACTOR: f64 = 1e6;
+/// Largest accepted section size, m: 10 (areas up to 100 m², second moments and the
+/// torsion constant up to 10⁴ m⁴).
+pub const MAX_SECTION_SIZE_M: f64 = 10.0;
+/// Largest accepted frequency (`modes_up_to_hz`, `frequency_range_hz`), Hz: 10⁵ (a
+/// beam model of a frame is meaningful to a few kHz).
+pub const MAX_FREQUENCY_HZ: f64 = 1e5;
+/// Largest accepted number of sweep frequencies (`transmissibility.points`): 10⁵.
+pub const MAX_SWEEP_POINTS: usize = 100_000;
+/// Largest accepted damper, N·s/m: 10⁹.
+pub const MAX_DAMPING_N_S_PER_M: f64 = 1e9;
+/// Largest accepted force amplitude, N: 10⁹.
+pub const MAX_AMPLITUDE_N: f64 = 1e9;
+/// Largest accepted modal damping ratio ζ and mount loss factor η: 10.
+pub const MAX_DAMPING_RATIO: f64 = 10.0;
 
 /// A suspension corner (SI).
 #[derive(Debug, Clone, PartialEq)]
@@ -232,6 +260,60 @@ fn frame_spec(spec: &VehicleSpec, up_axis: &Vector3<f64>, l: f64) -> FrameSpec {
     }
 }
 
+/// The frame's magnitudes in SI (`l` the length factor): node positions, materials and
+/// sections within their bounds (the mesher checks signs and shapes).
+fn frame_bounds(spec: &VehicleSpec, l: f64) -> Result<(), FieldError> {
+    for (i, n) in spec.nodes.iter().enumerate() {
+        let x = n.position.map(|x| x * l);
+        let key = format!("vehicle.node[{i}].position");
+        within(&key, &x, MAX_POSITION_M, "a coordinate", "m")?;
+    }
+    let mut materials = vec![("vehicle.material".to_string(), &spec.material)];
+    let mut sections = vec![("vehicle.section".to_string(), &spec.section)];
+    for (i, mb) in spec.members.iter().enumerate() {
+        if let Some(m) = &mb.material {
+            materials.push((format!("vehicle.member[{i}].material"), m));
+        }
+        if let Some(s) = &mb.section {
+            sections.push((format!("vehicle.member[{i}].section"), s));
+        }
+    }
+    for (key, m) in materials {
+        let e = [m.youngs_modulus_gpa];
+        let gpa = "a Young's modulus";
+        within(
+            &format!("{key}.youngs_modulus_gpa"),
+            &e,
+            MAX_YOUNGS_MODULUS_GPA,
+            gpa,
+            "GPa",
+        )?;
+        let rho = [m.density_kg_m3];
+        within(
+            &format!("{key}.density_kg_m3"),
+            &rho,
+            MAX_DENSITY_KG_M3,
+            "a density",
+            "kg/m^3",
+        )?;
+    }
+    let (a, i4) = (MAX_SECTION_SIZE_M.powi(2), MAX_SECTION_SIZE_M.powi(4));
+    for (key, s) in sections {
+        // Shape errors (a wall too thick, a missing shear area) are the mesher's.
+        let Ok(p) = section(s, l).properties() else {
+            continue;
+        };
+        within(&key, &[p.area], a, "a section area", "m^2")?;
+        within(&key, &[p.iy, p.iz, p.j, p.ip], i4, "a second moment", "m^4")?;
+        let shear: Vec<f64> = [p.shear_area_y, p.shear_area_z]
+            .into_iter()
+            .filter(|x| x.is_finite()) // INFINITY: not given
+            .collect();
+        within(&key, &shear, a, "a shear area", "m^2")?;
+    }
+    Ok(())
+}
+
 /// `[[vehicle.attachment]]`: the frame node of each mount, exactly one per mount.
 fn attachments(
     spec: &VehicleSpec,
@@ -295,6 +377,35 @@ fn corners(
         non_negative(p("tyre_rate"), c.tyre_rate)?;
         let damping = c.damping_n_s_per_m.unwrap_or(0.0);
         non_negative(p("damping_n_s_per_m"), damping)?;
+        let rate = |v: f64| [v * k];
+        within(
+            &p("spring_rate"),
+            &rate(c.spring_rate),
+            MAX_RATE_N_PER_M,
+            "a rate",
+            "N/m",
+        )?;
+        within(
+            &p("tyre_rate"),
+            &rate(c.tyre_rate),
+            MAX_RATE_N_PER_M,
+            "a rate",
+            "N/m",
+        )?;
+        in_range(
+            &p("unsprung_mass"),
+            c.unsprung_mass * m,
+            (MIN_MASS_KG, MAX_MASS_KG),
+            "a mass",
+            "kg",
+        )?;
+        within(
+            &p("damping_n_s_per_m"),
+            &[damping],
+            MAX_DAMPING_N_S_PER_M,
+            "a damper",
+            "N*s/m",
+        )?;
         let direction = c.direction.map(axis_dof).unwrap_or(vertical);
         let restrained: Vec<Dof> = c.restrained.iter().map(|&a| axis_dof(a)).collect();
         if restrained.contains(&direction) {
@@ -326,6 +437,13 @@ fn transmissibility(
     l: f64,
 ) -> Result<TransmissibilitySettings, VehicleError> {
     let force_point = t.force_point.map(|p| Vector3::from(p) * l).unwrap_or(*cg);
+    within(
+        "vehicle.transmissibility.force_point",
+        force_point.as_slice(),
+        MAX_POSITION_M,
+        "a coordinate",
+        "m",
+    )?;
     let dir = t.force_direction.map(Vector3::from).unwrap_or(-up_axis);
     let norm = dir.norm();
     positive(
@@ -334,6 +452,13 @@ fn transmissibility(
     )?;
     let amplitude_n = t.amplitude_n.unwrap_or(10.0);
     positive("vehicle.transmissibility.amplitude_n".into(), amplitude_n)?;
+    within(
+        "vehicle.transmissibility.amplitude_n",
+        &[amplitude_n],
+        MAX_AMPLITUDE_N,
+        "an amplitude",
+        "N",
+    )?;
     let [from_hz, to_hz] = t.frequency_range_hz.unwrap_or([1.0, 100.0]);
     positive(
         "vehicle.transmissibility.frequency_range_hz[0]".into(),
@@ -346,8 +471,22 @@ fn transmissibility(
             rule: "must be finite and above the start",
         });
     }
+    within(
+        "vehicle.transmissibility.frequency_range_hz",
+        &[from_hz, to_hz],
+        MAX_FREQUENCY_HZ,
+        "a frequency",
+        "Hz",
+    )?;
     let points = t.points.unwrap_or(991);
     positive("vehicle.transmissibility.points".into(), points as f64)?;
+    if points > MAX_SWEEP_POINTS {
+        return Err(FieldError::new(
+            "vehicle.transmissibility.points",
+            format!("expected at most {MAX_SWEEP_POINTS} frequencies, found {points}"),
+        )
+        .into());
+    }
     let modal_damping = t.modal_damping.unwrap_or(0.05);
     non_negative(
         "vehicle.transmissibility.modal_damping".into(),
@@ -358,6 +497,18 @@ fn transmissibility(
         "vehicle.transmissibility.mount_loss_factor".into(),
         mount_loss_factor,
     )?;
+    for (key, v) in [
+        ("modal_damping", modal_damping),
+        ("mount_loss_factor", mount_loss_factor),
+    ] {
+        within(
+            &format!("vehicle.transmissibility.{key}"),
+            &[v],
+            MAX_DAMPING_RATIO,
+            "a damping ratio",
+            "",
+        )?;
+    }
     Ok(TransmissibilitySettings {
         force_point,
         force_direction: dir / norm,
@@ -408,6 +559,14 @@ impl VehicleModel {
         let up_axis = problem.axes.vertical.into_inner();
         let rigid_factor = spec.rigid_factor.unwrap_or(1e4);
         positive("vehicle.rigid_factor".into(), rigid_factor)?;
+        within(
+            "vehicle.rigid_factor",
+            &[rigid_factor],
+            MAX_RIGID_FACTOR,
+            "a factor",
+            "",
+        )?;
+        frame_bounds(spec, l)?;
         let frame = frame_spec(spec, &up_axis, l);
         let model = frame.build()?;
         let attachments = attachments(spec, &problem.layout.mounts, &model)?;
@@ -416,6 +575,13 @@ impl VehicleModel {
             transmissibility(&spec.transmissibility, &problem.powertrain.cg, &up_axis, l)?;
         let modes_up_to_hz = spec.modes_up_to_hz.unwrap_or(100.0);
         positive("vehicle.modes_up_to_hz".into(), modes_up_to_hz)?;
+        within(
+            "vehicle.modes_up_to_hz",
+            &[modes_up_to_hz],
+            MAX_FREQUENCY_HZ,
+            "a frequency",
+            "Hz",
+        )?;
         Ok(VehicleModel {
             frame,
             rigid_factor,

@@ -74,6 +74,16 @@ pub enum FrameError {
         /// A node outside it.
         example: String,
     },
+    /// The mesh would exceed [`super::mesh::MAX_MESH_NODES`] nodes.
+    #[error("{by}: the mesh would have {nodes} nodes, more than the limit of {limit} (6 DOFs each, in dense stage matrices); use a larger `vehicle.max_element_length` or fewer nodes")]
+    TooManyNodes {
+        /// What adds the nodes (a member, or the named nodes).
+        by: String,
+        /// Nodes the mesh would have (at least).
+        nodes: u64,
+        /// The limit.
+        limit: usize,
+    },
     /// The frame has no members.
     #[error("frame has no members")]
     NoMembers,

@@ -13,6 +13,11 @@ use super::{GroundSpring, Node};
 use crate::vehicle::beam::{local_frame, BeamElement, BeamTheory};
 use crate::vehicle::section::{SectionError, SectionProperties};
 
+/// Largest number of mesh nodes (named and interior): 1000. Every stage is assembled
+/// and may be solved densely, `n = 6·nodes + …` DOFs, `8·n²` bytes per matrix: 1000
+/// nodes are about 290 MB per matrix. The shipped frame has about 100.
+pub const MAX_MESH_NODES: usize = 1000;
+
 /// One mesh node.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MeshNode {
@@ -174,6 +179,13 @@ impl FrameSpec {
 fn named_nodes(spec: &[Node]) -> Result<(Vec<MeshNode>, NodeIndex), FrameError> {
     let mut node_index = HashMap::new();
     let mut nodes = Vec::new();
+    if spec.len() > MAX_MESH_NODES {
+        return Err(FrameError::TooManyNodes {
+            by: "the named nodes".into(),
+            nodes: spec.len() as u64,
+            limit: MAX_MESH_NODES,
+        });
+    }
     for n in spec {
         if n.position.iter().any(|x| !x.is_finite()) {
             return Err(FrameError::BadPosition(n.name.clone()));
@@ -240,7 +252,24 @@ fn mesh_member(
     // validate orientation once on the whole member
     local_frame(&xa, &xb, &up).map_err(orientation)?;
     // ⌈L/h⌉ with a tolerance so that 0.7/0.1 gives 7, not 8
-    let nseg = ((length / max_element_length) - 1e-9).ceil().max(1.0) as usize;
+    let nseg = ((length / max_element_length) - 1e-9).ceil().max(1.0);
+    // Checked before anything is allocated: the count may be astronomically large.
+    let total = nodes.len() as f64 + nseg - 1.0;
+    if total.is_nan() || total > MAX_MESH_NODES as f64 {
+        return Err(FrameError::TooManyNodes {
+            by: format!(
+                "member {:?} ({length:.4} m in elements of at most {max_element_length} m)",
+                mem.name
+            ),
+            nodes: if total.is_finite() {
+                total as u64
+            } else {
+                u64::MAX
+            },
+            limit: MAX_MESH_NODES,
+        });
+    }
+    let nseg = nseg as usize;
     let mut chain = vec![a];
     for s in 1..nseg {
         let x = xa + (xb - xa) * (s as f64 / nseg as f64);
