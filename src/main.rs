@@ -1,6 +1,8 @@
 //! `mountopt`: the command-line front end. Parses arguments, calls the library, prints.
 //! Exit codes: 0 success, 2 bad input (problem file, arguments), 130 interrupted (best so
-//! far and checkpoint written), 1 any other failure.
+//! far and checkpoint written), 1 any other failure. A panic (a bug: every input is
+//! validated at load) is reported as an internal error naming the input, exit code 1,
+//! never as a Rust backtrace ([`install_panic_hook`]).
 
 mod cmd;
 
@@ -8,6 +10,55 @@ use clap::{Parser, Subcommand};
 use cmd::InputError;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::OnceLock;
+
+/// The input of the running command, for the panic report.
+static INPUT: OnceLock<String> = OnceLock::new();
+
+/// The one-paragraph report of a panic while processing `input`.
+fn panic_report(input: &str, info: &std::panic::PanicHookInfo) -> String {
+    let payload = info.payload();
+    let what = payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into());
+    let at = info
+        .location()
+        .map(|l| format!(" (at {}:{})", l.file(), l.line()))
+        .unwrap_or_default();
+    format!(
+        "error: internal error while processing {input}: {what}{at}; this is a bug in mountopt, \
+         please report it with the input"
+    )
+}
+
+/// Replace the default panic message and backtrace by [`panic_report`] (printed once,
+/// whichever thread panics first); `main` turns the unwound panic into exit code 1.
+fn install_panic_hook() {
+    static REPORTED: AtomicBool = AtomicBool::new(false);
+    std::panic::set_hook(Box::new(|info| {
+        if !REPORTED.swap(true, Ordering::SeqCst) {
+            let input = INPUT.get().map_or("the input", String::as_str);
+            eprintln!("{}", panic_report(input, info));
+        }
+    }));
+}
+
+impl Command {
+    /// The input files of the command, as the panic report names them.
+    fn input(&self) -> String {
+        let quote = |p: &PathBuf| format!("`{}`", p.display());
+        match self {
+            Command::Analyze { file, .. }
+            | Command::Optimize { file, .. }
+            | Command::Robust { file, .. }
+            | Command::Vehicle { file, .. } => quote(file),
+            Command::Merge { dirs, .. } => dirs.iter().map(quote).collect::<Vec<_>>().join(", "),
+        }
+    }
+}
 
 #[derive(Parser)]
 #[command(
@@ -113,6 +164,16 @@ fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
+    let _ = INPUT.set(cli.command.input());
+    install_panic_hook();
+    match std::panic::catch_unwind(|| run(&cli)) {
+        Ok(code) => code,
+        Err(_) => ExitCode::from(1),
+    }
+}
+
+/// Run the command; the exit code.
+fn run(cli: &Cli) -> ExitCode {
     let result = match &cli.command {
         Command::Analyze { file, json, out } => {
             cmd::analyze::analyze(file, *json, out.as_deref()).map(|()| false)

@@ -23,8 +23,14 @@ fn input(file: &Path, e: ToleranceRunError) -> anyhow::Error {
             error,
         })
         .into(),
-        e @ (ToleranceRunError::Input(_) | ToleranceRunError::Sweep(_)) => {
-            InputError::Argument(e.to_string()).into()
+        // The sweep's errors come from the `[tolerance]` section's samples.
+        e @ ToleranceRunError::Sweep(_) => InputError::Argument(format!(
+            "problem file `{}`: `tolerance`: {e}",
+            file.display()
+        ))
+        .into(),
+        e @ ToleranceRunError::Input(_) => {
+            InputError::Argument(format!("problem file `{}`: {e}", file.display())).into()
         }
         e => e.into(),
     }

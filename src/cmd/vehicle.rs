@@ -12,7 +12,7 @@ fn input(file: &Path, e: VehicleError) -> anyhow::Error {
         VehicleError::Eigen(_) => {
             anyhow::Error::new(e).context(format!("solving {}", file.display()))
         }
-        e => InputError::Argument(format!("{}: {e}", file.display())).into(),
+        e => InputError::Argument(format!("problem file `{}`: {e}", file.display())).into(),
     }
 }
 
