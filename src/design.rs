@@ -318,8 +318,9 @@ pub fn read_catalogue(path: &Path, stiffness_to_si: f64) -> Result<Catalogue, St
             })?;
             let si = v * to_si;
             if !(0.0..=max).contains(&si) {
+                let t: String = t.chars().take(40).collect();
                 return Err(format!(
-                    "catalogue `{shown}`, line {line}, column `{name}`: expected a value from 0 to {max:e}{unit} (after conversion to SI), found {si:e}"
+                    "catalogue `{shown}`, line {line}, column `{name}`: expected a value >= 0 and at most {max:e}{unit} after conversion to SI, found {t}"
                 ));
             }
             Ok(si)
