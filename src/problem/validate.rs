@@ -465,10 +465,16 @@ fn mounts(
         )?;
         let (kmin, kmax) = (rates.min(), rates.max());
         if kmax > 0.0 && (kmin <= 0.0 || kmax / kmin > 15.0) {
-            warnings.push(format!(
-                "{path}.stiffness ({who}): rate ratio max/min = {} is outside the usual range of rubber mounts (up to ~10)",
-                if kmin > 0.0 { format!("{:.1}", kmax / kmin) } else { "inf".into() }
-            ));
+            warnings.push(if kmin > 0.0 {
+                format!(
+                    "{path}.stiffness ({who}): rate ratio max/min = {:.1} is outside the usual range of rubber mounts (up to ~10)",
+                    kmax / kmin
+                )
+            } else {
+                format!(
+                    "{path}.stiffness ({who}): a direction has no rate (max/min unbounded), outside the usual range of rubber mounts (up to ~10)"
+                )
+            });
         }
         let dist = (position - powertrain.cg).norm();
         if dist > 3.0 {
