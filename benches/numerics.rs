@@ -25,7 +25,7 @@ use faer::{Mat, Par};
 use mountopt::problem::raw_vehicle::FrameVariant;
 use mountopt::vehicle::coupled::{assemble_stage, solve_stage, stage1_shapes};
 use mountopt::vehicle::sparse_ldlt::{Ldl, Pattern};
-use mountopt::vehicle::transmissibility::{powertrain_force, HarmonicModel};
+use mountopt::vehicle::transmissibility::HarmonicModel;
 use nalgebra::{Complex, DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -232,13 +232,7 @@ fn bench(c: &mut Criterion) {
     let s1 = stage1_shapes(&p, &v).unwrap();
     let r = solve_stage(sys, &s1).unwrap();
     let t = &v.transmissibility;
-    let force = powertrain_force(
-        r.system.k.nrows(),
-        &p.powertrain.cg,
-        &t.force_point,
-        &t.force_direction,
-        t.amplitude_n,
-    );
+    let force = t.force(r.system.k.nrows(), &p.powertrain.cg);
     let cutoff = v.modal_limit_hz();
     let h = HarmonicModel::new(&r.system, &r.modes, &force, cutoff, 0.05, 0.1).unwrap();
     let lam_cut = (2.0 * std::f64::consts::PI * cutoff).powi(2);

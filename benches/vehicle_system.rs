@@ -14,7 +14,7 @@ use mountopt::model::MountLayout;
 use mountopt::problem::raw_vehicle::FrameVariant;
 use mountopt::vehicle::cb::{ReducedVehicle, DEFAULT_INTERFACE_MODES};
 use mountopt::vehicle::coupled::{assemble_stage, solve_stage, solve_stage_below, stage1_shapes};
-use mountopt::vehicle::transmissibility::{powertrain_force, HarmonicModel};
+use mountopt::vehicle::transmissibility::HarmonicModel;
 use nalgebra::Rotation3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -79,13 +79,7 @@ fn bench(c: &mut Criterion) {
     )
     .unwrap();
     let t = &v.transmissibility;
-    let force = powertrain_force(
-        r.system.k.nrows(),
-        &p.powertrain.cg,
-        &t.force_point,
-        &t.force_direction,
-        t.amplitude_n,
-    );
+    let force = t.force(r.system.k.nrows(), &p.powertrain.cg);
     let freqs: Vec<f64> = (0..10_000)
         .map(|i| 1.0 + 99.0 * i as f64 / 9999.0)
         .collect();

@@ -133,7 +133,7 @@ fn sparse_solve_and_coupled_sweep_do_not_allocate() {
     use mountopt::problem::raw_vehicle::FrameVariant;
     use mountopt::vehicle::coupled::{assemble_stage, solve_stage_below, stage1_shapes};
     use mountopt::vehicle::sparse_ldlt::{Ldl, Pattern};
-    use mountopt::vehicle::transmissibility::{powertrain_force, HarmonicModel};
+    use mountopt::vehicle::transmissibility::HarmonicModel;
     let p = load("vehicle.toml");
     let v = p.vehicle.clone().expect("[vehicle]");
     let sys = assemble_stage(&p, &v, 4, FrameVariant::Flexible).unwrap();
@@ -143,13 +143,7 @@ fn sparse_solve_and_coupled_sweep_do_not_allocate() {
     let s1 = stage1_shapes(&p, &v).unwrap();
     let r = solve_stage_below(sys, &s1, v.modal_limit_hz()).unwrap();
     let t = &v.transmissibility;
-    let force = powertrain_force(
-        r.system.k.nrows(),
-        &p.powertrain.cg,
-        &t.force_point,
-        &t.force_direction,
-        t.amplitude_n,
-    );
+    let force = t.force(r.system.k.nrows(), &p.powertrain.cg);
     let h = HarmonicModel::new(&r.system, &r.modes, &force, 500.0, 0.05, 0.1).unwrap();
     let freqs: Vec<f64> = (0..50).map(|i| 1.0 + 2.0 * i as f64).collect();
     let mut ws = h.workspace();

@@ -15,7 +15,7 @@ use mountopt::vehicle::coupled::{
 use mountopt::vehicle::eigen::{lambda_to_hz, EigenError};
 use mountopt::vehicle::frame::example_ladder_frame;
 use mountopt::vehicle::spec::VehicleModel;
-use mountopt::vehicle::transmissibility::{direct_response, powertrain_force, HarmonicModel};
+use mountopt::vehicle::transmissibility::{direct_response, HarmonicModel};
 use std::path::Path;
 
 fn load() -> (Problem, VehicleModel) {
@@ -288,13 +288,7 @@ fn transmissibility_superposition_matches_direct_solve() {
     )
     .unwrap();
     let t = &v.transmissibility;
-    let force = powertrain_force(
-        r.system.k.nrows(),
-        &p.powertrain.cg,
-        &t.force_point,
-        &t.force_direction,
-        t.amplitude_n,
-    );
+    let force = t.force(r.system.k.nrows(), &p.powertrain.cg);
     let freqs = [2.0, 9.7, 19.9, 33.3, 61.7, 95.0];
     for eta in [0.0, 0.1] {
         let h = HarmonicModel::new(&r.system, &r.modes, &force, 500.0, 0.05, eta).unwrap();

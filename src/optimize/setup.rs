@@ -6,7 +6,7 @@
 //! search settings are counts, fractions and seconds, which have no file units.
 //!
 //! Precedence of the search settings: the command line's `seed` and `budget` (given to
-//! [`OptimizeSetup::search_config`]) over `[optimize.solver]` over the defaults below.
+//! [`search_config`]) over `[optimize.solver]` over the defaults below.
 
 use crate::design::DesignSpace;
 use crate::error::FieldError;
@@ -131,25 +131,15 @@ impl OptimizeSetup {
             .as_ref()
             .map(|v| vehicle_settings(v, vehicle, robust.is_some()))
             .transpose()?;
-        let setup = Self {
+        // The file's own settings must be valid whatever the command line adds later.
+        search_config(&spec.solver, space.dim(), None, None)?;
+        Ok(Self {
             space,
             objective,
             solver: spec.solver,
             robust,
             vehicle,
-        };
-        setup.search_config(None, None)?;
-        Ok(setup)
-    }
-
-    /// The search settings: `[optimize.solver]`, then the command line's `seed` and
-    /// `budget` if given.
-    pub fn search_config(
-        &self,
-        seed: Option<u64>,
-        budget: Option<u64>,
-    ) -> Result<SearchConfig, FieldError> {
-        search_config(&self.solver, self.space.dim(), seed, budget)
+        })
     }
 }
 

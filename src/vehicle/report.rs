@@ -16,7 +16,7 @@ use super::coupled::{
 };
 use super::eigen::lambda_to_hz;
 use super::spec::{VehicleError, VehicleModel, CUTOFF_FACTOR};
-use super::transmissibility::{peaks, powertrain_force, HarmonicModel, Peak, SweepResult};
+use super::transmissibility::{peaks, HarmonicModel, Peak, SweepResult};
 use crate::io::{csv_bytes, Output, OutputError};
 use crate::model::Problem;
 use crate::problem::raw_vehicle::FrameVariant;
@@ -111,13 +111,7 @@ pub fn transmissibility(
 ) -> Result<TransmissibilityReport, VehicleError> {
     let t = &vehicle.transmissibility;
     let n = result.system.k.nrows();
-    let force = powertrain_force(
-        n,
-        &problem.powertrain.cg,
-        &t.force_point,
-        &t.force_direction,
-        t.amplitude_n,
-    );
+    let force = t.force(n, &problem.powertrain.cg);
     let model = HarmonicModel::new(
         &result.system,
         &result.modes,

@@ -41,6 +41,7 @@
 
 use super::coupled::StageSystem;
 use super::eigen::Modes;
+use super::spec::TransmissibilitySettings;
 use faer::c64;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::lu::partial_pivoting::{factor as lu_factor, solve as lu_solve};
@@ -374,6 +375,20 @@ impl HarmonicModel {
             ratio: per(&r),
             force_n: per(&f),
         }
+    }
+}
+
+impl TransmissibilitySettings {
+    /// The sweep's force (`amplitude_n` along `force_direction` at `force_point`) as a
+    /// system force vector of `n` DOFs, the powertrain's at the CG `cg` (m).
+    pub fn force(&self, n: usize, cg: &nalgebra::Vector3<f64>) -> DVector<f64> {
+        powertrain_force(
+            n,
+            cg,
+            &self.force_point,
+            &self.force_direction,
+            self.amplitude_n,
+        )
     }
 }
 
