@@ -11,7 +11,8 @@ use crate::error::SolveError;
 use crate::frames::{Frame, COORDINATE_NAMES};
 use crate::ked::{KedTable, KineticEnergy};
 use crate::modal::{ModalResult, ModalSolver};
-use crate::model::{MountLayout, Problem};
+use crate::modal_rates::{self, DynamicModes};
+use crate::model::{ModalRates, MountLayout, Problem};
 use crate::statics::{statics, Statics};
 use crate::tra::TorqueRollAxis;
 use nalgebra::{Matrix6, Vector3};
@@ -38,6 +39,83 @@ pub struct ModeSummary {
     pub dominant_tra: &'static str,
     /// M-normalised shape at the CG, `[x, y, z (m/√kg), rx, ry, rz (rad/√kg)]`, vehicle axes.
     pub shape: [f64; 6],
+    /// Modal damping ratio ζ (strain-energy method, losses at this mode's frequency; 0
+    /// with static rates only).
+    pub damping_ratio: f64,
+    /// The frequency the mode's storage rates were taken at, Hz (0 = static rates).
+    pub rate_frequency_hz: f64,
+    /// Modal solves used (`at_mode` iterations; 1 otherwise).
+    pub iterations: u32,
+}
+
+/// Which rates the modes use (`[criteria] modal_rates`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModalRatesUsed {
+    /// `static`, `at_frequency` or `at_mode`.
+    pub choice: &'static str,
+    /// The frequency of `at_frequency`, Hz.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub frequency_hz: Option<f64>,
+    /// `at_mode`: two modes swapped order on the way (results are sorted ascending).
+    pub reordered: bool,
+}
+
+/// A mount's storage rates and loss angles at one frequency.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RatesAt {
+    /// Where: `mode N` or `idle firing`.
+    pub at: String,
+    /// Frequency, Hz.
+    pub frequency_hz: f64,
+    /// Storage rates `K′` along local u, v, w, N/m.
+    pub storage_n_per_m: [f64; 3],
+    /// Loss angles `atan(K″/K′)` along u, v, w, degrees.
+    pub loss_angle_deg: [f64; 3],
+}
+
+/// One mount's rate laws and its dynamic rates at the modes and at idle.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MountRates {
+    /// Mount name.
+    pub name: String,
+    /// `mount` or `rod`.
+    pub kind: &'static str,
+    /// The law of u, v, w (`static`, `hysteretic`, …).
+    pub models: [&'static str; 3],
+    /// Static rates along u, v, w, N/m.
+    pub static_n_per_m: [f64; 3],
+    /// At each mode's frequency, then at the idle firing frequency.
+    pub at: Vec<RatesAt>,
+}
+
+impl MountRates {
+    /// The rates of mount `m` at the modes' frequencies `f` and at `idle_hz`.
+    pub fn new(m: &crate::model::Mount, f: &[f64; 6], idle_hz: f64) -> Self {
+        let at_f = |at: String, hz: f64| {
+            let k = m.rate.dynamic_stiffness(hz);
+            RatesAt {
+                at,
+                frequency_hz: hz,
+                storage_n_per_m: [k[0].re, k[1].re, k[2].re],
+                loss_angle_deg: [0, 1, 2].map(|a| k[a].im.atan2(k[a].re).to_degrees()),
+            }
+        };
+        let mut at: Vec<RatesAt> = (0..6)
+            .map(|j| at_f(format!("mode {}", j + 1), f[j]))
+            .collect();
+        at.push(at_f("idle firing".to_string(), idle_hz));
+        MountRates {
+            name: m.name.clone(),
+            kind: if m.body_point.is_some() {
+                "rod"
+            } else {
+                "mount"
+            },
+            models: [0, 1, 2].map(|a| m.rate.law(a).name()),
+            static_n_per_m: m.rate.static_rates().into(),
+            at,
+        }
+    }
 }
 
 /// KED tables in the three frames.
@@ -95,8 +173,12 @@ pub struct Analysis {
     pub upper_limit_hz: f64,
     /// The factor used (default 0.707).
     pub upper_limit_factor: f64,
+    /// Which rates the modes use.
+    pub modal_rates: ModalRatesUsed,
     /// Modes, ascending.
     pub modes: Vec<ModeSummary>,
+    /// Each mount's rate laws and dynamic rates at the modes and at idle.
+    pub mount_rates: Vec<MountRates>,
     /// KED tables.
     pub ked: KedTables,
     /// Torque roll axis.
@@ -155,12 +237,52 @@ fn verdicts(problem: &Problem, f: &[f64; 6]) -> Verdicts {
     }
 }
 
+/// Warnings on the dynamic rates: a mode or the idle firing frequency outside a measured
+/// table's range (its rates are held there), and modes reordered by `at_mode`.
+fn dynamic_rate_warnings(problem: &Problem, d: &DynamicModes, warnings: &mut Vec<String>) {
+    if d.reordered {
+        warnings.push(
+            "modal_rates = \"at_mode\": two modes changed order between their static and their own frequencies; modes are numbered by ascending frequency at their own rates".to_string(),
+        );
+    }
+    let idle = problem.firing_frequency_hz();
+    for m in &problem.layout.mounts {
+        for (a, axis) in ["u", "v", "w"].iter().enumerate() {
+            let Some((lo, hi)) = m.rate.law(a).table_range_hz() else {
+                continue;
+            };
+            let outside: Vec<String> = d
+                .modal
+                .frequencies_hz
+                .iter()
+                .enumerate()
+                .map(|(j, &f)| (format!("mode {} ({f:.2} Hz)", j + 1), f))
+                .chain(std::iter::once((
+                    format!("idle firing ({idle:.2} Hz)"),
+                    idle,
+                )))
+                .filter(|(_, f)| *f < lo || *f > hi)
+                .map(|(s, _)| s)
+                .collect();
+            if !outside.is_empty() {
+                warnings.push(format!(
+                    "mount {:?} {axis}: {} outside the rate table's {lo}–{hi} Hz; the table's end values are used there",
+                    m.name,
+                    outside.join(", ")
+                ));
+            }
+        }
+    }
+}
+
 /// Analyse a validated problem.
 pub fn analyze(problem: &Problem) -> Result<Analysis, SolveError> {
     let m = problem.mass_matrix();
     let k = problem.stiffness_matrix();
     let solver = ModalSolver::new(&m)?;
-    let modal = solver.solve(&k);
+    let cg = problem.powertrain.cg;
+    let dynamic = modal_rates::solve(&solver, &problem.layout, &cg, problem.criteria.modal_rates)?;
+    let modal = &dynamic.modal;
     let f: [f64; 6] = modal.frequencies_hz.into();
 
     let vehicle = KineticEnergy::new(&m, &modal.modes, Frame::vehicle());
@@ -189,6 +311,9 @@ pub fn analyze(problem: &Problem) -> Result<Analysis, SolveError> {
                 dominant_principal: COORDINATE_NAMES[principal.dominant(j)],
                 dominant_tra: COORDINATE_NAMES[tra_ke.dominant(j)],
                 shape: [s[0], s[1], s[2], s[3], s[4], s[5]],
+                damping_ratio: dynamic.damping_ratio[j],
+                rate_frequency_hz: dynamic.rate_frequency_hz[j],
+                iterations: dynamic.iterations[j],
             }
         })
         .collect();
@@ -206,6 +331,7 @@ pub fn analyze(problem: &Problem) -> Result<Analysis, SolveError> {
             f[5]
         ));
     }
+    dynamic_rate_warnings(problem, &dynamic, &mut warnings);
     let statics = statics(problem, &k);
     for mnt in &statics.gravity.mounts {
         if mnt.deflection_magnitude_m > 0.02 {
@@ -223,7 +349,21 @@ pub fn analyze(problem: &Problem) -> Result<Analysis, SolveError> {
         firing_frequency_hz: problem.firing_frequency_hz(),
         upper_limit_hz: problem.upper_limit_hz(),
         upper_limit_factor: problem.criteria.upper_limit_factor,
+        modal_rates: ModalRatesUsed {
+            choice: problem.criteria.modal_rates.name(),
+            frequency_hz: match problem.criteria.modal_rates {
+                ModalRates::AtFrequency(f) => Some(f),
+                _ => None,
+            },
+            reordered: dynamic.reordered,
+        },
         modes,
+        mount_rates: problem
+            .layout
+            .mounts
+            .iter()
+            .map(|mt| MountRates::new(mt, &f, problem.firing_frequency_hz()))
+            .collect(),
         ked: KedTables {
             vehicle: vehicle.table(),
             principal: principal.table(),

@@ -25,7 +25,6 @@
 use crate::error::FieldError;
 use crate::geometry::EulerSequence;
 use crate::model::{Mount, MountLayout, Problem};
-use crate::mount_rate::RateModel;
 use crate::problem::input::read_bytes;
 use crate::problem::raw_optimize::{BoundsSpec, MirrorSpec, MountDesignSpec, OptimizeSpec, Scale};
 use crate::problem::validate::{within, MAX_ANGLE_RAD, MAX_POSITION_M, MAX_RATE_N_PER_M};
@@ -637,7 +636,20 @@ impl DesignSpace {
                 ));
             }
             let mount = &problem.layout.mounts[mi];
+            if mount.body_point.is_some() {
+                rod_variables(&field, ds, &mount.name)?;
+            }
             b.rates(&field, ds, mi, mount, units, base_dir)?;
+            if mount.body_point.is_some()
+                && b.variables
+                    .iter()
+                    .any(|v| v.mount == mi && matches!(v.param, Param::Rate(1 | 2)))
+            {
+                return Err(FieldError::new(
+                    format!("{field}.stiffness"),
+                    format!("mount {:?} is a rod: it has one rate (u, its axis); bound only u (e.g. factor = [lo, hi], or min/max with v and w at 0)", mount.name),
+                ));
+            }
             if let Some(bs) = &ds.angles {
                 let f = format!("{field}.angles");
                 b.angles(&f, bs, mi, &mount.name, &angles[mi], units.angle_to_si())?;
@@ -686,8 +698,8 @@ impl DesignSpace {
     /// Decode normalised coordinates `u` (length [`Self::dim`]) into `out`, which must be
     /// a clone of [`Self::nominal`]. Allocation-free. Returns nothing; values out of
     /// [0, 1] are clamped. A rate variable is a direction's static rate: it scales that
-    /// direction's whole rate curve ([`RateModel::set_static_rate`]); a catalogue part
-    /// replaces the mount's rate model by the part's constant rates.
+    /// direction's whole rate curve ([`crate::mount_rate::RateModel::set_static_rate`]); so does a catalogue
+    /// part (its static rates; a mount's dynamic law keeps its shape).
     pub fn decode_into(&self, u: &[f64], out: &mut MountLayout) {
         debug_assert_eq!(u.len(), self.variables.len());
         // Reset to nominal, then apply the variables.
@@ -705,7 +717,9 @@ impl DesignSpace {
                 Param::Part => {
                     if let Some(cat) = &self.catalogues[v.mount] {
                         let idx = part_index(x, cat.parts.len());
-                        o.rate = RateModel::constant(Vector3::from(cat.parts[idx].rates));
+                        for a in 0..3 {
+                            o.rate.set_static_rate(a, cat.parts[idx].rates[a]);
+                        }
                     }
                 }
             }
@@ -850,4 +864,26 @@ fn mirror(
         offset,
         reflection: Matrix3::identity() - 2.0 * normal * normal.transpose(),
     })
+}
+
+/// A rod's design variables: only its axial rate (`stiffness` bounds on u); its ends are
+/// points of the powertrain and the body, so angles, positions, the other two rates and
+/// catalogues of three-spring parts do not apply.
+fn rod_variables(field: &str, ds: &MountDesignSpec, name: &str) -> Result<(), FieldError> {
+    let bad = [
+        ("angles", ds.angles.is_some()),
+        ("position", ds.position.is_some()),
+        ("catalogue", ds.catalogue.is_some()),
+        ("ratio_uv", ds.ratio_uv.is_some()),
+        ("ratio_uw", ds.ratio_uw.is_some()),
+    ];
+    if let Some((key, _)) = bad.iter().find(|(_, on)| *on) {
+        return Err(FieldError::new(
+            format!("{field}.{key}"),
+            format!(
+                "mount {name:?} is a rod: only its axial rate (stiffness bounds on u) can vary"
+            ),
+        ));
+    }
+    Ok(())
 }

@@ -73,4 +73,34 @@ pub enum SolveError {
     /// The stiffness matrix is singular: the layout leaves a rigid-body motion free.
     #[error("the mount layout does not restrain the powertrain: {0}")]
     Unrestrained(String),
+    /// The modes at their own frequencies were not found (`modal_rates = "at_mode"`).
+    #[error(transparent)]
+    ModalRates(#[from] ModalRateError),
+}
+
+/// An `at_mode` modal solve that failed (`crate::modal_rates`).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ModalRateError {
+    /// The fixed point of a mode was not found.
+    #[error(
+        "modal_rates = \"at_mode\": mode {mode} did not converge in {iterations} modal solves (last {f_hz:.6} Hz, residual {residual:.2e} relative; tolerance 1e-10); the rates change too fast with frequency near this mode: use modal_rates = \"at_frequency\""
+    )]
+    NotConverged {
+        /// Mode number, from 1.
+        mode: usize,
+        /// Solves done.
+        iterations: u32,
+        /// The last frequency tried, Hz.
+        f_hz: f64,
+        /// `|g(f) − f| / f` there.
+        residual: f64,
+    },
+    /// A mode has no positive frequency to start from.
+    #[error("modal_rates = \"at_mode\": mode {mode} has no positive natural frequency ({f_hz} Hz) to iterate from")]
+    NotPositive {
+        /// Mode number, from 1.
+        mode: usize,
+        /// Its frequency, Hz.
+        f_hz: f64,
+    },
 }

@@ -17,6 +17,7 @@ pub mod geometry;
 pub mod io;
 pub mod ked;
 pub mod modal;
+pub mod modal_rates;
 pub mod model;
 pub mod mount_rate;
 pub mod objective;

@@ -67,6 +67,9 @@ pub struct Mount {
     pub axes: Matrix3<f64>,
     /// How the orientation was given.
     pub orientation_source: OrientationSource,
+    /// A torque rod's body end in vehicle axes, m (`None` for a three-spring mount): the
+    /// rod's one rate is along local u, from `position` towards this point.
+    pub body_point: Option<Vector3<f64>>,
     /// Free text from the problem file.
     pub note: Option<String>,
 }
@@ -93,6 +96,26 @@ impl Mount {
 }
 
 impl Mount {
+    /// The rate of local axis `axis` the full vehicle uses under `rates`: static, or the
+    /// storage rate at `at_frequency`'s frequency (the vehicle does not take `at_mode`;
+    /// `vehicle::spec` refuses it), N/m.
+    #[inline]
+    pub fn vehicle_rate(&self, axis: usize, rates: ModalRates) -> f64 {
+        match rates {
+            ModalRates::AtFrequency(f) => self.rate.storage_rates(f)[axis],
+            _ => self.rate.static_rate(axis),
+        }
+    }
+
+    /// The 3×3 stiffness in vehicle axes the full vehicle uses under `rates` (N/m).
+    #[inline]
+    pub fn vehicle_stiffness(&self, rates: ModalRates) -> Matrix3<f64> {
+        match rates {
+            ModalRates::AtFrequency(f) => self.storage_stiffness(f),
+            _ => self.static_stiffness(),
+        }
+    }
+
     /// The mount's orientation as Euler angles of its own sequence (radians), or Z-X-Z
     /// angles of its axes when it was given by axes or not at all.
     pub fn euler_angles(&self) -> (EulerSequence, [f64; 3]) {
@@ -135,6 +158,14 @@ impl MountLayout {
     /// Allocation-free.
     pub fn stiffness_matrix_at(&self, cg: &Vector3<f64>, f_hz: f64) -> Matrix6<f64> {
         self.assemble(cg, |m| m.storage_stiffness(f_hz))
+    }
+
+    /// The 6×6 loss stiffness `K″(f)` about `cg`: `K` assembled from the imaginary parts
+    /// of the mounts' complex rates at `f_hz` (N/m, N·m/rad). Allocation-free.
+    pub fn loss_stiffness_matrix_at(&self, cg: &Vector3<f64>, f_hz: f64) -> Matrix6<f64> {
+        self.assemble(cg, |m| {
+            to_vehicle_axes(&m.axes, &m.rate.dynamic_stiffness(f_hz).map(|c| c.im))
+        })
     }
 
     /// `K = Σ Bᵀ k_i B` in blocks, `k_i = mount_k(mount i)` in vehicle axes.
@@ -197,6 +228,29 @@ pub struct Axes {
     pub crank_spec: AxisSpec,
 }
 
+/// Which storage rates the modal solve uses (`[criteria] modal_rates`; `modal_rates`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum ModalRates {
+    /// The static rates `K′(0)` (the default).
+    #[default]
+    Static,
+    /// The storage rates at one frequency, Hz.
+    AtFrequency(f64),
+    /// Each mode with the storage rates at its own frequency.
+    AtMode,
+}
+
+impl ModalRates {
+    /// The name as the problem file spells it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            ModalRates::Static => "static",
+            ModalRates::AtFrequency(_) => "at_frequency",
+            ModalRates::AtMode => "at_mode",
+        }
+    }
+}
+
 /// Pass/fail thresholds.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Criteria {
@@ -208,6 +262,8 @@ pub struct Criteria {
     pub min_separation_hz: f64,
     /// Gravitational acceleration, m/s².
     pub gravity: f64,
+    /// Which rates the modes use.
+    pub modal_rates: ModalRates,
 }
 
 impl Default for Criteria {
@@ -217,6 +273,7 @@ impl Default for Criteria {
             lower_limit_hz: None,
             min_separation_hz: 1.0,
             gravity: 9.80665,
+            modal_rates: ModalRates::Static,
         }
     }
 }
@@ -275,6 +332,7 @@ mod tests {
             rate: RateModel::constant(Vector3::from(k)),
             axes,
             orientation_source: OrientationSource::Default,
+            body_point: None,
             note: None,
         }
     }

@@ -22,6 +22,7 @@ fn mount(name: &str, p: Vector3<f64>, k: [f64; 3], axes: Matrix3<f64>) -> Mount 
         rate: RateModel::constant(Vector3::from(k)),
         axes,
         orientation_source: OrientationSource::Axes,
+        body_point: None,
         note: None,
     }
 }

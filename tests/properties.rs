@@ -20,6 +20,7 @@ fn arb_mount() -> impl Strategy<Value = Mount> {
             rate: RateModel::constant(Vector3::from(k)),
             axes: EulerSequence::EulerZxz.matrix(a),
             orientation_source: OrientationSource::Axes,
+            body_point: None,
             note: None,
         })
 }

@@ -14,6 +14,12 @@
 //! takes the scalar rigid-base solve for its mode shapes (decoupling, targets) and the
 //! reduced vehicle's six powertrain frequencies for the band and separation terms; the
 //! rigid-base path above is unchanged (one branch per batch).
+//!
+//! Dynamic rates (`[criteria] modal_rates`, [`crate::modal_rates`]): with `at_frequency`
+//! the batched path assembles the spectral `K` from the storage rates at that frequency
+//! (the layout terms keep the static `K`); with `at_mode` every design takes the scalar
+//! iterative solve. Where every mount's storage rate is constant (static and
+//! Kelvin–Voigt laws) both are the static modes, and the static path is used.
 
 use super::setup::RobustSettings;
 use super::vehicle_step::VehicleStep;
@@ -23,14 +29,15 @@ use crate::eigen6::lanes::{MassLanes, LANES};
 use crate::eigen6::MassFactor6;
 use crate::error::FieldError;
 use crate::modal::{ModalResult, ModalSolver};
-use crate::model::{MountLayout, Problem};
+use crate::modal_rates;
+use crate::model::{ModalRates, MountLayout, Problem};
 use crate::objective::{Objective, Terms, Violations, NON_FINITE_COST};
 use crate::problem::raw_optimize::SolverSpec;
 use crate::problem::{LoadedProblem, ProblemSource};
 use crate::search::BatchObjective;
 use crate::tolerance::Tolerances;
 use crate::vehicle::cb::{ReducedVehicle, ReducedWorkspace};
-use nalgebra::Vector3;
+use nalgebra::{Matrix6, Vector3};
 use std::cell::RefCell;
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -57,6 +64,8 @@ pub struct DesignEvaluator {
     mass_lanes: MassLanes,
     cg: Vector3<f64>,
     vehicle: Option<Arc<VehicleStep>>,
+    /// The modal rates in effect (`Static` when every storage rate is constant).
+    rates: ModalRates,
 }
 
 /// A design's full assessment (for reports; allocates).
@@ -128,6 +137,7 @@ impl DesignEvaluator {
             factor,
             cg: problem.powertrain.cg,
             vehicle,
+            rates: modal_rates::effective(&problem.problem),
         })
     }
 
@@ -186,12 +196,57 @@ impl DesignEvaluator {
         a
     }
 
+    /// The modes of `layout` with the modal rates in effect (an `at_mode` solve that does
+    /// not converge gives NaN frequencies: the design costs [`NON_FINITE_COST`]).
+    /// Allocation-free.
+    pub fn modes(&self, layout: &MountLayout) -> ModalResult {
+        match self.rates {
+            ModalRates::Static => self.solver.solve(&layout.stiffness_matrix(&self.cg)),
+            rates => match modal_rates::solve(&self.solver, layout, &self.cg, rates) {
+                Ok(d) => d.modal,
+                Err(_) => {
+                    let mut m = self.solver.solve(&layout.stiffness_matrix(&self.cg));
+                    m.frequencies_hz.fill(f64::NAN);
+                    m
+                }
+            },
+        }
+    }
+
+    /// The stiffness the batched modal solve uses: static, or the storage rates at
+    /// `at_frequency`'s frequency.
+    #[inline]
+    fn spectral_k(&self, layout: &MountLayout, k_static: &Matrix6<f64>) -> Matrix6<f64> {
+        match self.rates {
+            ModalRates::AtFrequency(f) => layout.stiffness_matrix_at(&self.cg, f),
+            _ => *k_static,
+        }
+    }
+
+    /// One design with `at_mode` rates (scalar, iterative).
+    fn eval_at_mode(&self, u: &[f64], layout: &mut MountLayout) -> f64 {
+        self.space.decode_into(u, layout);
+        let k = layout.stiffness_matrix(&self.cg);
+        let modal = self.modes(layout);
+        let f: [f64; 6] = modal.frequencies_hz.into();
+        let total = self
+            .objective
+            .evaluate(&f, &modal.modes, layout, &self.cg, &k)
+            .0
+            .total;
+        if total.is_finite() {
+            total
+        } else {
+            NON_FINITE_COST
+        }
+    }
+
     /// Full assessment of design `u` on the rigid base (the 6-DOF model of `mountopt
     /// analyze`), whatever `[optimize.vehicle]` says.
     pub fn assess_rigid(&self, u: &[f64]) -> Assessment {
         let layout = self.space.decode(u);
         let k = layout.stiffness_matrix(&self.cg);
-        let modal = self.solver.solve(&k);
+        let modal = self.modes(&layout);
         let f: [f64; 6] = modal.frequencies_hz.into();
         let (terms, violations) = self
             .objective
@@ -212,9 +267,12 @@ impl DesignEvaluator {
         if let Some(rv) = self.in_loop() {
             return self.eval_vehicle(u, layout, rv);
         }
+        if self.rates == ModalRates::AtMode {
+            return self.eval_at_mode(u, layout);
+        }
         self.space.decode_into(u, layout);
         let k = layout.stiffness_matrix(&self.cg);
-        let modal = self.solver.solve(&k);
+        let modal = self.solver.solve(&self.spectral_k(layout, &k));
         let f: [f64; 6] = modal.frequencies_hz.into();
         self.objective
             .evaluate(&f, &modal.modes, layout, &self.cg, &k)
@@ -230,7 +288,7 @@ impl DesignEvaluator {
         let (mut t, mut v) = (Terms::default(), Violations::default());
         self.objective
             .layout_terms(layout, &self.cg, &k, &mut t, &mut v);
-        let g = self.factor.solve(&k);
+        let g = self.factor.solve(&self.spectral_k(layout, &k));
         let f: [f64; 6] = g.eigenvalues.map(|l| l.max(0.0).sqrt() / (2.0 * PI)).into();
         self.objective.spectral_terms(&f, &g.modes, &mut t, &mut v);
         self.objective.finish(&mut t, &mut v);
@@ -245,7 +303,7 @@ impl DesignEvaluator {
         let (mut t, mut v) = (Terms::default(), Violations::default());
         self.objective
             .layout_terms(layout, &self.cg, &k, &mut t, &mut v);
-        let g = self.factor.solve(&k);
+        let g = self.factor.solve(&self.spectral_k(layout, &k));
         self.objective.shape_terms(&g.modes, &mut t, &mut v);
         let f = reduced_frequencies(rv, layout);
         self.objective.frequency_terms(&f, &mut t, &mut v);
@@ -266,7 +324,7 @@ impl DesignEvaluator {
             let k = layout.stiffness_matrix(&self.cg);
             self.objective
                 .layout_terms(layout, &self.cg, &k, &mut terms[lane], &mut viol[lane]);
-            batch.set(lane, &k);
+            batch.set(lane, &self.spectral_k(layout, &k));
         }
         batch.solve(count, &self.mass_lanes);
         for lane in 0..count {
@@ -303,6 +361,12 @@ impl BatchObjective for DesignEvaluator {
             if let Some(rv) = self.in_loop() {
                 for (p, o) in points.chunks_exact(n).zip(out.iter_mut()) {
                     *o = self.eval_vehicle(p, layout, rv);
+                }
+                return;
+            }
+            if self.rates == ModalRates::AtMode {
+                for (p, o) in points.chunks_exact(n).zip(out.iter_mut()) {
+                    *o = self.eval_at_mode(p, layout);
                 }
                 return;
             }

@@ -12,6 +12,7 @@ use crate::geometry::EulerSequence;
 use crate::ked::ked_percent;
 use crate::model::OrientationSource;
 use crate::objective::Term;
+use crate::problem::rate_spec;
 use crate::problem::raw::{OrientationSpec, ProblemFile};
 use crate::problem::raw_optimize::VehicleEvaluate;
 use crate::search::HistoryRow;
@@ -41,7 +42,10 @@ pub fn best_problem_file(ev: &DesignEvaluator, a: &Assessment, note: &str) -> Pr
     let parts = ev.space.parts_at(&a.u);
     for (i, (spec, m)) in file.mounts.iter_mut().zip(&a.layout.mounts).enumerate() {
         spec.position = (m.position / u.length_to_si()).into();
-        spec.stiffness = (m.rate.static_rates() / u.stiffness_to_si()).into();
+        rate_spec::write_back(spec, &ev.problem.layout.mounts[i].rate, &m.rate, u);
+        if m.body_point.is_some() {
+            continue; // a rod: no orientation, its axis is its two points
+        }
         let free_or_mirrored =
             ev.space.angles_free[i] || ev.space.mirrors.iter().any(|mi| mi.mount == i);
         let source = ev.problem.layout.mounts[i].orientation_source;

@@ -13,8 +13,10 @@
 
 pub mod exact;
 pub mod input;
+pub mod rate_spec;
 pub mod raw;
 pub mod raw_optimize;
+pub mod raw_rate;
 pub mod raw_tolerance;
 pub mod raw_vehicle;
 pub mod sections;
@@ -222,11 +224,11 @@ pub fn from_str(text: &str, format: Format, path: &Path) -> Result<LoadedProblem
         path: path.to_path_buf(),
         message,
     })?;
-    let problem = validate::validate(&file).map_err(|error| ProblemError::Invalid {
+    let base_dir = path.parent().unwrap_or(Path::new("."));
+    let problem = validate::validate(&file, base_dir).map_err(|error| ProblemError::Invalid {
         path: path.to_path_buf(),
         error,
     })?;
-    let base_dir = path.parent().unwrap_or(Path::new("."));
     let s = sections::validate(&problem, &file, base_dir).map_err(|e| match e {
         sections::SectionError::Field(error) => ProblemError::Invalid {
             path: path.to_path_buf(),

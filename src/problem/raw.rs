@@ -3,6 +3,7 @@
 //! Every table denies unknown keys so a typo never passes silently. [`super::validate`]
 //! turns this into the typed, SI-unit [`crate::model::Problem`].
 
+pub use super::raw_rate::{AxisRateSpec, DecouplerSpec, MountKind, PronyTermSpec, RateModelSpec};
 use crate::geometry::AxisSpec;
 use crate::units::Units;
 use serde::{Deserialize, Serialize};
@@ -138,6 +139,13 @@ pub struct CriteriaSpec {
     /// Minimum gap between adjacent modes, Hz (default 1).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min_separation_hz: Option<f64>,
+    /// Which rates the modes use: `static` (default), `at_frequency` (with
+    /// `modal_frequency_hz`) or `at_mode` (each mode at its own frequency).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub modal_rates: Option<ModalRatesSpec>,
+    /// The frequency of `modal_rates = "at_frequency"`, Hz.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub modal_frequency_hz: Option<f64>,
     /// Gravitational acceleration, m/s² (default 9.80665).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gravity: Option<f64>,
@@ -193,13 +201,49 @@ pub struct MountSpec {
     /// Elastic centre of the mount in vehicle axes (same frame as the CG).
     #[serde(deserialize_with = "super::exact::array")]
     pub position: [f64; 3],
-    /// Rates `[ku, kv, kw]` along the local axes.
-    #[serde(deserialize_with = "super::exact::array")]
-    pub stiffness: [f64; 3],
-    /// Local axes; omitted means aligned with the vehicle axes.
+    /// `mount` (three springs, the default) or `rod` (one axial spring to `body_point`).
+    #[serde(default, skip_serializing_if = "is_default_kind")]
+    pub kind: MountKind,
+    /// Static rates `[ku, kv, kw]` along the local axes (a mount; not for a rod).
+    #[serde(
+        default,
+        deserialize_with = "super::exact::opt_array",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub stiffness: Option<[f64; 3]>,
+    /// A rod's static axial rate (its local u).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axial_stiffness: Option<f64>,
+    /// A rod's body end in vehicle axes; its axis runs from `position` to here.
+    #[serde(
+        default,
+        deserialize_with = "super::exact::opt_array",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub body_point: Option<[f64; 3]>,
+    /// Local axes; omitted means aligned with the vehicle axes (not for a rod).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub orientation: Option<OrientationSpec>,
+    /// Frequency-dependent rate laws per local direction (default: static rates).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rate_model: Option<RateModelSpec>,
     /// Free text (e.g. an assumption about the data).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub note: Option<String>,
+}
+
+fn is_default_kind(k: &MountKind) -> bool {
+    *k == MountKind::Mount
+}
+
+/// `[criteria] modal_rates`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModalRatesSpec {
+    /// The static rates.
+    Static,
+    /// The storage rates at `modal_frequency_hz`.
+    AtFrequency,
+    /// Each mode with the storage rates at its own frequency.
+    AtMode,
 }

@@ -9,14 +9,18 @@
 //! accepted with a warning (e.g. principal moments breaking the triangle inequality, as in
 //! the thesis's Table 1; unusual rate ratios; mounts implausibly far from the CG).
 
-use super::raw::{OrientationSpec, ProblemFile, ProductsOfInertia};
+use super::rate_spec::{self, RateContext};
+use super::raw::{
+    ModalRatesSpec, MountKind, MountSpec, OrientationSpec, ProblemFile, ProductsOfInertia,
+};
 use crate::error::FieldError;
 use crate::geometry::{orthonormality_error, EulerSequence};
 use crate::model::{
-    Axes, Criteria, Engine, Mount, MountLayout, OrientationSource, Powertrain, Problem,
+    Axes, Criteria, Engine, ModalRates, Mount, MountLayout, OrientationSource, Powertrain, Problem,
 };
-use crate::mount_rate::RateModel;
+use crate::units::Units;
 use nalgebra::{DMatrix, Matrix3, Matrix6, SymmetricEigen, Unit, Vector3, Vector6};
+use std::path::Path;
 
 /// Largest accepted deviation from unit length / orthogonality of explicit mount axes.
 pub const AXES_TOLERANCE: f64 = 1e-4;
@@ -109,7 +113,7 @@ fn finite(field: &str, values: &[f64]) -> Result<(), FieldError> {
 }
 
 /// Validate a parsed problem file and convert it to SI.
-pub fn validate(file: &ProblemFile) -> Result<Problem, FieldError> {
+pub fn validate(file: &ProblemFile, base_dir: &Path) -> Result<Problem, FieldError> {
     let mut warnings = Vec::new();
 
     if file.name.trim().is_empty() {
@@ -119,7 +123,7 @@ pub fn validate(file: &ProblemFile) -> Result<Problem, FieldError> {
     let powertrain = powertrain(file, &mut warnings)?;
     let engine = engine(file)?;
     let criteria = criteria(file)?;
-    let layout = mounts(file, &powertrain, &mut warnings)?;
+    let layout = mounts(file, &powertrain, base_dir, &mut warnings)?;
 
     // A layout must restrain all six rigid-body motions.
     check_restrained(&layout, &powertrain)?;
@@ -405,6 +409,33 @@ fn criteria(file: &ProblemFile) -> Result<Criteria, FieldError> {
         )?;
         criteria.gravity = g;
     }
+    criteria.modal_rates = match (c.modal_rates, c.modal_frequency_hz) {
+        (None | Some(ModalRatesSpec::Static), None) => ModalRates::Static,
+        (Some(ModalRatesSpec::AtMode), None) => ModalRates::AtMode,
+        (Some(ModalRatesSpec::AtFrequency), Some(f)) => {
+            finite("criteria.modal_frequency_hz", &[f])?;
+            in_range(
+                "criteria.modal_frequency_hz",
+                f,
+                (1e-3, 1e5),
+                "a frequency",
+                "Hz",
+            )?;
+            ModalRates::AtFrequency(f)
+        }
+        (Some(ModalRatesSpec::AtFrequency), None) => {
+            return Err(FieldError::new(
+                "criteria.modal_frequency_hz",
+                "missing: modal_rates = \"at_frequency\" needs the frequency, Hz",
+            ))
+        }
+        (_, Some(_)) => {
+            return Err(FieldError::new(
+                "criteria.modal_frequency_hz",
+                "only modal_rates = \"at_frequency\" takes a frequency",
+            ))
+        }
+    };
     Ok(criteria)
 }
 
@@ -412,6 +443,7 @@ fn criteria(file: &ProblemFile) -> Result<Criteria, FieldError> {
 fn mounts(
     file: &ProblemFile,
     powertrain: &Powertrain,
+    base_dir: &Path,
     warnings: &mut Vec<String>,
 ) -> Result<MountLayout, FieldError> {
     let u = &file.units;
@@ -438,16 +470,8 @@ fn mounts(
         }
         let path = format!("mount[{idx}]");
         let who = format!("mount {:?}", m.name);
+        let rod = m.kind == MountKind::Rod;
         finite(&format!("{path}.position"), &m.position)?;
-        finite(&format!("{path}.stiffness"), &m.stiffness)?;
-        if let Some(k) = m.stiffness.iter().find(|k| **k < 0.0) {
-            return Err(FieldError::new(
-                format!("{path}.stiffness"),
-                format!("{who}: expected rates >= 0, found {k}"),
-            ));
-        }
-        let (axes, source) = orientation(&path, m.orientation.as_ref(), u.angle_to_si())?;
-        let rates = Vector3::from(m.stiffness) * u.stiffness_to_si();
         let position = Vector3::from(m.position) * u.length_to_si();
         within(
             &format!("{path}.position"),
@@ -456,42 +480,178 @@ fn mounts(
             "a coordinate",
             "m",
         )?;
-        within(
-            &format!("{path}.stiffness"),
-            rates.as_slice(),
-            MAX_RATE_N_PER_M,
-            "a rate",
-            "N/m",
-        )?;
-        let (kmin, kmax) = (rates.min(), rates.max());
-        if kmax > 0.0 && (kmin <= 0.0 || kmax / kmin > 15.0) {
-            warnings.push(if kmin > 0.0 {
-                format!(
-                    "{path}.stiffness ({who}): rate ratio max/min = {:.1} is outside the usual range of rubber mounts (up to ~10)",
-                    kmax / kmin
-                )
-            } else {
-                format!(
-                    "{path}.stiffness ({who}): a direction has no rate (max/min unbounded), outside the usual range of rubber mounts (up to ~10)"
-                )
-            });
-        }
+        let (rates, axes, source, body_point) = if rod {
+            rod_geometry(&path, m, position, u)?
+        } else {
+            let (rates, axes, source) = mount_springs(&path, &who, m, u, warnings)?;
+            (rates, axes, source, None)
+        };
         let dist = (position - powertrain.cg).norm();
         if dist > 3.0 {
             warnings.push(format!(
                 "{path}.position ({who}) is {dist:.2} m from the CG; check units.length"
             ));
         }
+        let cx = RateContext {
+            path: &path,
+            units: u,
+            base_dir,
+            rod,
+        };
+        let rate = rate_spec::rate_model(&cx, m.rate_model.as_ref(), rates, warnings)?;
         mounts.push(Mount {
             name: m.name.clone(),
             position,
-            rate: RateModel::constant(rates),
+            rate,
             axes,
             orientation_source: source,
+            body_point,
             note: m.note.clone(),
         });
     }
     Ok(MountLayout { mounts })
+}
+
+/// A three-spring mount's static rates (SI), axes and orientation source.
+fn mount_springs(
+    path: &str,
+    who: &str,
+    m: &MountSpec,
+    u: &Units,
+    warnings: &mut Vec<String>,
+) -> Result<(Vector3<f64>, Matrix3<f64>, OrientationSource), FieldError> {
+    for (key, given) in [
+        ("axial_stiffness", m.axial_stiffness.is_some()),
+        ("body_point", m.body_point.is_some()),
+    ] {
+        if given {
+            return Err(FieldError::new(
+                format!("{path}.{key}"),
+                "only a rod (kind = \"rod\") takes this key; a mount takes stiffness = [ku, kv, kw]",
+            ));
+        }
+    }
+    let stiffness = m.stiffness.ok_or_else(|| {
+        FieldError::new(
+            format!("{path}.stiffness"),
+            "missing: expected the static rates [ku, kv, kw] in units.stiffness",
+        )
+    })?;
+    finite(&format!("{path}.stiffness"), &stiffness)?;
+    if let Some(k) = stiffness.iter().find(|k| **k < 0.0) {
+        return Err(FieldError::new(
+            format!("{path}.stiffness"),
+            format!("{who}: expected rates >= 0, found {k}"),
+        ));
+    }
+    let (axes, source) = orientation(path, m.orientation.as_ref(), u.angle_to_si())?;
+    let rates = Vector3::from(stiffness) * u.stiffness_to_si();
+    within(
+        &format!("{path}.stiffness"),
+        rates.as_slice(),
+        MAX_RATE_N_PER_M,
+        "a rate",
+        "N/m",
+    )?;
+    let (kmin, kmax) = (rates.min(), rates.max());
+    if kmax > 0.0 && (kmin <= 0.0 || kmax / kmin > 15.0) {
+        warnings.push(if kmin > 0.0 {
+            format!(
+                "{path}.stiffness ({who}): rate ratio max/min = {:.1} is outside the usual range of rubber mounts (up to ~10)",
+                kmax / kmin
+            )
+        } else {
+            format!(
+                "{path}.stiffness ({who}): a direction has no rate (max/min unbounded), outside the usual range of rubber mounts (up to ~10)"
+            )
+        });
+    }
+    Ok((rates, axes, source))
+}
+
+/// A rod's static rates `[k_axial, 0, 0]` (SI), its axes (u from the powertrain end to
+/// the body end; v, w completing a right-handed frame, v normal to u and to the vehicle
+/// axis least aligned with u) and its body point.
+#[allow(clippy::type_complexity)]
+fn rod_geometry(
+    path: &str,
+    m: &MountSpec,
+    position: Vector3<f64>,
+    u: &Units,
+) -> Result<
+    (
+        Vector3<f64>,
+        Matrix3<f64>,
+        OrientationSource,
+        Option<Vector3<f64>>,
+    ),
+    FieldError,
+> {
+    for (key, given, why) in [
+        (
+            "stiffness",
+            m.stiffness.is_some(),
+            "a rod takes axial_stiffness (its one rate)",
+        ),
+        (
+            "orientation",
+            m.orientation.is_some(),
+            "a rod's axis runs from position to body_point",
+        ),
+    ] {
+        if given {
+            return Err(FieldError::new(format!("{path}.{key}"), why));
+        }
+    }
+    let k = m.axial_stiffness.ok_or_else(|| {
+        FieldError::new(
+            format!("{path}.axial_stiffness"),
+            "missing: a rod needs its static axial rate in units.stiffness",
+        )
+    })?;
+    finite(&format!("{path}.axial_stiffness"), &[k])?;
+    if k <= 0.0 {
+        return Err(FieldError::new(
+            format!("{path}.axial_stiffness"),
+            format!("expected an axial rate > 0, found {k}"),
+        ));
+    }
+    let k = k * u.stiffness_to_si();
+    within(
+        &format!("{path}.axial_stiffness"),
+        &[k],
+        MAX_RATE_N_PER_M,
+        "a rate",
+        "N/m",
+    )?;
+    let field = format!("{path}.body_point");
+    let b = m
+        .body_point
+        .ok_or_else(|| FieldError::new(&field, "missing: a rod needs its body end [x, y, z]"))?;
+    finite(&field, &b)?;
+    let body = Vector3::from(b) * u.length_to_si();
+    within(&field, body.as_slice(), MAX_POSITION_M, "a coordinate", "m")?;
+    let axis = body - position;
+    let len = axis.norm();
+    if len < 1e-6 * (1.0 + position.norm()) {
+        return Err(FieldError::new(
+            field,
+            format!("a rod of zero length: body_point equals position ({len:e} m apart)"),
+        ));
+    }
+    let e = axis / len;
+    let least = (0..3)
+        .min_by(|&i, &j| e[i].abs().total_cmp(&e[j].abs()))
+        .unwrap_or(0);
+    let v = Vector3::ith(least, 1.0).cross(&e).normalize();
+    let w = e.cross(&v);
+    let axes = Matrix3::from_columns(&[e, v, w]);
+    Ok((
+        Vector3::new(k, 0.0, 0.0),
+        axes,
+        OrientationSource::Axes,
+        Some(body),
+    ))
 }
 
 fn orientation(

@@ -26,7 +26,9 @@ use crate::eigen6::lanes::{packed_index, MassLanes, LANES};
 use crate::eigen6::MassFactor6;
 use crate::error::FieldError;
 use crate::frames::{Frame, FrameKind, COORDINATE_NAMES};
-use crate::model::{MountLayout, Powertrain, Problem};
+use crate::modal::ModalSolver;
+use crate::modal_rates;
+use crate::model::{ModalRates, MountLayout, Powertrain, Problem};
 use crate::objective::{Objective, Separation, Term, Terms, Violations};
 use crate::problem::LoadedProblem;
 use crate::robust::{
@@ -174,6 +176,9 @@ pub struct ToleranceSweep {
     springs: Option<Vec<SpringTerm>>,
     /// The packed `h_s h_sᵀ` of `springs`, in the same order.
     spring_hh: Vec<[f64; 21]>,
+    /// The modal rates in effect ([`crate::modal_rates::effective`]); other than `Static`
+    /// every sample takes the scalar path with its own modal-rates solve.
+    rates: ModalRates,
 }
 
 /// One mount spring (mount, local axis) whose rate weights its modal term
@@ -296,7 +301,16 @@ impl ToleranceSweep {
             .fixed_view_mut::<3, 3>(3, 3)
             .copy_from(&q.transpose());
         let k = problem.stiffness_matrix();
-        let nominal = factor.solve(&k);
+        let rates = modal_rates::effective(problem);
+        let mut nominal = factor.solve(&k);
+        if rates != ModalRates::Static {
+            let solver = ModalSolver::new(&m)
+                .map_err(|e| FieldError::new("powertrain.inertia", e.to_string()))?;
+            let d = modal_rates::solve(&solver, &problem.layout, &problem.powertrain.cg, rates)
+                .map_err(|e| FieldError::new("criteria.modal_rates", e.to_string()))?;
+            nominal.eigenvalues = d.modal.eigenvalues.into();
+            nominal.modes = d.modal.modes;
+        }
         let ke = objective.ke_fractions(&nominal.modes, objective.frame);
         let nominal_dominant = [0, 1, 2, 3, 4, 5].map(|j| dominant(&ke, j));
         let basis = (!tolerances.mass_varies).then(|| ModalBasis::new(&nominal.modes));
@@ -322,6 +336,7 @@ impl ToleranceSweep {
             basis,
             spring_hh,
             springs,
+            rates,
         })
     }
 
@@ -406,6 +421,10 @@ impl ToleranceSweep {
         }
         let cg = s.pt.cg;
         let k = s.layout.stiffness_matrix(&cg);
+        if self.rates != ModalRates::Static {
+            self.evaluate_dynamic(s, &k, out);
+            return;
+        }
         let g = if self.tolerances.mass_varies {
             match MassFactor6::new(&s.pt.mass_matrix()) {
                 Some(f) => f.solve(&k),
@@ -431,6 +450,37 @@ impl ToleranceSweep {
         self.outputs(&f, &ke, &t, out);
         out[SweepOutput::MaxStaticDeflection.index()] =
             self.max_static_deflection(&s.layout, &cg, &k);
+    }
+
+    /// The rest of [`Self::evaluate`] with dynamic modal rates: the sample's modes from
+    /// [`modal_rates::solve`] with its own mass matrix; NaN outputs if it fails.
+    fn evaluate_dynamic(&self, s: &SampleState, k: &Matrix6<f64>, out: &mut [f64]) {
+        let cg = s.pt.cg;
+        let m = s.pt.mass_matrix();
+        let d = ModalSolver::new(&m)
+            .ok()
+            .and_then(|solver| modal_rates::solve(&solver, &s.layout, &cg, self.rates).ok());
+        let Some(d) = d else {
+            out.fill(f64::NAN);
+            return;
+        };
+        let f: [f64; 6] = d.modal.frequencies_hz.into();
+        let (mut t, mut v) = (Terms::default(), Violations::default());
+        self.objective
+            .layout_terms(&s.layout, &cg, k, &mut t, &mut v);
+        let ke = if self.tolerances.mass_varies {
+            self.ke_sampled_mass(&m, &d.modal.modes)
+        } else {
+            self.objective
+                .ke_fractions(&d.modal.modes, self.objective.frame)
+        };
+        self.objective
+            .shape_terms_from(&ke, &d.modal.modes, &mut t, &mut v);
+        self.objective.frequency_terms(&f, &mut t, &mut v);
+        self.objective.finish(&mut t, &mut v);
+        self.outputs(&f, &ke, &t, out);
+        out[SweepOutput::MaxStaticDeflection.index()] =
+            self.max_static_deflection(&s.layout, &cg, k);
     }
 
     /// Largest mount deflection under gravity, m (NaN if K is singular).
@@ -464,6 +514,16 @@ impl ToleranceSweep {
     /// Otherwise each lane gets its own Cholesky factor of `M` and is solved cold.
     pub fn evaluate_block(&self, s: &mut SampleState, values: &[f64], out: &mut [f64], n: usize) {
         let dim = self.tolerances.parameters.len();
+        if self.rates != ModalRates::Static {
+            for lane in 0..n {
+                let (x, o) = (
+                    &values[lane * dim..(lane + 1) * dim],
+                    &mut out[lane * OUTPUTS..(lane + 1) * OUTPUTS],
+                );
+                self.evaluate(s, x, o);
+            }
+            return;
+        }
         let vary = self.tolerances.mass_varies;
         let statics = self.objective.needs_statics();
         s.batch.clear();

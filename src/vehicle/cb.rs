@@ -87,7 +87,7 @@ use super::eigen::{lambda_to_hz, solve_generalized, EigenOptions};
 use super::frame::{add_point_spring, rigid_link, Dof, PointLink};
 use super::spec::{VehicleError, VehicleModel};
 use super::sym_tridiag::{padded, tridiagonal_ql_or_rotations, tridiagonalize, TridiagWorkspace};
-use crate::model::{MountLayout, Problem};
+use crate::model::{ModalRates, MountLayout, Problem};
 use crate::problem::raw_vehicle::FrameVariant;
 use crate::simd::Avx2Fma;
 use nalgebra::{DMatrix, Matrix6, Vector3};
@@ -99,6 +99,9 @@ pub const DEFAULT_INTERFACE_MODES: usize = 8;
 #[derive(Debug, Clone)]
 pub struct ReducedVehicle {
     cg: Vector3<f64>,
+    /// The problem's modal rates: which mount rates the vehicle uses
+    /// ([`crate::model::Mount::vehicle_rate`]).
+    rates: ModalRates,
     mp: Matrix6<f64>,
     /// Per mount (layout order): attachment node position and reduced DOF of each of
     /// its six DOFs.
@@ -225,6 +228,7 @@ impl ReducedVehicle {
         }
         Ok(ReducedVehicle {
             cg: problem.powertrain.cg,
+            rates: problem.criteria.modal_rates,
             mp,
             attach,
             k_r: kr_full,
@@ -259,7 +263,7 @@ impl ReducedVehicle {
                 dofs: *dofs,
                 t: rigid_link(&(mt.position - x)),
             };
-            add_point_spring(&mut k, &engine, &frame, &mt.static_stiffness());
+            add_point_spring(&mut k, &engine, &frame, &mt.vehicle_stiffness(self.rates));
         }
         let a = &self.l_inv * k * self.l_inv.transpose();
         let n = self.n;
@@ -379,7 +383,7 @@ impl ReducedVehicle {
         let mut sign = [1.0f64; 3];
         for (ax, fa) in f.chunks_exact_mut(ld).enumerate() {
             let r = mt.axes.column(ax);
-            let k = mt.rate.static_rate(ax);
+            let k = mt.vehicle_rate(ax, self.rates);
             sign[ax] = if k < 0.0 { -1.0 } else { 1.0 };
             let sk = k.abs().sqrt();
             // powertrain: rᵀ B(ρ) on L_p⁻¹'s columns (rows c..6)

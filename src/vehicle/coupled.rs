@@ -148,7 +148,7 @@ pub fn mount_links(
             Ok(MountLink {
                 engine: PointLink::rigid_body(0, &(mt.position - cg)),
                 frame: frame_side,
-                stiffness: mt.static_stiffness(),
+                stiffness: mt.vehicle_stiffness(problem.criteria.modal_rates),
             })
         })
         .collect()

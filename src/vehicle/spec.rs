@@ -557,6 +557,14 @@ impl VehicleModel {
             units.mass_to_si(),
         );
         let up_axis = problem.axes.vertical.into_inner();
+        if crate::modal_rates::effective(problem) == crate::model::ModalRates::AtMode {
+            // The vehicle's modes are many, each would need its own rates: not done yet.
+            return Err(VehicleError::BadValue {
+                what: "criteria.modal_rates (with a [vehicle] section)".into(),
+                value: f64::NAN,
+                rule: "the full vehicle takes modal_rates = \"static\" or \"at_frequency\" (with modal_frequency_hz); \"at_mode\" is for the 6-DOF model without [vehicle]",
+            });
+        }
         let rigid_factor = spec.rigid_factor.unwrap_or(1e4);
         positive("vehicle.rigid_factor".into(), rigid_factor)?;
         within(

@@ -17,11 +17,12 @@
 //! the local axes; with complex rates `K* = R diag(K′) Rᵀ + i R diag(K″) Rᵀ`, since `R`
 //! is real.
 //!
-//! Today's one model is **constant**: `K*_a(f) = k_a` for every `f` (real, no loss). A
-//! frequency-dependent model (hysteretic, Kelvin–Voigt, fractional, Maxwell/Prony, a
-//! measured table, hydraulic) is one more variant of the private per-direction law
-//! `AxisRate` with its constructor and closed form here, plus its validation in
-//! `problem::validate`. The places that assume frequency-independent rates ask
+//! Each direction has its own law ([`AxisRate`], closed forms in [`law`]): constant (the
+//! default, `K* = k`), hysteretic, Kelvin–Voigt, fractional (Bagley–Torvik), Maxwell /
+//! Prony, a measured table ([`table`]) or the lumped hydraulic model ([`hydraulic`]).
+//! Their validation from the problem file is `problem::rate_spec`. Which rates the modes
+//! use (`static`, at one frequency, or at each mode's own frequency) is `modal_rates`.
+//! The fast paths that assume frequency-independent rates ask
 //! [`RateModel::is_frequency_independent`] or use [`RateModel::static_rates`] and say
 //! so in their docs:
 //!
@@ -38,60 +39,17 @@
 //! [`RateModel::set_static_rate`] scales a direction so its static rate becomes the given
 //! value (for the constant model: sets it exactly, bit for bit).
 //!
-//! Units: N/m, Hz. Reference: `shared/pms-model.md`; issue 12 for the models to come.
+//! Units: N/m, Hz. Reference: `shared/pms-model.md`; `shared/notes/mount-dynamics.md`.
+
+pub mod hydraulic;
+pub mod law;
+pub mod table;
+
+pub use hydraulic::Hydraulic;
+pub use law::{AxisRate, MAX_PRONY_TERMS};
+pub use table::RateTable;
 
 use nalgebra::{Complex, Matrix3, Vector3};
-
-/// The rate law of one local direction (private: consumers go through [`RateModel`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum AxisRate {
-    /// `K*(f) = k`, N/m, at every frequency.
-    Constant(f64),
-}
-
-impl AxisRate {
-    #[inline]
-    fn static_rate(&self) -> f64 {
-        match *self {
-            AxisRate::Constant(k) => k,
-        }
-    }
-
-    #[inline]
-    fn dynamic(&self, _f_hz: f64) -> Complex<f64> {
-        match *self {
-            AxisRate::Constant(k) => Complex::new(k, 0.0),
-        }
-    }
-
-    #[inline]
-    fn storage(&self, _f_hz: f64) -> f64 {
-        match *self {
-            AxisRate::Constant(k) => k,
-        }
-    }
-
-    #[inline]
-    fn is_frequency_independent(&self) -> bool {
-        match self {
-            AxisRate::Constant(_) => true,
-        }
-    }
-
-    #[inline]
-    fn scale(&mut self, s: f64) {
-        match self {
-            AxisRate::Constant(k) => *k *= s,
-        }
-    }
-
-    #[inline]
-    fn set_static_rate(&mut self, value: f64) {
-        match self {
-            AxisRate::Constant(k) => *k = value,
-        }
-    }
-}
 
 /// A mount's rates along its local axes u, v, w: static, storage and complex dynamic
 /// stiffness (N/m) at a frequency (Hz). See the module docs.
@@ -107,6 +65,23 @@ impl RateModel {
         RateModel {
             axes: [0, 1, 2].map(|a| AxisRate::Constant(rates[a])),
         }
+    }
+
+    /// One law per local direction u, v, w.
+    pub fn from_laws(axes: [AxisRate; 3]) -> Self {
+        RateModel { axes }
+    }
+
+    /// The law of local direction `axis` (0 = u, 1 = v, 2 = w).
+    pub fn law(&self, axis: usize) -> &AxisRate {
+        &self.axes[axis]
+    }
+
+    /// Whether every direction's storage rate is its static rate at every frequency
+    /// (constant and Kelvin–Voigt laws): modes with storage rates are the static modes.
+    #[inline]
+    pub fn has_constant_storage(&self) -> bool {
+        self.axes.iter().all(AxisRate::has_constant_storage)
     }
 
     /// The static rates `[ku, kv, kw]` (`K′` as `f → 0`), N/m: the rates of the statics
