@@ -83,7 +83,7 @@ pub enum SolveError {
 pub enum ModalRateError {
     /// The fixed point of a mode was not found.
     #[error(
-        "modal_rates = \"at_mode\": mode {mode} did not converge in {iterations} modal solves (last {f_hz:.6} Hz, residual {residual:.2e} relative; tolerance 1e-10); the rates change too fast with frequency near this mode: use modal_rates = \"at_frequency\""
+        "modal_rates = \"at_mode\": mode {mode} did not converge in {iterations} modal solves (last {f_hz:.6} Hz, residual {residual:.2e} relative; tolerance 1e-10, search up to 1e4 Hz): the rates change too fast with frequency near this mode; check the rate models, or use modal_rates = \"at_frequency\""
     )]
     NotConverged {
         /// Mode number, from 1.

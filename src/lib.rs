@@ -23,6 +23,7 @@ pub mod mount_rate;
 pub mod objective;
 pub mod optimize;
 pub mod problem;
+pub mod rate_curves;
 pub mod report;
 pub mod robust;
 pub mod search;

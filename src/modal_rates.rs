@@ -39,6 +39,9 @@ use std::f64::consts::PI;
 
 /// Relative convergence of `at_mode`: `|g_j(f) − f| ≤ 10⁻¹⁰ f`.
 pub const AT_MODE_TOLERANCE: f64 = 1e-10;
+/// `at_mode` gives up when a mode's iterate passes this frequency, Hz: no powertrain mode
+/// lives there, and rates that push a mode so far have no sensible fixed point.
+pub const AT_MODE_MAX_HZ: f64 = 1e4;
 /// The most modal solves per mode in `at_mode`.
 pub const AT_MODE_MAX_ITERATIONS: u32 = 60;
 
@@ -178,7 +181,8 @@ fn mode_at_own_frequency(
     let mut x1 = g0;
     let mut last = (x0, h0);
     while n < AT_MODE_MAX_ITERATIONS {
-        if !(x1 > 0.0 && x1.is_finite()) {
+        if !(x1 > 0.0 && x1 <= AT_MODE_MAX_HZ) {
+            last = (x1, f64::NAN);
             break;
         }
         let (g1, r1) = g(solver, layout, cg, j, x1);
@@ -214,7 +218,7 @@ fn mode_at_own_frequency(
     })
 }
 
-fn at_mode(
+pub(crate) fn at_mode(
     solver: &ModalSolver,
     layout: &MountLayout,
     cg: &Vector3<f64>,
@@ -245,4 +249,206 @@ fn at_mode(
         iterations,
         reordered,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::EulerSequence;
+    use crate::model::{Mount, OrientationSource, Powertrain};
+    use crate::mount_rate::{AxisRate, RateModel};
+    use approx::assert_relative_eq;
+    use nalgebra::Matrix3;
+
+    fn powertrain() -> Powertrain {
+        Powertrain {
+            mass: 150.0,
+            cg: Vector3::new(0.0, 0.0, 0.4),
+            inertia: Matrix3::new(8.0, 0.3, -0.4, 0.3, 13.0, 0.2, -0.4, 0.2, 11.0),
+        }
+    }
+
+    fn mount(
+        name: &str,
+        p: [f64; 3],
+        k: [f64; 3],
+        angles: [f64; 3],
+        law: impl Fn(f64) -> AxisRate,
+    ) -> Mount {
+        Mount {
+            name: name.into(),
+            position: Vector3::from(p),
+            rate: RateModel::from_laws(k.map(&law)),
+            axes: EulerSequence::EulerZxz.matrix(angles),
+            orientation_source: OrientationSource::Axes,
+            body_point: None,
+            note: None,
+        }
+    }
+
+    /// A skewed four-mount layout whose every direction follows `law(k)`.
+    fn layout(law: impl Fn(f64) -> AxisRate + Copy) -> MountLayout {
+        MountLayout {
+            mounts: vec![
+                mount(
+                    "a",
+                    [0.3, 0.25, 0.2],
+                    [1.5e5, 2.0e5, 6.0e5],
+                    [0.1, 0.3, -0.2],
+                    law,
+                ),
+                mount(
+                    "b",
+                    [0.35, -0.2, 0.25],
+                    [1.6e5, 1.8e5, 5.0e5],
+                    [-0.2, 0.1, 0.4],
+                    law,
+                ),
+                mount(
+                    "c",
+                    [-0.3, 0.22, 0.3],
+                    [0.9e5, 1.2e5, 3.0e5],
+                    [0.5, -0.3, 0.1],
+                    law,
+                ),
+                mount(
+                    "d",
+                    [-0.28, -0.25, 0.35],
+                    [1.0e5, 1.1e5, 3.5e5],
+                    [0.0, 0.2, 0.6],
+                    law,
+                ),
+            ],
+        }
+    }
+
+    fn solver(pt: &Powertrain) -> ModalSolver {
+        ModalSolver::new(&pt.mass_matrix()).unwrap()
+    }
+
+    #[test]
+    fn constant_storage_gives_the_static_modes_through_the_iteration_too() {
+        let pt = powertrain();
+        let kv = layout(|k| AxisRate::KelvinVoigt { k, c: 2e-3 * k });
+        let s = solver(&pt);
+        let stat = solve(&s, &kv, &pt.cg, ModalRates::Static).unwrap();
+        // The public path short-cuts; the iteration itself must agree as well.
+        let fast = solve(&s, &kv, &pt.cg, ModalRates::AtMode).unwrap();
+        let iter = at_mode(&s, &kv, &pt.cg).unwrap();
+        assert_eq!(fast.modal, stat.modal);
+        for j in 0..6 {
+            assert_relative_eq!(
+                iter.modal.frequencies_hz[j],
+                stat.modal.frequencies_hz[j],
+                max_relative = 1e-14
+            );
+            assert!(iter.iterations[j] <= 2, "{:?}", iter.iterations);
+        }
+        assert!(!iter.reordered);
+        // Kelvin–Voigt damping: ζ = ½ φᵀ(ωC)φ/ω² = ½ ω c/k here (c = 2e-3 k): ζ = 1e-3 ω.
+        for j in 0..6 {
+            let w = 2.0 * PI * stat.modal.frequencies_hz[j];
+            assert_relative_eq!(stat.damping_ratio[j], 1e-3 * w, max_relative = 1e-12);
+        }
+    }
+
+    #[test]
+    fn at_mode_converges_and_every_mode_satisfies_its_own_eigenproblem() {
+        let pt = powertrain();
+        let frac = layout(|k| AxisRate::fractional(k, 0.127 * k, 0.2));
+        let s = solver(&pt);
+        let d = solve(&s, &frac, &pt.cg, ModalRates::AtMode).unwrap();
+        let stat = solve(&s, &frac, &pt.cg, ModalRates::Static).unwrap();
+        let m = pt.mass_matrix();
+        for j in 0..6 {
+            let f = d.rate_frequency_hz[j];
+            assert_relative_eq!(d.modal.frequencies_hz[j], f, max_relative = 1e-10);
+            // Residual of K′(f_j) φ_j = (2π f_j)² M φ_j with the rates at f_j.
+            let k = frac.stiffness_matrix_at(&pt.cg, f);
+            let phi: Vector6<f64> = d.modal.modes.column(j).into_owned();
+            let w2 = (2.0 * PI * f).powi(2);
+            let r = k * phi - w2 * (m * phi);
+            assert!(
+                r.norm() <= 1e-8 * (k * phi).norm(),
+                "mode {j}: {}",
+                r.norm() / (k * phi).norm()
+            );
+            assert!((phi.transpose() * m * phi)[0] - 1.0 < 1e-12);
+            // Rising rates: every mode above its static frequency, by 15–35 % in rate.
+            let ratio = (f / stat.modal.frequencies_hz[j]).powi(2);
+            assert!(ratio > 1.15 && ratio < 1.45, "mode {j}: {ratio}");
+            assert!(
+                d.iterations[j] > 1 && d.iterations[j] < 12,
+                "{:?}",
+                d.iterations
+            );
+        }
+    }
+
+    #[test]
+    fn strain_energy_damping_matches_the_complex_eigenvalues() {
+        // Hysteretic mounts with different loss factors: K* = Σ K′_m (1 + iη_m); the
+        // exact complex eigenvalues λ* of M⁻¹K* give ζ_exact = Im λ* / (2 Re λ*) (the
+        // equivalent viscous ratio of a hysteretic mode at resonance).
+        let pt = powertrain();
+        let mut lay = layout(|k| AxisRate::Hysteretic {
+            k_static: k,
+            k_dyn: k,
+            eta: 0.0,
+        });
+        for (m, eta) in lay.mounts.iter_mut().zip([0.05, 0.15, 0.10, 0.20]) {
+            let k = m.rate.static_rates();
+            m.rate = RateModel::from_laws([0, 1, 2].map(|a| AxisRate::Hysteretic {
+                k_static: k[a],
+                k_dyn: k[a],
+                eta,
+            }));
+        }
+        let s = solver(&pt);
+        let d = solve(&s, &lay, &pt.cg, ModalRates::AtFrequency(10.0)).unwrap();
+        let kr = lay.stiffness_matrix_at(&pt.cg, 10.0);
+        let ki = lay.loss_stiffness_matrix_at(&pt.cg, 10.0);
+        let minv = pt.mass_matrix().try_inverse().unwrap();
+        let (ar, ai) = (minv * kr, minv * ki);
+        let a =
+            faer::Mat::<faer::c64>::from_fn(6, 6, |i, j| faer::c64::new(ar[(i, j)], ai[(i, j)]));
+        let mut ev: Vec<faer::c64> = a.eigenvalues().unwrap();
+        ev.sort_by(|x, y| x.re.total_cmp(&y.re));
+        for j in 0..6 {
+            let exact = ev[j].im / (2.0 * ev[j].re);
+            assert_relative_eq!(ev[j].re, d.modal.eigenvalues[j], max_relative = 2e-2);
+            assert!(
+                (d.damping_ratio[j] - exact).abs() < 0.02 * exact,
+                "mode {j}: strain energy {} vs exact {exact}",
+                d.damping_ratio[j]
+            );
+        }
+        // Proportional damping (one η everywhere) is exact: ζ = η/2.
+        for m in &mut lay.mounts {
+            let k = m.rate.static_rates();
+            m.rate = RateModel::from_laws([0, 1, 2].map(|a| AxisRate::Hysteretic {
+                k_static: k[a],
+                k_dyn: k[a],
+                eta: 0.12,
+            }));
+        }
+        let d = solve(&s, &lay, &pt.cg, ModalRates::Static).unwrap();
+        for z in d.damping_ratio {
+            assert_relative_eq!(z, 0.06, max_relative = 1e-12);
+        }
+    }
+
+    #[test]
+    fn a_mode_without_a_fixed_point_is_an_error_naming_it() {
+        // Rates rising like f² up to 10⁸ × static (a Maxwell term k₁ = 10⁸ k, τ = 1 ms):
+        // the fixed point would lie some 10⁴ × above the static modes, beyond
+        // AT_MODE_MAX_HZ: the iteration stops there and names the mode.
+        let pt = powertrain();
+        let runaway = layout(|k| AxisRate::maxwell(k, &[(1e8 * k, 1e-3)]));
+        let s = solver(&pt);
+        match solve(&s, &runaway, &pt.cg, ModalRates::AtMode) {
+            Err(ModalRateError::NotConverged { mode, .. }) => assert_eq!(mode, 1),
+            other => panic!("expected NotConverged, got {other:?}"),
+        }
+    }
 }

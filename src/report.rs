@@ -69,6 +69,7 @@ pub fn text(a: &Analysis) -> String {
     let mut out = String::new();
     header(&mut out, a);
     modes_table(&mut out, a);
+    dynamic_rates(&mut out, a);
     ked_tables(&mut out, a);
     axes_and_centre(&mut out, a);
     static_cases(&mut out, a);
@@ -107,6 +108,75 @@ fn modes_table(out: &mut String, a: &Analysis) {
             m.dominant_principal,
             m.dominant_tra
         );
+    }
+}
+
+/// With frequency-dependent mounts: the modal rates used, each mode's damping and
+/// iterations, and each mount's storage rate and loss angle at the modes and at idle.
+fn dynamic_rates(out: &mut String, a: &Analysis) {
+    let dynamic: Vec<_> = a
+        .mount_rates
+        .iter()
+        .filter(|m| m.models.iter().any(|n| *n != "static"))
+        .collect();
+    if dynamic.is_empty() {
+        return;
+    }
+    let choice = match a.modal_rates.frequency_hz {
+        Some(f) => format!("{} ({f} Hz)", a.modal_rates.choice),
+        None => a.modal_rates.choice.to_string(),
+    };
+    let _ = writeln!(
+        out,
+        "\nModal rates: {choice}; damping by the modal strain-energy method"
+    );
+    let _ = writeln!(
+        out,
+        "  {:<5}{:>10}{:>16}{:>12}{:>8}",
+        "mode", "freq (Hz)", "rates at (Hz)", "damping %", "solves"
+    );
+    for m in &a.modes {
+        let at = if m.rate_frequency_hz == 0.0 {
+            "static".to_string()
+        } else {
+            format!("{:.3}", m.rate_frequency_hz)
+        };
+        let _ = writeln!(
+            out,
+            "  {:<5}{:>10.3}{:>16}{:>12.2}{:>8}",
+            m.mode,
+            m.frequency_hz,
+            at,
+            100.0 * m.damping_ratio,
+            m.iterations
+        );
+    }
+    let _ = writeln!(
+        out,
+        "\nDynamic rates: storage rate K' (N/mm) / loss angle (deg) along u, v, w"
+    );
+    for m in dynamic {
+        let _ = writeln!(
+            out,
+            "  {} ({}; laws {}, {}, {})",
+            m.name, m.kind, m.models[0], m.models[1], m.models[2]
+        );
+        for r in &m.at {
+            let mut line = format!("    {:<12}{:>8.2} Hz ", r.at, r.frequency_hz);
+            for ax in 0..3 {
+                if m.static_n_per_m[ax] > 0.0 {
+                    let _ = write!(
+                        line,
+                        "  {:>8.1} / {:>4.1}",
+                        r.storage_n_per_m[ax] / 1e3,
+                        r.loss_angle_deg[ax]
+                    );
+                } else {
+                    line.push_str("         -       ");
+                }
+            }
+            let _ = writeln!(out, "{}", line.trim_end());
+        }
     }
 }
 
@@ -225,6 +295,8 @@ pub fn modes_csv(a: &Analysis) -> Result<Vec<u8>, csv::Error> {
         "ked_rz_percent",
         "dominant_principal",
         "dominant_tra",
+        "damping_ratio",
+        "rate_frequency_hz",
     ])?;
     for m in &a.modes {
         let mut row = vec![
@@ -236,6 +308,8 @@ pub fn modes_csv(a: &Analysis) -> Result<Vec<u8>, csv::Error> {
         row.extend(m.ked_percent.iter().map(|v| format!("{v:.4}")));
         row.push(m.dominant_principal.to_string());
         row.push(m.dominant_tra.to_string());
+        row.push(format!("{:.6}", m.damping_ratio));
+        row.push(format!("{:.6}", m.rate_frequency_hz));
         w.write_record(&row)?;
     }
     w.into_inner().map_err(|e| e.into_error().into())

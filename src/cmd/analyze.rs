@@ -9,8 +9,17 @@ use std::path::Path;
 pub fn analyze(file: &Path, json: bool, out: Option<&Path>) -> anyhow::Result<()> {
     check_out_dir(out)?;
     let problem = mountopt::problem::load(file).map_err(InputError::Problem)?;
-    let analysis = mountopt::analysis::analyze(&problem)
-        .with_context(|| format!("analysing {}", file.display()))?;
+    let analysis = match mountopt::analysis::analyze(&problem) {
+        // A mode without a fixed point is a property of the problem's rate models.
+        Err(mountopt::error::SolveError::ModalRates(e)) => {
+            return Err(InputError::Argument(format!(
+                "{}: criteria.modal_rates: {e}",
+                file.display()
+            ))
+            .into())
+        }
+        r => r.with_context(|| format!("analysing {}", file.display()))?,
+    };
     // Nothing non-finite is printed or written, whatever the output form.
     mountopt::finite::check_value(&analysis)
         .with_context(|| format!("analysing {}: the results are not finite", file.display()))?;
@@ -18,7 +27,8 @@ pub fn analyze(file: &Path, json: bool, out: Option<&Path>) -> anyhow::Result<()
         eprintln!("warning: {w}");
     }
     if let Some(dir) = out {
-        let files = mountopt::report::outputs(&analysis)?;
+        let mut files = mountopt::report::outputs(&analysis)?;
+        files.extend(mountopt::rate_curves::outputs(&problem, &analysis)?);
         mountopt::io::write_outputs(dir, &files)?;
     }
     if json {
