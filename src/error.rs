@@ -95,6 +95,18 @@ pub enum ModalRateError {
         /// `|g(f) − f| / f` there.
         residual: f64,
     },
+    /// A mode's iterate ran past the frequencies a powertrain mode can have.
+    #[error(
+        "modal_rates = \"at_mode\": mode {mode} ran past 1e4 Hz ({f_hz:.0} Hz after {iterations} modal solves): its rates rise so fast with frequency that it has no fixed point among powertrain frequencies; check the rate models, or use modal_rates = \"at_frequency\""
+    )]
+    RunAway {
+        /// Mode number, from 1.
+        mode: usize,
+        /// Solves done.
+        iterations: u32,
+        /// The frequency reached, Hz.
+        f_hz: f64,
+    },
     /// A mode has no positive frequency to start from.
     #[error("modal_rates = \"at_mode\": mode {mode} has no positive natural frequency ({f_hz} Hz) to iterate from")]
     NotPositive {

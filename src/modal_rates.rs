@@ -182,8 +182,11 @@ fn mode_at_own_frequency(
     let mut last = (x0, h0);
     while n < AT_MODE_MAX_ITERATIONS {
         if !(x1 > 0.0 && x1 <= AT_MODE_MAX_HZ) {
-            last = (x1, f64::NAN);
-            break;
+            return Err(ModalRateError::RunAway {
+                mode: j + 1,
+                iterations: n,
+                f_hz: x1,
+            });
         }
         let (g1, r1) = g(solver, layout, cg, j, x1);
         n += 1;
@@ -447,8 +450,11 @@ mod tests {
         let runaway = layout(|k| AxisRate::maxwell(k, &[(1e8 * k, 1e-3)]));
         let s = solver(&pt);
         match solve(&s, &runaway, &pt.cg, ModalRates::AtMode) {
-            Err(ModalRateError::NotConverged { mode, .. }) => assert_eq!(mode, 1),
-            other => panic!("expected NotConverged, got {other:?}"),
+            Err(ModalRateError::RunAway { mode, f_hz, .. }) => {
+                assert_eq!(mode, 1);
+                assert!(f_hz > AT_MODE_MAX_HZ);
+            }
+            other => panic!("expected RunAway, got {other:?}"),
         }
     }
 }

@@ -540,3 +540,182 @@ fn out_path_that_is_a_file_is_bad_input() {
     assert_eq!(out.code, Some(2), "{}", out.stderr);
     assert!(out.stderr.contains("not_a_dir"), "{}", out.stderr);
 }
+
+// --- mount rate models and rods (issue 12) ---------------------------------------
+
+/// The thesis with a rate model on its front mount (after its `stiffness` line).
+fn with_front_law(law: &str) -> String {
+    replace_once(
+        THESIS,
+        "stiffness = [150, 700, 150]",
+        &format!("stiffness = [150, 700, 150]\nrate_model.all = {law}"),
+    )
+}
+
+fn reject_front_law(law: &str, key: &str, parts: &[&str]) {
+    let msg = reject("problem.toml", &with_front_law(law));
+    assert_names_key(&msg, key);
+    assert_contains_all(&msg, parts);
+}
+
+#[test]
+fn rate_model_negative_damping() {
+    reject_front_law(
+        "{ model = \"kelvin_voigt\", damping = -1 }",
+        "mount[0].rate_model.all.damping",
+        &[">= 0", "-1"],
+    );
+}
+
+#[test]
+fn rate_model_non_finite_parameter() {
+    reject_front_law(
+        "{ model = \"fractional\", alpha = 0.2, k1 = nan }",
+        "mount[0].rate_model.all.k1",
+        &["finite"],
+    );
+}
+
+#[test]
+fn rate_model_alpha_outside_zero_one() {
+    reject_front_law(
+        "{ model = \"fractional\", alpha = 1.2, k1_ratio = 0.1 }",
+        "mount[0].rate_model.all.alpha",
+        &["0 < alpha < 1", "1.2"],
+    );
+    reject_front_law(
+        "{ model = \"fractional\", alpha = 0, k1_ratio = 0.1 }",
+        "mount[0].rate_model.all.alpha",
+        &["> 0"],
+    );
+}
+
+#[test]
+fn rate_model_negative_loss_factor() {
+    reject_front_law(
+        "{ model = \"hysteretic\", dynamic_ratio = 1.3, loss_factor = -0.1 }",
+        "mount[0].rate_model.all.loss_factor",
+        &[">= 0"],
+    );
+}
+
+#[test]
+fn rate_model_key_of_another_model_and_unknown_model() {
+    reject_front_law(
+        "{ model = \"fractional\", alpha = 0.2, k1_ratio = 0.1, damping = 3 }",
+        "mount[0].rate_model.all.damping",
+        &["not a key of model \"fractional\""],
+    );
+    reject_front_law(
+        "{ model = \"viscous\" }",
+        "mount[0].rate_model.all.model",
+        &["unknown model", "hydraulic"],
+    );
+}
+
+#[test]
+fn hydraulic_compliance_not_positive() {
+    let law = "{ model = \"hydraulic\", rubber_rate = 696.84, rubber_damping = 0.05, piston_area_m2 = 4e-3, compliance_upper_m5_per_n = 0, compliance_lower_m5_per_n = 5e-9, track_inertance_kg_per_m4 = 4e6, track_resistance_n_s_per_m5 = 1.5e8 }";
+    let text = replace_once(
+        THESIS,
+        "stiffness = [150, 700, 150]",
+        &format!("stiffness = [150, 700, 150]\nrate_model.v = {law}"),
+    );
+    let msg = reject("problem.toml", &text);
+    assert_names_key(&msg, "mount[0].rate_model.v.compliance_upper_m5_per_n");
+    assert_contains_all(&msg, &["> 0"]);
+    // A hydraulic model whose own static rate is not the given one.
+    let off = law
+        .replace(
+            "compliance_upper_m5_per_n = 0",
+            "compliance_upper_m5_per_n = 6.4e-11",
+        )
+        .replace("696.84", "500");
+    let text = replace_once(
+        THESIS,
+        "stiffness = [150, 700, 150]",
+        &format!("stiffness = [150, 700, 150]\nrate_model.v = {off}"),
+    );
+    let msg = reject("problem.toml", &text);
+    assert_names_key(&msg, "mount[0].rate_model.v");
+    assert_contains_all(&msg, &["static rate", "700", "1 %"]);
+}
+
+/// The thesis with a table law on its front mount reading `table.csv` = `csv`.
+fn reject_table(csv: &str, parts: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    write(dir.path(), "table.csv", csv);
+    let p = write(
+        dir.path(),
+        "problem.toml",
+        &with_front_law("{ model = \"table\", file = \"table.csv\" }"),
+    );
+    let msg = reject_path(dir.path(), &p);
+    assert_names_key(&msg, "mount[0].rate_model.all.file");
+    assert_contains_all(&msg, parts);
+}
+
+#[test]
+fn rate_table_unsorted_short_or_nan() {
+    reject_table(
+        "frequency_hz,storage_rate,loss_factor\n1,150,0.05\n10,170,0.08\n5,160,0.07\n",
+        &["line 4", "sorted by frequency"],
+    );
+    reject_table(
+        "frequency_hz,storage_rate,loss_factor\n1,150,0.05\n",
+        &["at least two rows", "found 1"],
+    );
+    reject_table(
+        "frequency_hz,storage_rate,loss_factor\n1,150,0.05\n10,NaN,0.08\n",
+        &["line 3", "storage_rate", "finite"],
+    );
+    reject_table(
+        "frequency_hz,storage_rate\n1,150\n10,160\n",
+        &["loss_factor", "loss_angle_deg"],
+    );
+}
+
+#[test]
+fn rod_of_zero_length_and_rod_keys() {
+    let rod = |extra: &str| {
+        format!(
+            "{THESIS}\n[[mount]]\nname = \"rod\"\nkind = \"rod\"\nposition = [-45, 300, -1950]\n{extra}\n"
+        )
+    };
+    let msg = reject(
+        "problem.toml",
+        &rod("body_point = [-45, 300, -1950]\naxial_stiffness = 60"),
+    );
+    assert_names_key(&msg, "mount[4].body_point");
+    assert_contains_all(&msg, &["zero length"]);
+    let msg = reject(
+        "problem.toml",
+        &rod("body_point = [-45, 300, -2200]\nstiffness = [60, 0, 0]"),
+    );
+    assert_names_key(&msg, "mount[4].stiffness");
+    assert_contains_all(&msg, &["axial_stiffness"]);
+    let msg = reject(
+        "problem.toml",
+        &rod("body_point = [-45, 300, -2200]\naxial_stiffness = 60\nrate_model.v = { model = \"static\" }"),
+    );
+    assert_names_key(&msg, "mount[4].rate_model.v");
+}
+
+#[test]
+fn at_mode_that_does_not_converge_names_the_mode() {
+    // Rates that rise 10⁶-fold push the front mount's modes beyond any fixed point.
+    let text = format!(
+        "{}\n[criteria]\nmodal_rates = \"at_mode\"\n",
+        with_front_law("{ model = \"maxwell\", terms = [{ ratio = 1e6, tau_s = 1e-3 }] }")
+    );
+    let msg = reject("problem.toml", &text);
+    assert_names_key(&msg, "criteria.modal_rates");
+    assert_contains_all(&msg, &["mode ", "ran past 1e4 Hz", "at_frequency"]);
+}
+
+#[test]
+fn at_frequency_needs_its_frequency() {
+    let text = format!("{THESIS}\n[criteria]\nmodal_rates = \"at_frequency\"\n");
+    let msg = reject("problem.toml", &text);
+    assert_names_key(&msg, "criteria.modal_frequency_hz");
+}

@@ -13,7 +13,7 @@ pub fn analyze(file: &Path, json: bool, out: Option<&Path>) -> anyhow::Result<()
         // A mode without a fixed point is a property of the problem's rate models.
         Err(mountopt::error::SolveError::ModalRates(e)) => {
             return Err(InputError::Argument(format!(
-                "{}: criteria.modal_rates: {e}",
+                "`{}`: `criteria.modal_rates`: {e}",
                 file.display()
             ))
             .into())
