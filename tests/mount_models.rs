@@ -240,3 +240,43 @@ fn best_toml_of_dynamic_laws_reanalyses_to_the_optimizers_modes() {
         );
     }
 }
+
+#[test]
+fn the_tolerance_sweep_samples_modes_with_their_own_rates() {
+    // With the rates' spread shrunk to nothing every sample is the nominal design: the
+    // sweep's frequencies must be the at_mode analysis's, not the static ones.
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/dynamic-mounts.toml"),
+    )
+    .unwrap();
+    let text = format!(
+        "{text}\n[tolerance]\nsamples = 64\nseed = 1\nmethod = \"mc\"\n\n[[tolerance.mount]]\nname = \"*\"\nstiffness = {{ sigma_percent = 1e-9 }}\n"
+    );
+    let p = write(dir.path(), "tol.toml", &text);
+    let (v, out) = analyze_json(&p);
+    assert_eq!(out.code, Some(0), "{}", out.stderr);
+    let f = frequencies(&v);
+    let out_dir = dir.path().join("robust");
+    let out = mountopt(
+        &[
+            "robust".as_ref(),
+            p.as_os_str(),
+            "--out".as_ref(),
+            out_dir.as_os_str(),
+            "--quiet".as_ref(),
+        ],
+        None,
+    );
+    assert_eq!(out.code, Some(0), "{}", out.stderr);
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("robust.json")).unwrap()).unwrap();
+    for j in 0..6 {
+        let name = format!("f{}_hz", j + 1);
+        let mode = &r["modes"][j];
+        assert!((mode["nominal_frequency_hz"].as_f64().unwrap() - f[j]).abs() < 1e-9 * f[j]);
+        let mean = mode["frequency_hz"]["mean"].as_f64().unwrap();
+        assert_eq!(r["failed_samples"], 0);
+        assert!((mean - f[j]).abs() < 1e-6 * f[j], "{name}: sweep {mean} vs analysis {}", f[j]);
+    }
+}

@@ -219,7 +219,9 @@ impl Builder {
             let q = (u.stiffness_to_si(), MAX_RATE_N_PER_M, "N/m");
             let ds = dist(&format!("{f}.stiffness"), d, q, true, true)?;
             let names = ["ku", "kv", "kw"].map(|k| format!("{name}.{k}"));
-            for a in 0..3 {
+            // A rod has one rate (u, its axis); its v and w have none to vary.
+            let n = if m.body_point.is_some() { 1 } else { 3 };
+            for a in 0..n {
                 self.push(
                     names[a].clone(),
                     m.rate.static_rate(a),
@@ -227,7 +229,7 @@ impl Builder {
                     Target::Rate(mi, a),
                 );
             }
-            if let Some(r) = ms.stiffness_correlation {
+            if let Some(r) = ms.stiffness_correlation.filter(|_| n == 3) {
                 self.correlations.push(rate_correlation(f, r, &names)?);
             }
         }
@@ -497,9 +499,12 @@ impl Tolerances {
         pt.mass.is_finite()
             && pt.mass > 0.0
             && layout.mounts.iter().all(|m| {
+                // A rod's one rate is along u; its v and w are zero by construction.
+                let n = if m.body_point.is_some() { 1 } else { 3 };
                 m.rate
                     .static_rates()
                     .iter()
+                    .take(n)
                     .all(|k| k.is_finite() && *k > 0.0)
             })
     }
