@@ -417,9 +417,9 @@ mod tests {
             faer::Mat::<faer::c64>::from_fn(6, 6, |i, j| faer::c64::new(ar[(i, j)], ai[(i, j)]));
         let mut ev: Vec<faer::c64> = a.eigenvalues().unwrap();
         ev.sort_by(|x, y| x.re.total_cmp(&y.re));
-        for j in 0..6 {
-            let exact = ev[j].im / (2.0 * ev[j].re);
-            assert_relative_eq!(ev[j].re, d.modal.eigenvalues[j], max_relative = 2e-2);
+        for (j, e) in ev.iter().enumerate() {
+            let exact = e.im / (2.0 * e.re);
+            assert_relative_eq!(e.re, d.modal.eigenvalues[j], max_relative = 2e-2);
             assert!(
                 (d.damping_ratio[j] - exact).abs() < 0.02 * exact,
                 "mode {j}: strain energy {} vs exact {exact}",

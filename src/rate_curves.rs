@@ -94,6 +94,17 @@ pub fn mount_svg(
     Ok(svg)
 }
 
+/// One mount's curves and the plot's reference frequencies.
+struct Curves<'a> {
+    m: &'a Mount,
+    grid: &'a [f64],
+    data: Vec<[(f64, f64); 3]>,
+    /// The directions with a rate.
+    axes: Vec<usize>,
+    modes_hz: &'a [f64],
+    idle_hz: f64,
+}
+
 fn draw(
     m: &Mount,
     units: &Units,
@@ -104,17 +115,24 @@ fn draw(
 ) -> Result<(), String> {
     use plotters::prelude::*;
     let e = |x: &dyn std::fmt::Display| x.to_string();
-    let data = curves(m, grid, units.stiffness_to_si());
-    let (f0, f1) = (grid[0], grid[grid.len() - 1]);
-    let axes: Vec<usize> = (0..3).filter(|&a| m.rate.static_rate(a) > 0.0).collect();
-    let kmax = data
-        .iter()
-        .flat_map(|r| axes.iter().map(|&a| r[a].0))
-        .fold(0.0, f64::max);
-    let dmax = data
-        .iter()
-        .flat_map(|r| axes.iter().map(|&a| r[a].1))
-        .fold(0.0, f64::max);
+    let c = Curves {
+        m,
+        grid,
+        data: curves(m, grid, units.stiffness_to_si()),
+        axes: (0..3).filter(|&a| m.rate.static_rate(a) > 0.0).collect(),
+        modes_hz,
+        idle_hz,
+    };
+    let peak = |i: usize| {
+        c.data
+            .iter()
+            .flat_map(|r| {
+                c.axes
+                    .iter()
+                    .map(move |&a| if i == 0 { r[a].0 } else { r[a].1 })
+            })
+            .fold(0.0, f64::max)
+    };
     let root = SVGBackend::with_string(svg, (960, 720)).into_drawing_area();
     root.fill(&WHITE).map_err(|x| e(&x))?;
     let root = root
@@ -124,6 +142,31 @@ fn draw(
         )
         .map_err(|x| e(&x))?;
     let (top, bottom) = root.split_vertically(400);
+    let unit = units.stiffness_symbol();
+    panel(&c, &top, 0, peak(0) * 1.1, &format!("|K*| ({unit})"))?;
+    panel(
+        &c,
+        &bottom,
+        1,
+        (peak(1) * 1.15).max(5.0),
+        "loss angle (deg)",
+    )?;
+    root.present().map_err(|x| e(&x))?;
+    Ok(())
+}
+
+/// One panel: `|K*|` (`which = 0`) or the loss angle (`1`) of each direction, the modes
+/// dashed and the idle firing frequency solid.
+fn panel(
+    c: &Curves,
+    area: &plotters::drawing::DrawingArea<plotters::backend::SVGBackend, plotters::coord::Shift>,
+    which: usize,
+    ymax: f64,
+    ydesc: &str,
+) -> Result<(), String> {
+    use plotters::prelude::*;
+    let e = |x: &dyn std::fmt::Display| x.to_string();
+    let (f0, f1) = (c.grid[0], c.grid[c.grid.len() - 1]);
     // Axis colours: distinct from each other and from the black/grey reference lines.
     let colors = [
         RGBColor(0, 90, 181),
@@ -131,97 +174,85 @@ fn draw(
         RGBColor(0, 140, 70),
     ];
     let names = ["u", "v", "w"];
-    let unit = units.stiffness_symbol();
-    for (panel, area, ymax, ydesc) in [
-        (0usize, &top, kmax * 1.1, format!("|K*| ({unit})")),
-        (
-            1usize,
-            &bottom,
-            (dmax * 1.15).max(5.0),
-            "loss angle (deg)".to_string(),
-        ),
-    ] {
-        let mut chart = ChartBuilder::on(area)
-            .margin(15)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            .build_cartesian_2d((f0..f1).log_scale(), 0.0..ymax)
-            .map_err(|x| e(&x))?;
+    let mut chart = ChartBuilder::on(area)
+        .margin(15)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d((f0..f1).log_scale(), 0.0..ymax)
+        .map_err(|x| e(&x))?;
+    chart
+        .configure_mesh()
+        .x_desc("frequency (Hz)")
+        .y_desc(ydesc)
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|x| e(&x))?;
+    for &a in &c.axes {
+        // Axes with the same curve are drawn once and labelled together ("u = w").
+        if c.axes.iter().any(|&b| b < a && same_curve(&c.data, a, b)) {
+            continue;
+        }
+        let mut shown = names[a].to_string();
+        for &b in c
+            .axes
+            .iter()
+            .filter(|&&b| b > a && same_curve(&c.data, a, b))
+        {
+            shown.push_str(" = ");
+            shown.push_str(names[b]);
+        }
+        let color = colors[a];
+        let pts = c
+            .grid
+            .iter()
+            .zip(&c.data)
+            .map(|(&f, r)| (f, if which == 0 { r[a].0 } else { r[a].1 }));
         chart
-            .configure_mesh()
-            .x_desc("frequency (Hz)")
-            .y_desc(ydesc)
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(|x| e(&x))?;
-        for &a in &axes {
-            // Axes with the same curve are drawn once and labelled together ("u = w").
-            if axes.iter().any(|&b| b < a && same_curve(&data, a, b)) {
-                continue;
-            }
-            let twins: Vec<&str> = axes
-                .iter()
-                .filter(|&&b| b > a && same_curve(&data, a, b))
-                .map(|&b| names[b])
-                .collect();
-            let color = colors[a];
-            let mut shown = names[a].to_string();
-            for t in &twins {
-                shown.push_str(" = ");
-                shown.push_str(t);
-            }
-            let label = format!("{shown} ({})", m.rate.law(a).name());
-            chart
-                .draw_series(LineSeries::new(
-                    grid.iter()
-                        .zip(&data)
-                        .map(|(&f, r)| (f, if panel == 0 { r[a].0 } else { r[a].1 })),
-                    color.stroke_width(2),
-                ))
-                .map_err(|x| e(&x))?
-                .label(label)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-                });
-        }
-        let grey = RGBColor(110, 110, 110);
-        for (j, &f) in modes_hz.iter().enumerate() {
-            if f >= f0 && f <= f1 {
-                let s = chart
-                    .draw_series(DashedLineSeries::new(
-                        vec![(f, 0.0), (f, ymax)],
-                        4,
-                        4,
-                        grey.stroke_width(1),
-                    ))
-                    .map_err(|x| e(&x))?;
-                if j == 0 {
-                    s.label("modes (dashed)")
-                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey));
-                }
-            }
-        }
-        if idle_hz >= f0 && idle_hz <= f1 {
-            chart
-                .draw_series(LineSeries::new(
-                    vec![(idle_hz, 0.0), (idle_hz, ymax)],
-                    BLACK.stroke_width(2),
-                ))
-                .map_err(|x| e(&x))?
-                .label(format!("idle firing {idle_hz:.1} Hz"))
-                .legend(|(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2))
-                });
-        }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|x| e(&x))?;
+            .draw_series(LineSeries::new(pts, color.stroke_width(2)))
+            .map_err(|x| e(&x))?
+            .label(format!("{shown} ({})", c.m.rate.law(a).name()))
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
     }
-    root.present().map_err(|x| e(&x))?;
+    let grey = RGBColor(110, 110, 110);
+    for (j, &f) in c
+        .modes_hz
+        .iter()
+        .enumerate()
+        .filter(|(_, f)| **f >= f0 && **f <= f1)
+    {
+        let s = chart
+            .draw_series(DashedLineSeries::new(
+                vec![(f, 0.0), (f, ymax)],
+                4,
+                4,
+                grey.stroke_width(1),
+            ))
+            .map_err(|x| e(&x))?;
+        if j == 0 {
+            s.label("modes (dashed)")
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey));
+        }
+    }
+    let idle = c.idle_hz;
+    if idle >= f0 && idle <= f1 {
+        chart
+            .draw_series(LineSeries::new(
+                vec![(idle, 0.0), (idle, ymax)],
+                BLACK.stroke_width(2),
+            ))
+            .map_err(|x| e(&x))?
+            .label(format!("idle firing {idle:.1} Hz"))
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|x| e(&x))?;
     Ok(())
 }
 

@@ -270,13 +270,18 @@ fn the_tolerance_sweep_samples_modes_with_their_own_rates() {
     );
     assert_eq!(out.code, Some(0), "{}", out.stderr);
     let r: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out_dir.join("robust.json")).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("robust.json")).unwrap())
+            .unwrap();
     for j in 0..6 {
         let name = format!("f{}_hz", j + 1);
         let mode = &r["modes"][j];
         assert!((mode["nominal_frequency_hz"].as_f64().unwrap() - f[j]).abs() < 1e-9 * f[j]);
         let mean = mode["frequency_hz"]["mean"].as_f64().unwrap();
         assert_eq!(r["failed_samples"], 0);
-        assert!((mean - f[j]).abs() < 1e-6 * f[j], "{name}: sweep {mean} vs analysis {}", f[j]);
+        assert!(
+            (mean - f[j]).abs() < 1e-6 * f[j],
+            "{name}: sweep {mean} vs analysis {}",
+            f[j]
+        );
     }
 }

@@ -11,6 +11,7 @@
 //! (`best.toml`, in the source's units) and the run identity (the hash that checkpoints
 //! and robust partials carry) read. Nothing after the loader validates input again.
 
+pub mod bounds;
 pub mod exact;
 pub mod input;
 pub mod rate_spec;

@@ -17,9 +17,9 @@
 //! amplitudes mm; table columns `frequency_hz`, `storage_rate` (`units.stiffness`),
 //! `loss_factor` or `loss_angle_deg`, optional `amplitude_mm`.
 
+use super::bounds::{within, MAX_RATE_N_PER_M};
 use super::input;
 use super::raw_rate::{AxisRateSpec, RateModelSpec};
-use super::validate::{within, MAX_RATE_N_PER_M};
 use crate::error::FieldError;
 use crate::mount_rate::{AxisRate, Hydraulic, RateModel, RateTable, MAX_PRONY_TERMS};
 use crate::units::Units;

@@ -9,6 +9,7 @@
 //! accepted with a warning (e.g. principal moments breaking the triangle inequality, as in
 //! the thesis's Table 1; unusual rate ratios; mounts implausibly far from the CG).
 
+pub use super::bounds::{within, MAX_RATE_N_PER_M};
 use super::rate_spec::{self, RateContext};
 use super::raw::{
     ModalRatesSpec, MountKind, MountSpec, OrientationSpec, ProblemFile, ProductsOfInertia,
@@ -33,9 +34,6 @@ pub const MAX_POSITION_M: f64 = 1e3;
 pub const MIN_MASS_KG: f64 = 1e-3;
 /// Largest accepted mass, kg: 1000 t.
 pub const MAX_MASS_KG: f64 = 1e6;
-/// Largest accepted rate (mount, suspension, tyre, design bound, catalogue part), N/m:
-/// 10¹² (a solid steel bar 1 m² × 1 m long is 2·10¹¹ N/m).
-pub const MAX_RATE_N_PER_M: f64 = 1e12;
 /// Smallest accepted principal moment of inertia, kg·m²: 10⁻⁹ (1 g at 1 mm).
 pub const MIN_INERTIA_KG_M2: f64 = 1e-9;
 /// Largest accepted principal moment of inertia, kg·m²: 10¹² ([`MAX_MASS_KG`] at
@@ -51,33 +49,6 @@ pub const MAX_IDLE_RPM: f64 = 1e5;
 /// Largest accepted angle (Euler angles, their design bounds and tolerances), rad, in
 /// magnitude: 1000 (about 160 turns; any orientation is within ±π).
 pub const MAX_ANGLE_RAD: f64 = 1e3;
-
-/// `values` (SI) must lie within `±max` (`unit`); `what` names the quantity.
-pub fn within(
-    field: &str,
-    values: &[f64],
-    max: f64,
-    what: &str,
-    unit: &str,
-) -> Result<(), FieldError> {
-    match values.iter().position(|v| v.is_nan() || v.abs() > max) {
-        None => Ok(()),
-        Some(i) => {
-            let at = if values.len() > 1 {
-                format!(" at index {i}")
-            } else {
-                String::new()
-            };
-            Err(FieldError::new(
-                field,
-                format!(
-                    "{what} of {:e} {unit}{at} (after conversion to SI) is beyond the limit of {max:e} {unit}; check the value and its unit",
-                    values[i]
-                ),
-            ))
-        }
-    }
-}
 
 /// `value` (SI) must lie in `[min, max]` (`unit`); `what` names the quantity.
 pub fn in_range(

@@ -308,7 +308,7 @@ impl ToleranceSweep {
                 .map_err(|e| FieldError::new("powertrain.inertia", e.to_string()))?;
             let d = modal_rates::solve(&solver, &problem.layout, &problem.powertrain.cg, rates)
                 .map_err(|e| FieldError::new("criteria.modal_rates", e.to_string()))?;
-            nominal.eigenvalues = d.modal.eigenvalues.into();
+            nominal.eigenvalues = d.modal.eigenvalues;
             nominal.modes = d.modal.modes;
         }
         let ke = objective.ke_fractions(&nominal.modes, objective.frame);
