@@ -54,7 +54,8 @@ impl Command {
             Command::Analyze { file, .. }
             | Command::Optimize { file, .. }
             | Command::Robust { file, .. }
-            | Command::Vehicle { file, .. } => quote(file),
+            | Command::Vehicle { file, .. }
+            | Command::Export { file, .. } => quote(file),
             Command::Merge { dirs, .. } => dirs.iter().map(quote).collect::<Vec<_>>().join(", "),
         }
     }
@@ -154,6 +155,21 @@ enum Command {
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
     },
+    /// FE deck for Nastran (bulk data, SOL 103) or CalculiX (*FREQUENCY), SI units.
+    Export {
+        /// Problem file (with a [vehicle] section for --vehicle).
+        file: PathBuf,
+        /// Deck format: nastran or calculix.
+        #[arg(long, value_name = "FORMAT")]
+        format: String,
+        /// The complete vehicle of stage 4 (frame, suspension, tyres) instead of the
+        /// powertrain on grounded mounts.
+        #[arg(long)]
+        vehicle: bool,
+        /// Output directory (powertrain.bdf|inp or vehicle.bdf|inp).
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
 }
 
 fn main() -> ExitCode {
@@ -220,6 +236,12 @@ fn run(cli: &Cli) -> ExitCode {
             json,
             out,
         } => cmd::vehicle::vehicle(file, *stages, *json, out.as_deref()).map(|()| false),
+        Command::Export {
+            file,
+            format,
+            vehicle,
+            out,
+        } => cmd::export::export(file, format, *vehicle, out).map(|()| false),
     };
     match result {
         Ok(false) => ExitCode::SUCCESS,

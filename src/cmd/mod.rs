@@ -3,6 +3,7 @@
 //! [`mountopt::io::write_outputs`], and maps bad input to [`InputError`] (exit code 2).
 
 pub mod analyze;
+pub mod export;
 pub mod optimize;
 pub mod robust;
 pub mod vehicle;
