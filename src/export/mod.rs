@@ -27,7 +27,7 @@
 //! What differs between the solvers and mountopt (the `scripts/validate/fe_decks.sh`
 //! check measures it): the 6-DOF decks are exact (the same 6×6 `K` and `M`); in the frame
 //! decks the beams are the solvers' own elements (Nastran `CBAR` with its mass matrix,
-//! CalculiX `B31` expanded into bricks), not mountopt's consistent Euler–Bernoulli mass.
+//! CalculiX `B32R` expanded into bricks), not mountopt's consistent Euler–Bernoulli mass.
 
 pub mod calculix;
 pub mod deck;

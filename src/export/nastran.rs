@@ -294,6 +294,49 @@ fn torsional_lumps(frame: &FeFrame, n_nodes: usize) -> Vec<Matrix3<f64>> {
     j
 }
 
+/// The suspension corners: spring, unsprung mass, tyre to its ground grid.
+fn corner_cards(out: &mut String, ids: &mut Ids, frame: &FeFrame) {
+    use Field::*;
+    out.push_str("$ --- suspension corners: spring to the unsprung mass, tyre to ground\n");
+    for c in &frame.corners {
+        let d = dof_number(c.dof);
+        let _ = writeln!(out, "$ corner {:?}", c.name);
+        card(
+            out,
+            "CELAS2",
+            &[
+                Int(ids.element()),
+                Real(c.spring_rate),
+                Int(c.node),
+                Int(d),
+                Int(c.unsprung_node),
+                Int(d),
+            ],
+        );
+        conm2(
+            out,
+            ids,
+            c.unsprung_node,
+            c.unsprung_mass,
+            &Matrix3::zeros(),
+        );
+        if c.tyre_rate > 0.0 {
+            card(
+                out,
+                "CELAS2",
+                &[
+                    Int(ids.element()),
+                    Real(c.tyre_rate),
+                    Int(c.unsprung_node),
+                    Int(d),
+                    Int(c.ground_node),
+                    Int(d),
+                ],
+            );
+        }
+    }
+}
+
 fn frame_cards(out: &mut String, ids: &mut Ids, deck: &FeDeck, frame: &FeFrame) {
     use Field::*;
     out.push_str("$ --- frame: one MAT1 + PBAR per member, one CBAR per element (orientation vector = section depth)\n");
@@ -377,44 +420,7 @@ fn frame_cards(out: &mut String, ids: &mut Ids, deck: &FeDeck, frame: &FeFrame) 
     for b in &frame.brackets {
         rbe2(out, ids, b.node, &[b.dependent]);
     }
-    out.push_str("$ --- suspension corners: spring to the unsprung mass, tyre to ground\n");
-    for c in &frame.corners {
-        let d = dof_number(c.dof);
-        let _ = writeln!(out, "$ corner {:?}", c.name);
-        card(
-            out,
-            "CELAS2",
-            &[
-                Int(ids.element()),
-                Real(c.spring_rate),
-                Int(c.node),
-                Int(d),
-                Int(c.unsprung_node),
-                Int(d),
-            ],
-        );
-        conm2(
-            out,
-            ids,
-            c.unsprung_node,
-            c.unsprung_mass,
-            &Matrix3::zeros(),
-        );
-        if c.tyre_rate > 0.0 {
-            card(
-                out,
-                "CELAS2",
-                &[
-                    Int(ids.element()),
-                    Real(c.tyre_rate),
-                    Int(c.unsprung_node),
-                    Int(d),
-                    Int(c.ground_node),
-                    Int(d),
-                ],
-            );
-        }
-    }
+    corner_cards(out, ids, frame);
     for (g, dofs) in &frame.held {
         spc1(out, *g, dofs);
     }
