@@ -9,15 +9,17 @@
 //! failure can be replayed alone (`MOUNTOPT_FUZZ_ONLY=i`); failing mutants are also
 //! saved under `target/fuzz-failures/`.
 //!
-//! Every mutant goes through `analyze --json --out`, and through one more command in
+//! Every mutant goes through `analyze --json --out`, through one more command in
 //! turn that its sections make meaningful (`optimize --budget 200`, `robust --samples
-//! 64`, `vehicle --stages`), each under an address-space limit (`prlimit --as`, 4 GiB)
-//! and a wall-time limit. The contract:
+//! 64`, `vehicle --stages`), and through `export` (Nastran for even mutants, CalculiX for
+//! odd ones; `--vehicle` when it has a `[vehicle]` table), each under an address-space
+//! limit (`prlimit --as`, 4 GiB) and a wall-time limit. The contract:
 //! - the exit code is 0 or 2 (never 1, a signal, a timeout or an allocation abort);
 //! - after exit 2 the `--out` directory does not exist or is empty, and the message (one
 //!   `error:` paragraph) names the file and a key or a position;
-//! - after exit 0 no output holds a non-finite number (CSV cells, TOML values, stdout
-//!   text), every JSON output parses, and a written `best.toml` analyses with exit 0.
+//! - after exit 0 no output holds a non-finite number (CSV cells, TOML values, deck data
+//!   lines, stdout text), every JSON output parses, and a written `best.toml` analyses
+//!   with exit 0.
 //!
 //! Knobs (environment): `MOUNTOPT_FUZZ_MUTANTS` (default 40, for the debug binary of a
 //! plain `cargo test`), `MOUNTOPT_FUZZ_SEED` (default 0), `MOUNTOPT_FUZZ_BIN` (default the
@@ -442,6 +444,20 @@ fn check_outputs(out: &Path, cwd: &Path) -> Vec<String> {
                     break;
                 }
             }
+        } else if name.ends_with(".bdf") || name.ends_with(".inp") {
+            // Data lines only: comments, the title and the heading echo the problem's name.
+            let mut heading = false;
+            for line in text.lines() {
+                let skip = heading || line.starts_with('$') || line.starts_with("**");
+                heading = line.starts_with("*HEADING");
+                if skip || line.starts_with("TITLE") {
+                    continue;
+                }
+                if let Some(w) = non_finite_word(line) {
+                    bad.push(format!("{name}: non-finite `{w}` in {line:?}"));
+                    break;
+                }
+            }
         } else if name.ends_with(".json") {
             if serde_json::from_slice::<serde_json::Value>(&bytes).is_err() {
                 bad.push(format!("{name} does not parse as JSON"));
@@ -591,6 +607,21 @@ fn args_of(cmd: &str, file: &Path, out: &Path) -> Vec<std::ffi::OsString> {
         "optimize" => a.extend(["--budget", "200", "--seed", "1", "--quiet"].map(Into::into)),
         "robust" => a.extend(["--samples", "64", "--quiet"].map(Into::into)),
         "vehicle" => a.push("--stages".into()),
+        "export-nastran"
+        | "export-calculix"
+        | "export-nastran-vehicle"
+        | "export-calculix-vehicle" => {
+            a[0] = "export".into();
+            let format = if cmd.contains("nastran") {
+                "nastran"
+            } else {
+                "calculix"
+            };
+            a.extend(["--format", format].map(Into::into));
+            if cmd.ends_with("-vehicle") {
+                a.push("--vehicle".into());
+            }
+        }
         _ => unreachable!(),
     }
     a.push("--out".into());
@@ -616,6 +647,13 @@ fn fuzz_one(
     std::fs::write(&file, &m.bytes).unwrap();
     let mut cmds = vec!["analyze"];
     cmds.extend(second_command(&m.tables, m.index));
+    let vehicle = m.tables.iter().any(|t| t == "vehicle");
+    cmds.push(match (m.index % 2 == 0, vehicle) {
+        (true, false) => "export-nastran",
+        (false, false) => "export-calculix",
+        (true, true) => "export-nastran-vehicle",
+        (false, true) => "export-calculix-vehicle",
+    });
     let mut failures = Vec::new();
     let mut codes = Vec::new();
     for cmd in cmds {
