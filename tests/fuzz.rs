@@ -648,7 +648,7 @@ fn fuzz_one(
     let mut cmds = vec!["analyze"];
     cmds.extend(second_command(&m.tables, m.index));
     let vehicle = m.tables.iter().any(|t| t == "vehicle");
-    cmds.push(match (m.index % 2 == 0, vehicle) {
+    cmds.push(match (m.index.is_multiple_of(2), vehicle) {
         (true, false) => "export-nastran",
         (false, false) => "export-calculix",
         (true, true) => "export-nastran-vehicle",
