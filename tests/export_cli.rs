@@ -444,6 +444,37 @@ fn vehicle_nastran_deck_structure_and_mass_balance() {
     assert_eq!(count(&cards, "CBUSH"), problem.layout.mounts.len());
     assert_eq!(count(&cards, "CELAS2"), 2 * v.corners.len());
     assert_eq!(count(&cards, "EIGRL"), 1);
+    // Each mount's CBUSH ends on a grid that an RBE2 ties to its attachment node's grid.
+    let grid_at = |c: &Card| Vector3::new(c.real(2), c.real(3), c.real(4));
+    let grid_of: HashMap<usize, Vector3<f64>> = cards
+        .iter()
+        .filter(|c| c.name == "GRID")
+        .map(|c| (c.int(0), grid_at(c)))
+        .collect();
+    let brackets: HashMap<usize, usize> = cards
+        .iter()
+        .filter(|c| c.name == "RBE2" && c.fields[3..].iter().filter(|f| !f.is_empty()).count() == 1)
+        .map(|c| (c.int(3), c.int(1)))
+        .collect();
+    let bushes: Vec<&Card> = cards.iter().filter(|c| c.name == "CBUSH").collect();
+    for ((bush, mount), node) in bushes
+        .iter()
+        .zip(&problem.layout.mounts)
+        .zip(&v.attachments)
+    {
+        let gb = bush.int(3);
+        assert!(
+            (grid_of[&gb] - mount.position).norm() < 1e-9,
+            "{}",
+            mount.name
+        );
+        let x = model.node_position(node).unwrap();
+        assert!(
+            (grid_of[&brackets[&gb]] - x).norm() < 1e-9,
+            "{} bracket",
+            mount.name
+        );
+    }
     // Mass balance: CONM2 masses + Σ ρ A L over the CBARs = powertrain + frame + unsprung.
     let grids: HashMap<usize, Vector3<f64>> = cards
         .iter()
