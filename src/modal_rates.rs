@@ -146,29 +146,30 @@ fn g(
     (r.frequencies_hz[j], r)
 }
 
-/// One mode's fixed point `f = g_j(f)`: `(f, λ, φ, solves)`.
-fn mode_at_own_frequency(
-    solver: &ModalSolver,
-    layout: &MountLayout,
-    cg: &Vector3<f64>,
-    j: usize,
-    f_static: f64,
-) -> Result<(f64, f64, Vector6<f64>, u32), ModalRateError> {
-    if !(f_static > 0.0 && f_static.is_finite()) {
+/// The fixed point `f = g(f)` of one mode from `f_start` (module docs: a fixed-point
+/// step, then secant steps kept inside a sign-change bracket): the frequency, what `g`
+/// returned there, and the evaluations used. `g(f)` returns the mode's natural frequency
+/// with the storage rates at `f`, and whatever the caller keeps of that solve; `mode`
+/// (from 1) names the mode in errors. Used by the 6-DOF solve and the full vehicle.
+pub fn own_frequency<T, E: From<ModalRateError>>(
+    mode: usize,
+    f_start: f64,
+    mut g: impl FnMut(f64) -> Result<(f64, T), E>,
+) -> Result<(f64, T, u32), E> {
+    if !(f_start > 0.0 && f_start.is_finite()) {
         return Err(ModalRateError::NotPositive {
-            mode: j + 1,
-            f_hz: f_static,
-        });
+            mode,
+            f_hz: f_start,
+        }
+        .into());
     }
-    let done =
-        |x: f64, r: &ModalResult, n| (x, r.eigenvalues[j], r.modes.column(j).into_owned(), n);
-    let (mut x0, mut n) = (f_static, 1);
-    let (g0, r0) = g(solver, layout, cg, j, x0);
+    let (mut x0, mut n) = (f_start, 1);
+    let (g0, r0) = g(x0)?;
     let mut h0 = g0 - x0;
     if h0.abs() <= AT_MODE_TOLERANCE * x0 {
-        return Ok(done(x0, &r0, n));
+        return Ok((x0, r0, n));
     }
-    // The bracket [lo, hi] with h(lo) > 0 > h(hi) once both signs were seen.
+    // The last points with h > 0 and h < 0: a bracket once both were seen.
     let (mut pos, mut neg) = (None::<f64>, None::<f64>);
     let note = |x: f64, h: f64, pos: &mut Option<f64>, neg: &mut Option<f64>| {
         if h > 0.0 {
@@ -183,16 +184,17 @@ fn mode_at_own_frequency(
     while n < AT_MODE_MAX_ITERATIONS {
         if !(x1 > 0.0 && x1 <= AT_MODE_MAX_HZ) {
             return Err(ModalRateError::RunAway {
-                mode: j + 1,
+                mode,
                 iterations: n,
                 f_hz: x1,
-            });
+            }
+            .into());
         }
-        let (g1, r1) = g(solver, layout, cg, j, x1);
+        let (g1, r1) = g(x1)?;
         n += 1;
         let h1 = g1 - x1;
         if h1.abs() <= AT_MODE_TOLERANCE * x1 {
-            return Ok(done(x1, &r1, n));
+            return Ok((x1, r1, n));
         }
         note(x1, h1, &mut pos, &mut neg);
         let d = h1 - h0;
@@ -214,11 +216,27 @@ fn mode_at_own_frequency(
         x1 = x2;
     }
     Err(ModalRateError::NotConverged {
-        mode: j + 1,
+        mode,
         iterations: n,
         f_hz: last.0,
         residual: (last.1 / last.0).abs(),
-    })
+    }
+    .into())
+}
+
+/// One mode's fixed point on the 6-DOF model: `(f, λ, φ, solves)`.
+fn mode_at_own_frequency(
+    solver: &ModalSolver,
+    layout: &MountLayout,
+    cg: &Vector3<f64>,
+    j: usize,
+    f_static: f64,
+) -> Result<(f64, f64, Vector6<f64>, u32), ModalRateError> {
+    let (f, r, n) = own_frequency(j + 1, f_static, |f| {
+        let (gf, r) = g(solver, layout, cg, j, f);
+        Ok::<_, ModalRateError>((gf, (r.eigenvalues[j], r.modes.column(j).into_owned())))
+    })?;
+    Ok((f, r.0, r.1, n))
 }
 
 pub(crate) fn at_mode(

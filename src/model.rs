@@ -147,6 +147,16 @@ impl MountLayout {
         b
     }
 
+    /// The layout with every mount's rates frozen at their storage rates at `f_hz`
+    /// (constant laws): what a model that takes one real rate per spring sees at `f_hz`.
+    pub fn frozen_at(&self, f_hz: f64) -> MountLayout {
+        let mut out = self.clone();
+        for m in &mut out.mounts {
+            m.rate = RateModel::constant(m.rate.storage_rates(f_hz));
+        }
+        out
+    }
+
     /// Assemble the 6×6 stiffness matrix about `cg` (N/m, N/rad, N·m/rad) with the
     /// mounts' static rates. Allocation-free.
     #[inline]

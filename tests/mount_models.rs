@@ -285,3 +285,96 @@ fn the_tolerance_sweep_samples_modes_with_their_own_rates() {
         );
     }
 }
+
+/// problems/vehicle.toml with fractional rubber on every mount and `criteria` lines.
+fn vehicle_with_fractional(criteria: &str) -> String {
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/vehicle.toml"),
+    )
+    .unwrap();
+    let mut out = String::new();
+    for line in text.lines() {
+        out.push_str(line);
+        out.push('\n');
+        if line.starts_with("stiffness = [") {
+            out.push_str(
+                "rate_model.all = { model = \"fractional\", alpha = 0.2, k1_ratio = 0.127 }\n",
+            );
+        }
+    }
+    replace_once(
+        &out,
+        "\n[vehicle]\n",
+        &format!("\n[criteria]\n{criteria}\n\n[vehicle]\n"),
+    )
+}
+
+fn vehicle_json(dir: &std::path::Path, name: &str, text: &str) -> serde_json::Value {
+    let p = write(dir, name, text);
+    let out = mountopt(
+        &["vehicle".as_ref(), p.as_os_str(), "--json".as_ref()],
+        None,
+    );
+    assert_eq!(out.code, Some(0), "{}", out.stderr);
+    serde_json::from_str(&out.stdout).unwrap()
+}
+
+#[test]
+fn the_vehicle_solves_each_powertrain_mode_at_its_own_rates() {
+    let dir = tempfile::tempdir().unwrap();
+    let own = vehicle_json(
+        dir.path(),
+        "own.toml",
+        &vehicle_with_fractional("modal_rates = \"at_mode\""),
+    );
+    let st = vehicle_json(
+        dir.path(),
+        "st.toml",
+        &vehicle_with_fractional("modal_rates = \"static\""),
+    );
+    let (o, s) = (&own["stages"][0], &st["stages"][0]);
+    assert_eq!(o["modal_rates"], "at_mode");
+    let fo: Vec<f64> = o["powertrain_modes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["frequency_hz"].as_f64().unwrap())
+        .collect();
+    let fs: Vec<f64> = s["powertrain_modes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["frequency_hz"].as_f64().unwrap())
+        .collect();
+    // Rubber stiffens with frequency: every powertrain mode rises.
+    for j in 0..6 {
+        assert!(
+            fo[j] > fs[j] * 1.01,
+            "mode {}: {} vs static {}",
+            j + 1,
+            fo[j],
+            fs[j]
+        );
+    }
+    // The fixed point: with the rates frozen at mode 1's own frequency (at_frequency),
+    // the vehicle has a mode at exactly that frequency.
+    let at = vehicle_json(
+        dir.path(),
+        "at.toml",
+        &vehicle_with_fractional(&format!(
+            "modal_rates = \"at_frequency\"\nmodal_frequency_hz = {:.17e}",
+            fo[0]
+        )),
+    );
+    let all: Vec<f64> = at["stages"][0]["modes_hz"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    let closest = all
+        .iter()
+        .map(|f| (f - fo[0]).abs())
+        .fold(f64::INFINITY, f64::min);
+    assert!(closest <= 1e-8 * fo[0], "no mode at {} Hz: {all:?}", fo[0]);
+}

@@ -38,6 +38,9 @@ impl VehicleStep {
         model: &VehicleModel,
         settings: VehicleSettings,
     ) -> Result<Self, VehicleError> {
+        if crate::modal_rates::effective(problem) == crate::model::ModalRates::AtMode {
+            return Err(VehicleError::AtModeInSearch);
+        }
         let variant = model.variant;
         let reduced = match settings.evaluate {
             VehicleEvaluate::Every => Some(ReducedVehicle::new(problem, model)?),

@@ -286,39 +286,51 @@ pub fn select_powertrain_modes(
     chosen.sort_unstable();
     let modes = chosen
         .into_iter()
-        .map(|j| {
-            let p = modes.shapes.fixed_view::<6, 1>(0, j).into_owned();
-            let mpp = mp * p;
-            let ked: [f64; 6] = std::array::from_fn(|k| 100.0 * p[k] * mpp[k]);
-            let dominant = (0..6)
-                .max_by(|&a, &b| ked[a].total_cmp(&ked[b]))
-                .unwrap_or(0);
-            let pp = (p.transpose() * mpp)[0];
-            let (mut best, mut mac) = (0, -1.0);
-            for i in 0..6 {
-                let psi = stage1.column(i);
-                let num = (mpp.transpose() * psi)[0];
-                let den = pp * (psi.transpose() * mp * psi)[0];
-                let v = if den > 0.0 { num * num / den } else { 0.0 };
-                if v > mac {
-                    (best, mac) = (i, v);
-                }
-            }
-            PowertrainMode {
-                mode: j + 1,
-                frequency_hz: lambda_to_hz(modes.eigenvalues[j]),
-                powertrain_energy_percent: shares[j],
-                dominant: COORDINATE_NAMES[dominant],
-                ked_percent: ked,
-                stage1_mode: best + 1,
-                mac,
-                mount_strain_energy_percent: mount_strain_energy_percent(sys, modes, j),
-            }
-        })
+        .map(|j| powertrain_mode(sys, modes, stage1, shares[j], j))
         .collect();
     Selection {
         modes,
         margin_percent,
+    }
+}
+
+/// Mode `j` of `modes` described as a powertrain mode: its powertrain share `share` (%),
+/// KED over the powertrain DOFs, the best-matching stage-1 mode by MAC, and the mounts'
+/// strain-energy share.
+pub fn powertrain_mode(
+    sys: &StageSystem,
+    modes: &Modes,
+    stage1: &Matrix6<f64>,
+    share: f64,
+    j: usize,
+) -> PowertrainMode {
+    let mp = &sys.m_powertrain;
+    let p = modes.shapes.fixed_view::<6, 1>(0, j).into_owned();
+    let mpp = mp * p;
+    let ked: [f64; 6] = std::array::from_fn(|k| 100.0 * p[k] * mpp[k]);
+    let dominant = (0..6)
+        .max_by(|&a, &b| ked[a].total_cmp(&ked[b]))
+        .unwrap_or(0);
+    let pp = (p.transpose() * mpp)[0];
+    let (mut best, mut mac) = (0, -1.0);
+    for i in 0..6 {
+        let psi = stage1.column(i);
+        let num = (mpp.transpose() * psi)[0];
+        let den = pp * (psi.transpose() * mp * psi)[0];
+        let v = if den > 0.0 { num * num / den } else { 0.0 };
+        if v > mac {
+            (best, mac) = (i, v);
+        }
+    }
+    PowertrainMode {
+        mode: j + 1,
+        frequency_hz: lambda_to_hz(modes.eigenvalues[j]),
+        powertrain_energy_percent: share,
+        dominant: COORDINATE_NAMES[dominant],
+        ked_percent: ked,
+        stage1_mode: best + 1,
+        mac,
+        mount_strain_energy_percent: mount_strain_energy_percent(sys, modes, j),
     }
 }
 

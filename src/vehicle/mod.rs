@@ -76,6 +76,7 @@ pub mod coupled;
 pub mod eigen;
 pub mod frame;
 pub mod lanczos;
+pub mod own_rates;
 pub mod report;
 pub mod section;
 pub mod sparse_ldlt;

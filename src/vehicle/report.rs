@@ -15,10 +15,11 @@ use super::coupled::{
     assemble_stage, solve_stage_below, stage1_shapes, variant_name, PowertrainMode, StageResult,
 };
 use super::eigen::lambda_to_hz;
+use super::own_rates::powertrain_modes_at_own_rates;
 use super::spec::{VehicleError, VehicleModel, CUTOFF_FACTOR};
 use super::transmissibility::{peaks, HarmonicModel, Peak, SweepResult};
 use crate::io::{csv_bytes, Output, OutputError};
-use crate::model::Problem;
+use crate::model::{ModalRates, Problem};
 use crate::problem::raw_vehicle::FrameVariant;
 use serde::Serialize;
 use std::fmt::Write;
@@ -42,6 +43,13 @@ pub struct StageReport {
     pub modes_mount_strain_percent: Vec<f64>,
     /// Degrees of freedom of the stage model.
     pub dofs: usize,
+    /// The mount rates of `powertrain_modes`: `static`, `at_frequency`, or `at_mode`
+    /// (each powertrain mode at its own rates; the list of all modes, the margin and the
+    /// transmissibility keep the static rates).
+    pub modal_rates: &'static str,
+    /// `at_mode`: stage solves per powertrain mode.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rate_solves: Option<Vec<u32>>,
 }
 
 /// The transmissibility of one frame variant (complete vehicle, stage 4).
@@ -100,6 +108,8 @@ fn stage_report(r: &StageResult, limit_hz: f64) -> StageReport {
             .map(|j| super::coupled::mount_strain_energy_percent(&r.system, &r.modes, j))
             .collect(),
         dofs: r.system.k.nrows(),
+        modal_rates: "static",
+        rate_solves: None,
     }
 }
 
@@ -161,6 +171,18 @@ pub fn evaluate(
             )?;
             let mut rep = stage_report(&r, vehicle.modes_up_to_hz);
             rep.frame = variant_name(v);
+            rep.modal_rates = problem.criteria.modal_rates.name();
+            if crate::modal_rates::effective(problem) == ModalRates::AtMode {
+                let (modes, solves) = powertrain_modes_at_own_rates(
+                    problem,
+                    vehicle,
+                    &r,
+                    &s1,
+                    vehicle.modal_limit_hz(),
+                )?;
+                rep.powertrain_modes = modes;
+                rep.rate_solves = Some(solves);
+            }
             stages.push(rep);
             if s == 4 {
                 trans.push(transmissibility(problem, vehicle, &r)?);
@@ -191,9 +213,14 @@ pub fn text(rep: &VehicleReport) -> String {
         if st.is_empty() {
             continue;
         }
+        let rates = match st[0].modal_rates {
+            "at_mode" => ", each at its own mount rates (modal_rates = at_mode)",
+            "at_frequency" => ", mount rates at modal_frequency_hz",
+            _ => "",
+        };
         let _ = writeln!(
             s,
-            "\nPowertrain modes, {frame} frame (Hz, powertrain kinetic-energy share %, dominant DOF)"
+            "\nPowertrain modes, {frame} frame (Hz, powertrain kinetic-energy share %, dominant DOF){rates}"
         );
         let _ = write!(s, "{:<8}", "mode");
         for x in &st {

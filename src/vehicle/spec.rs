@@ -31,6 +31,12 @@ pub enum VehicleError {
     /// The problem has no `[vehicle]` section.
     #[error("the problem file has no [vehicle] section")]
     NoVehicleSection,
+    /// A powertrain mode at its own frequency was not found (`modal_rates = "at_mode"`).
+    #[error("vehicle: {0}")]
+    ModalRates(#[from] crate::error::ModalRateError),
+    /// `at_mode` rates inside the optimizer's vehicle step (not supported).
+    #[error("criteria.modal_rates = \"at_mode\" with [optimize.vehicle]: the vehicle inside the search takes \"static\" or \"at_frequency\" rates (`mountopt vehicle` reports the powertrain modes at their own rates)")]
+    AtModeInSearch,
     /// The frame is invalid.
     #[error("vehicle frame: {0}")]
     Frame(#[from] FrameError),
@@ -557,14 +563,6 @@ impl VehicleModel {
             units.mass_to_si(),
         );
         let up_axis = problem.axes.vertical.into_inner();
-        if crate::modal_rates::effective(problem) == crate::model::ModalRates::AtMode {
-            // The vehicle's modes are many, each would need its own rates: not done yet.
-            return Err(VehicleError::BadValue {
-                what: "criteria.modal_rates (with a [vehicle] section)".into(),
-                value: f64::NAN,
-                rule: "the full vehicle takes modal_rates = \"static\" or \"at_frequency\" (with modal_frequency_hz); \"at_mode\" is for the 6-DOF model without [vehicle]",
-            });
-        }
         let rigid_factor = spec.rigid_factor.unwrap_or(1e4);
         positive("vehicle.rigid_factor".into(), rigid_factor)?;
         within(
