@@ -56,8 +56,9 @@ impl ModalSolver {
     }
 }
 
-/// Flip each column so its largest kinetic-energy component is positive.
-fn fix_signs(m: &Matrix6<f64>, modes: &mut Matrix6<f64>) {
+/// Flip each column so its largest kinetic-energy component is positive (the sign rule of
+/// every reported shape).
+pub fn fix_signs(m: &Matrix6<f64>, modes: &mut Matrix6<f64>) {
     for j in 0..6 {
         let phi = modes.column(j).into_owned();
         let mphi = m * phi;

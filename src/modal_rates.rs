@@ -32,7 +32,8 @@
 //! (modal strain energy).
 
 pub use crate::error::ModalRateError;
-use crate::modal::{ModalResult, ModalSolver};
+use crate::eigen6::basis::ModalBasis;
+use crate::modal::{fix_signs, ModalResult, ModalSolver};
 use crate::model::{ModalRates, MountLayout, Problem};
 use nalgebra::{Matrix6, Vector3, Vector6};
 use std::f64::consts::PI;
@@ -134,16 +135,19 @@ pub fn solve(
     }
 }
 
-/// `g_j(f)`: the `j`-th natural frequency with the storage rates at `f`, and the solve.
+/// `g_j(f)`: the `j`-th natural frequency with the storage rates at `f`, and `(λ_j, φ_j)`.
+/// Solved in the static modal basis (`eigen6::basis`: exact for any `K` with the same
+/// `M`; near the static `K` Jacobi starts nearly converged).
 fn g(
-    solver: &ModalSolver,
+    basis: &ModalBasis,
     layout: &MountLayout,
     cg: &Vector3<f64>,
     j: usize,
     f: f64,
-) -> (f64, ModalResult) {
-    let r = solver.solve(&layout.stiffness_matrix_at(cg, f));
-    (r.frequencies_hz[j], r)
+) -> (f64, (f64, Vector6<f64>)) {
+    let r = basis.solve(&layout.stiffness_matrix_at(cg, f));
+    let lam = r.eigenvalues[j];
+    (lam.max(0.0).sqrt() / (2.0 * PI), (lam, r.modes.column(j).into_owned()))
 }
 
 /// The fixed point `f = g(f)` of one mode from `f_start` (module docs: a fixed-point
@@ -226,15 +230,14 @@ pub fn own_frequency<T, E: From<ModalRateError>>(
 
 /// One mode's fixed point on the 6-DOF model: `(f, λ, φ, solves)`.
 fn mode_at_own_frequency(
-    solver: &ModalSolver,
+    basis: &ModalBasis,
     layout: &MountLayout,
     cg: &Vector3<f64>,
     j: usize,
     f_static: f64,
 ) -> Result<(f64, f64, Vector6<f64>, u32), ModalRateError> {
     let (f, r, n) = own_frequency(j + 1, f_static, |f| {
-        let (gf, r) = g(solver, layout, cg, j, f);
-        Ok::<_, ModalRateError>((gf, (r.eigenvalues[j], r.modes.column(j).into_owned())))
+        Ok::<_, ModalRateError>(g(basis, layout, cg, j, f))
     })?;
     Ok((f, r.0, r.1, n))
 }
@@ -245,9 +248,10 @@ pub(crate) fn at_mode(
     cg: &Vector3<f64>,
 ) -> Result<DynamicModes, ModalRateError> {
     let start = solver.solve(&layout.stiffness_matrix(cg));
+    let basis = ModalBasis::new(&start.modes);
     let mut found = [(0.0, 0.0, Vector6::zeros(), 0u32); 6];
     for (j, slot) in found.iter_mut().enumerate() {
-        *slot = mode_at_own_frequency(solver, layout, cg, j, start.frequencies_hz[j])?;
+        *slot = mode_at_own_frequency(&basis, layout, cg, j, start.frequencies_hz[j])?;
     }
     let mut order = [0usize, 1, 2, 3, 4, 5];
     order.sort_by(|&a, &b| found[a].0.total_cmp(&found[b].0));
@@ -263,6 +267,7 @@ pub(crate) fn at_mode(
         rate_frequency_hz[k] = f;
         iterations[k] = n;
     }
+    fix_signs(solver.mass(), &mut modal.modes);
     Ok(DynamicModes {
         damping_ratio: damping_ratios(layout, cg, &modal),
         modal,
