@@ -31,8 +31,8 @@
 //! Units: Hz, rad²/s², N/m. References: issue 12; Johnson & Kienholz, AIAA J. 20(9), 1982
 //! (modal strain energy).
 
-pub use crate::error::ModalRateError;
 use crate::eigen6::basis::ModalBasis;
+pub use crate::error::ModalRateError;
 use crate::modal::{fix_signs, ModalResult, ModalSolver};
 use crate::model::{ModalRates, MountLayout, Problem};
 use nalgebra::{Matrix6, Vector3, Vector6};
@@ -147,7 +147,10 @@ fn g(
 ) -> (f64, (f64, Vector6<f64>)) {
     let r = basis.solve(&layout.stiffness_matrix_at(cg, f));
     let lam = r.eigenvalues[j];
-    (lam.max(0.0).sqrt() / (2.0 * PI), (lam, r.modes.column(j).into_owned()))
+    (
+        lam.max(0.0).sqrt() / (2.0 * PI),
+        (lam, r.modes.column(j).into_owned()),
+    )
 }
 
 /// The fixed point `f = g(f)` of one mode from `f_start` (module docs: a fixed-point

@@ -49,12 +49,12 @@ fn curves(m: &Mount, grid: &[f64], k_unit: f64) -> Vec<[(f64, f64); 3]> {
         .collect()
 }
 
-/// Whether axes `a` and `b` have the same curve (to plotting precision).
-fn same_curve(data: &[[(f64, f64); 3]], a: usize, b: usize) -> bool {
-    data.iter().all(|r| {
-        (r[a].0 - r[b].0).abs() <= 1e-9 * r[a].0.abs().max(1e-300)
-            && (r[a].1 - r[b].1).abs() <= 1e-9
-    })
+/// Whether axes `a` and `b` have the same curve of quantity `which` (0: `|K*|`, 1: the
+/// loss angle) to plotting precision.
+fn same_curve(data: &[[(f64, f64); 3]], a: usize, b: usize, which: usize) -> bool {
+    let q = |r: &[(f64, f64); 3], i: usize| if which == 0 { r[i].0 } else { r[i].1 };
+    data.iter()
+        .all(|r| (q(r, a) - q(r, b)).abs() <= 1e-9 * q(r, a).abs().max(1e-9))
 }
 
 /// The CSV of one mount's curves: `frequency_hz`, then per axis the storage rate, the
@@ -189,14 +189,17 @@ fn panel(
         .map_err(|x| e(&x))?;
     for &a in &c.axes {
         // Axes with the same curve are drawn once and labelled together ("u = w").
-        if c.axes.iter().any(|&b| b < a && same_curve(&c.data, a, b)) {
+        if c.axes
+            .iter()
+            .any(|&b| b < a && same_curve(&c.data, a, b, which))
+        {
             continue;
         }
         let mut shown = names[a].to_string();
         for &b in c
             .axes
             .iter()
-            .filter(|&&b| b > a && same_curve(&c.data, a, b))
+            .filter(|&&b| b > a && same_curve(&c.data, a, b, which))
         {
             shown.push_str(" = ");
             shown.push_str(names[b]);
