@@ -12,6 +12,7 @@ pub mod eigen6;
 pub mod elastic;
 pub mod error;
 pub mod finite;
+pub mod html;
 pub mod frames;
 pub mod geometry;
 pub mod io;

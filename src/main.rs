@@ -55,7 +55,9 @@ impl Command {
             | Command::Optimize { file, .. }
             | Command::Robust { file, .. }
             | Command::Vehicle { file, .. } => quote(file),
-            Command::Merge { dirs, .. } => dirs.iter().map(quote).collect::<Vec<_>>().join(", "),
+            Command::Merge { dirs, .. } | Command::Report { dirs, .. } => {
+                dirs.iter().map(quote).collect::<Vec<_>>().join(", ")
+            }
         }
     }
 }
@@ -83,6 +85,9 @@ enum Command {
         /// Also write analysis.json and modes.csv into this directory.
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
+        /// Also write report.html (the HTML report) into the --out directory.
+        #[arg(long, requires = "out")]
+        report: bool,
     },
     /// Search the design space of a problem's [optimize] section for the best layout.
     Optimize {
@@ -103,6 +108,9 @@ enum Command {
         /// Evaluation budget (default: optimize.solver.budget, else 200000).
         #[arg(long, value_name = "EVALS")]
         budget: Option<u64>,
+        /// Also write report.html (the HTML report) into the output directory.
+        #[arg(long)]
+        report: bool,
     },
     /// Tolerance sweep (Monte Carlo or Latin hypercube) of a problem's [tolerance] section.
     Robust {
@@ -130,6 +138,10 @@ enum Command {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Also write report.html (the HTML report) into the output directory (not with
+        /// --shard: merge the shards, then `mountopt report`).
+        #[arg(long, conflicts_with = "shard")]
+        report: bool,
     },
     /// Merge the partial results of shards of one sweep.
     Merge {
@@ -153,6 +165,22 @@ enum Command {
         /// Write the tables (CSV), transmissibility.csv and SVG plots into this directory.
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
+        /// Also write report.html (the HTML report) into the --out directory.
+        #[arg(long, requires = "out")]
+        report: bool,
+    },
+    /// One self-contained HTML page of the outputs of any command (analyze --out,
+    /// optimize, robust or merge, vehicle --out).
+    Report {
+        /// Output directories of mountopt commands.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// The page to write (default DIR/report.html of the first directory).
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
+        /// Also print the page to PDF (same name, .pdf) through headless Chromium.
+        #[arg(long)]
+        pdf: bool,
     },
 }
 
@@ -173,12 +201,25 @@ fn main() -> ExitCode {
     }
 }
 
+/// After a command that wrote `dir`: its `report.html` when `report` is set (not after
+/// an interrupted run, whose outputs are partial). Passes `interrupted` on.
+fn with_report(report: bool, dir: Option<&std::path::Path>, interrupted: bool) -> anyhow::Result<bool> {
+    if let (true, false, Some(d)) = (report, interrupted, dir) {
+        cmd::report::write_in(d)?;
+    }
+    Ok(interrupted)
+}
+
 /// Run the command; the exit code.
 fn run(cli: &Cli) -> ExitCode {
     let result = match &cli.command {
-        Command::Analyze { file, json, out } => {
-            cmd::analyze::analyze(file, *json, out.as_deref()).map(|()| false)
-        }
+        Command::Analyze {
+            file,
+            json,
+            out,
+            report,
+        } => cmd::analyze::analyze(file, *json, out.as_deref())
+            .and_then(|()| with_report(*report, out.as_deref(), false)),
         Command::Optimize {
             file,
             seed,
@@ -186,6 +227,7 @@ fn run(cli: &Cli) -> ExitCode {
             resume,
             quiet,
             budget,
+            report,
         } => cmd::optimize::optimize(
             file,
             *seed,
@@ -193,7 +235,8 @@ fn run(cli: &Cli) -> ExitCode {
             resume.as_deref(),
             *quiet,
             *budget,
-        ),
+        )
+        .and_then(|(interrupted, dir)| with_report(*report, Some(&dir), interrupted)),
         Command::Robust {
             file,
             samples,
@@ -203,6 +246,7 @@ fn run(cli: &Cli) -> ExitCode {
             out,
             keep_samples,
             quiet,
+            report,
         } => cmd::robust::robust(&cmd::robust::RobustArgs {
             file,
             samples: *samples,
@@ -212,14 +256,20 @@ fn run(cli: &Cli) -> ExitCode {
             out: out.as_deref(),
             keep_samples: *keep_samples,
             quiet: *quiet,
-        }),
+        })
+        .and_then(|(interrupted, dir)| with_report(*report, Some(&dir), interrupted)),
         Command::Merge { dirs, out } => cmd::robust::merge(dirs, out).map(|()| false),
         Command::Vehicle {
             file,
             stages,
             json,
             out,
-        } => cmd::vehicle::vehicle(file, *stages, *json, out.as_deref()).map(|()| false),
+            report,
+        } => cmd::vehicle::vehicle(file, *stages, *json, out.as_deref())
+            .and_then(|()| with_report(*report, out.as_deref(), false)),
+        Command::Report { dirs, out, pdf } => {
+            cmd::report::report(dirs, out.as_deref(), *pdf).map(|()| false)
+        }
     };
     match result {
         Ok(false) => ExitCode::SUCCESS,

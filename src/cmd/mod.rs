@@ -4,6 +4,7 @@
 
 pub mod analyze;
 pub mod optimize;
+pub mod report;
 pub mod robust;
 pub mod vehicle;
 

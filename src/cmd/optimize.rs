@@ -84,7 +84,8 @@ fn input(file: &Path, e: run::OptimizeError) -> anyhow::Error {
     }
 }
 
-/// Run (or resume) an optimization; returns whether it was interrupted.
+/// Run (or resume) an optimization; returns whether it was interrupted, and the output
+/// directory.
 pub fn optimize(
     file: &Path,
     seed: Option<u64>,
@@ -92,7 +93,7 @@ pub fn optimize(
     resume: Option<&Path>,
     quiet: bool,
     budget: Option<u64>,
-) -> anyhow::Result<bool> {
+) -> anyhow::Result<(bool, std::path::PathBuf)> {
     check_out_dir(out.or(resume))?;
     if budget == Some(0) {
         return Err(InputError::Argument(
@@ -187,5 +188,5 @@ pub fn optimize(
             dir.display()
         );
     }
-    Ok(outcome.result.interrupted)
+    Ok((outcome.result.interrupted, dir))
 }

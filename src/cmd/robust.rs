@@ -69,8 +69,9 @@ pub struct RobustArgs<'a> {
     pub quiet: bool,
 }
 
-/// Run a tolerance sweep (or one shard of it). Returns whether it was interrupted.
-pub fn robust(a: &RobustArgs) -> anyhow::Result<bool> {
+/// Run a tolerance sweep (or one shard of it). Returns whether it was interrupted, and the
+/// output directory.
+pub fn robust(a: &RobustArgs) -> anyhow::Result<(bool, PathBuf)> {
     check_out_dir(a.out)?;
     let shard: Shard = match a.shard {
         Some(s) => s.parse().map_err(|e| {
@@ -141,7 +142,7 @@ pub fn robust(a: &RobustArgs) -> anyhow::Result<bool> {
             "interrupted: partial statistics of the samples done so far are in {}",
             dir.display()
         );
-        return Ok(true);
+        return Ok((true, dir));
     }
     let samples = job.spec.sampling.samples;
     match &outcome.report {
@@ -157,7 +158,7 @@ pub fn robust(a: &RobustArgs) -> anyhow::Result<bool> {
         n as f64 / secs.max(1e-9),
         dir.display()
     );
-    Ok(false)
+    Ok((false, dir))
 }
 
 /// Merge shard directories into one result.
