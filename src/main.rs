@@ -203,7 +203,11 @@ fn main() -> ExitCode {
 
 /// After a command that wrote `dir`: its `report.html` when `report` is set (not after
 /// an interrupted run, whose outputs are partial). Passes `interrupted` on.
-fn with_report(report: bool, dir: Option<&std::path::Path>, interrupted: bool) -> anyhow::Result<bool> {
+fn with_report(
+    report: bool,
+    dir: Option<&std::path::Path>,
+    interrupted: bool,
+) -> anyhow::Result<bool> {
     if let (true, false, Some(d)) = (report, interrupted, dir) {
         cmd::report::write_in(d)?;
     }

@@ -34,32 +34,9 @@ import subprocess
 import sys
 import tempfile
 
-REQUIRED = {
-    "analyze": [
-        "Modes against the band",
-        "KED heatmap, vehicle axes",
-        "KED heatmap, principal inertia axes",
-        "KED heatmap, torque-roll-axis frame",
-        "Torque roll axis against the crank axis",
-        "Static mount deflections under gravity",
-    ],
-    "optimize": [
-        "Modes before and after against the band",
-        "Convergence: best objective J against evaluations",
-        "Design variables against their bounds",
-    ],
-    "robust": [
-        "Histogram of f1",
-        "Histogram of f6",
-        "Histogram of largest KE share of mode 1",
-        "Histogram of gap f2–f1",
-        "Histogram of objective J",
-    ],
-    "vehicle": [
-        "Transmissibility |u_frame|/|u_engine| per mount",
-        "Transmitted force per mount",
-    ],
-}
+# The plots each command's page must have (title prefixes), shared with tests/html_report.rs.
+with open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "required_titles.json"), encoding="utf-8") as _f:
+    REQUIRED = json.load(_f)
 
 
 class Failure(Exception):

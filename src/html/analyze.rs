@@ -87,7 +87,10 @@ pub fn sections(a: &Analysis, label: &str) -> Result<Vec<Section>, HtmlError> {
     let titles = plot_titles(a);
     let freqs: Vec<f64> = a.modes.iter().map(|m| m.frequency_hz).collect();
     let (band, from) = band(a);
-    let mut s1 = Section::new(format!("Analysis of {}: modes and verdicts ({label})", a.name));
+    let mut s1 = Section::new(format!(
+        "Analysis of {}: modes and verdicts ({label})",
+        a.name
+    ));
     s1.push(Block::Facts {
         items: vec![
             (
@@ -203,8 +206,8 @@ fn tra_section(a: &Analysis) -> Result<Section, HtmlError> {
     if let Some(ax) = axis {
         items.push(("closest mode's rotation axis", ax));
     }
-    let svg = plots::tra_target("Torque roll axis against the crank axis", t.crank, &items)
-        .map_err(p)?;
+    let svg =
+        plots::tra_target("Torque roll axis against the crank axis", t.crank, &items).map_err(p)?;
     let mut s = Section::new(format!("Torque roll axis: {}", a.name));
     s.text(
         "Seen along the crank axis (the centre): each axis is drawn at its angle from the \
@@ -215,8 +218,14 @@ fn tra_section(a: &Analysis) -> Result<Section, HtmlError> {
     s.plots(vec![svg], 1);
     let v = |d: [f64; 3]| format!("({:.4}, {:.4}, {:.4})", d[0], d[1], d[2]);
     let mut facts = vec![
-        ("crank axis (unit, vehicle axes)".to_string(), Cell::text(v(t.crank))),
-        ("TRA direction (unit, vehicle axes)".to_string(), Cell::text(v(t.direction))),
+        (
+            "crank axis (unit, vehicle axes)".to_string(),
+            Cell::text(v(t.crank)),
+        ),
+        (
+            "TRA direction (unit, vehicle axes)".to_string(),
+            Cell::text(v(t.direction)),
+        ),
         (
             "TRA angle to the crank axis".to_string(),
             Cell::text(format!("{:.2}°", t.angle_to_crank_deg)),
@@ -313,7 +322,14 @@ fn statics_table(c: &StaticCase) -> Block {
             statics_title(c)
         ),
         header: [
-            "mount", "δu (mm)", "δv (mm)", "δw (mm)", "|δ| (mm)", "Fu (N)", "Fv (N)", "Fw (N)",
+            "mount",
+            "δu (mm)",
+            "δv (mm)",
+            "δw (mm)",
+            "|δ| (mm)",
+            "Fu (N)",
+            "Fv (N)",
+            "Fw (N)",
             "|F| (N)",
         ]
         .map(String::from)

@@ -23,7 +23,10 @@ const VARS_PER_PAGE: usize = 36;
 pub fn plot_titles(s: &Summary, best: Option<&Analysis>) -> Vec<String> {
     let mut t = vec![
         format!("Modes before and after against the band: {}", s.problem),
-        format!("Convergence: best objective J against evaluations, {}", s.problem),
+        format!(
+            "Convergence: best objective J against evaluations, {}",
+            s.problem
+        ),
     ];
     let pages = s.variables.len().div_ceil(VARS_PER_PAGE);
     for i in 0..pages {
@@ -37,7 +40,10 @@ pub fn plot_titles(s: &Summary, best: Option<&Analysis>) -> Vec<String> {
 
 fn variables_title(i: usize, pages: usize) -> String {
     if pages > 1 {
-        format!("Design variables against their bounds ({} of {pages})", i + 1)
+        format!(
+            "Design variables against their bounds ({} of {pages})",
+            i + 1
+        )
     } else {
         "Design variables against their bounds".to_string()
     }
@@ -101,21 +107,25 @@ pub fn sections(dir: &Path, label: &str) -> Result<Vec<Section>, HtmlError> {
             idle_hz: f64::NAN,
         },
     };
-    let mut s1 = Section::new(format!("Optimization of {}: before and after ({label})", s.problem));
+    let mut s1 = Section::new(format!(
+        "Optimization of {}: before and after ({label})",
+        s.problem
+    ));
     s1.push(Block::Facts {
         items: vec![
             (
                 "objective J".into(),
-                Cell::text(format!(
-                    "{:.6} → {:.6}",
-                    s.nominal.total, s.objective
-                )),
+                Cell::text(format!("{:.6} → {:.6}", s.nominal.total, s.objective)),
             ),
             (
                 "feasible".into(),
                 Cell::verdict(
                     s.violations.feasible,
-                    if s.violations.feasible { "yes" } else { "no (see the constraints)" },
+                    if s.violations.feasible {
+                        "yes"
+                    } else {
+                        "no (see the constraints)"
+                    },
                 ),
             ),
             (
@@ -159,7 +169,10 @@ pub fn sections(dir: &Path, label: &str) -> Result<Vec<Section>, HtmlError> {
     let mut out = vec![s1, convergence_section(&s, &history, &titles[1])?];
     out.extend(variables_sections(&s, &best_units(dir))?);
     if let Some(a) = &best {
-        let mut sb = Section::new(format!("Best design of {}: KED and torque roll axis", s.problem));
+        let mut sb = Section::new(format!(
+            "Best design of {}: KED and torque roll axis",
+            s.problem
+        ));
         let freqs: Vec<f64> = a.modes.iter().map(|m| m.frequency_hz).collect();
         sb.plots(
             vec![plots::ked_heatmap(
@@ -254,7 +267,7 @@ pub fn constraints(s: &Summary) -> Vec<(String, String, bool)> {
             v.target_percent > 0.0,
         ),
         (
-            "static deflection / load limits".to_string(),
+            "static deflection and load limits".to_string(),
             format!("{:.4} (relative excess)", v.statics_relative),
             v.statics_relative > 0.0,
         ),
@@ -329,7 +342,11 @@ fn convergence_section(
 fn robust_table(r: &serde_json::Value) -> Option<Block> {
     let row = |key: &str| -> Option<Vec<Cell>> {
         let v = r.get(key)?;
-        let f = |k: &str| v.get(k).and_then(serde_json::Value::as_f64).unwrap_or(f64::NAN);
+        let f = |k: &str| {
+            v.get(k)
+                .and_then(serde_json::Value::as_f64)
+                .unwrap_or(f64::NAN)
+        };
         Some(vec![
             Cell::text(key),
             Cell::num(format!("{:.6}", f("mean"))),

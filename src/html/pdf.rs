@@ -95,5 +95,6 @@ pub fn print(browser: &Path, page: &Path, pdf: &Path) -> Result<(), PdfError> {
             tail.into_iter().rev().collect::<Vec<_>>().join(" | ")
         )));
     }
-    crate::io::write_atomic(pdf, &bytes).map_err(|e| fail(format!("writing `{}`: {e}", pdf.display())))
+    crate::io::write_atomic(pdf, &bytes)
+        .map_err(|e| fail(format!("writing `{}`: {e}", pdf.display())))
 }

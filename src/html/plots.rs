@@ -259,10 +259,7 @@ pub fn modes_band(title: &str, sets: &[ModeSet], band: Band) -> PlotResult<Strin
                 RGBColor(0, 158, 115).mix(0.10).filled(),
             )))
             .map_err(err)?
-            .label(format!(
-                "band {lo:.1}–{:.2} Hz (shaded)",
-                band.upper_hz
-            ))
+            .label(format!("band {lo:.1}–{:.2} Hz (shaded)", band.upper_hz))
             .legend(|(x, y)| {
                 Rectangle::new(
                     [(x, y - 5), (x + 20, y + 5)],
@@ -345,7 +342,7 @@ where
     Y: Ranged,
     Y::ValueType: Clone + 'static,
 {
-    let style = color.stroke_width(if dash == 0 { 2 } else { 2 });
+    let style = color.stroke_width(2);
     let anno = if dash == 0 {
         chart
             .draw_series(LineSeries::new(vec![(x, y0), (x, y1)], style))
@@ -360,9 +357,8 @@ where
             ))
             .map_err(|e| e.to_string())?
     };
-    anno.label(label).legend(move |(x, y)| {
-        PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-    });
+    anno.label(label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
     Ok(())
 }
 
@@ -370,11 +366,7 @@ where
 /// axis is the centre, a direction `d` is drawn at radius = its angle from the crank
 /// axis (degrees) in the direction it leans (towards the plot's two vehicle axes `e2`,
 /// `e3`); rings every 5° (or 10°, 20°).
-pub fn tra_target(
-    title: &str,
-    crank: [f64; 3],
-    items: &[(&str, [f64; 3])],
-) -> PlotResult<String> {
+pub fn tra_target(title: &str, crank: [f64; 3], items: &[(&str, [f64; 3])]) -> PlotResult<String> {
     let (e1, e2, e3, n2, n3) = crank_basis(crank);
     let polar: Vec<(String, f64, f64, f64)> = items
         .iter()
@@ -431,14 +423,21 @@ pub fn tra_target(
             chart
                 .draw_series(std::iter::once(Text::new(
                     format!("{ring:.0}°"),
-                    (ring * 0.7071, ring * 0.7071),
+                    (
+                        ring * std::f64::consts::FRAC_1_SQRT_2,
+                        ring * std::f64::consts::FRAC_1_SQRT_2,
+                    ),
                     text_style(11, REF_MID, HPos::Left, VPos::Bottom),
                 )))
                 .map_err(err)?;
             ring += step;
         }
         chart
-            .draw_series(std::iter::once(Cross::new((0.0, 0.0), 8, BLACK.stroke_width(2))))
+            .draw_series(std::iter::once(Cross::new(
+                (0.0, 0.0),
+                8,
+                BLACK.stroke_width(2),
+            )))
             .map_err(err)?
             .label("crank axis (centre)")
             .legend(|(x, y)| Cross::new((x + 10, y), 6, BLACK.stroke_width(2)));
@@ -520,7 +519,11 @@ fn crank_basis(crank: [f64; 3]) -> ([f64; 3], [f64; 3], [f64; 3], String, String
 
 /// The angle in degrees between two axes (sign of either ignored).
 pub fn axis_angle_deg(a: [f64; 3], b: [f64; 3]) -> f64 {
-    dot(unit(a), unit(b)).abs().clamp(0.0, 1.0).acos().to_degrees()
+    dot(unit(a), unit(b))
+        .abs()
+        .clamp(0.0, 1.0)
+        .acos()
+        .to_degrees()
 }
 
 /// Grouped bars: per group (e.g. a mount) one bar per component (e.g. u, v, w), signed
@@ -584,7 +587,9 @@ pub fn grouped_bars(
                 }))
                 .map_err(err)?
                 .label(comp.to_string())
-                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], color.filled()));
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 14, y + 5)], color.filled())
+                });
         }
         chart
             .configure_series_labels()
@@ -603,11 +608,7 @@ pub fn grouped_bars(
 pub fn convergence(title: &str, evaluations: &[f64], best: &[f64]) -> PlotResult<String> {
     let n = evaluations.len().min(best.len());
     let x0 = evaluations.first().copied().unwrap_or(1.0).max(1.0);
-    let x1 = evaluations
-        .iter()
-        .copied()
-        .fold(x0 * 10.0, f64::max)
-        * 1.2;
+    let x1 = evaluations.iter().copied().fold(x0 * 10.0, f64::max) * 1.2;
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in &best[..n] {
         lo = lo.min(*v);
@@ -735,7 +736,12 @@ pub fn variables(title: &str, vars: &[Variable]) -> PlotResult<String> {
                     if at { "  at bound" } else { "" }
                 ),
                 (left + track + 14, y),
-                text_style(12, if at { series(3) } else { black }, HPos::Left, VPos::Center),
+                text_style(
+                    12,
+                    if at { series(3) } else { black },
+                    HPos::Left,
+                    VPos::Center,
+                ),
             ))
             .map_err(err)?;
         }
@@ -785,7 +791,10 @@ pub struct Distribution<'a> {
 pub fn rebin(lo: f64, hi: f64, counts: &[u64], bins: usize) -> (f64, f64, Vec<u64>) {
     let n = counts.len();
     let first = counts.iter().position(|c| *c > 0).unwrap_or(0);
-    let last = counts.iter().rposition(|c| *c > 0).unwrap_or(n.saturating_sub(1));
+    let last = counts
+        .iter()
+        .rposition(|c| *c > 0)
+        .unwrap_or(n.saturating_sub(1));
     let w = (hi - lo) / n.max(1) as f64;
     let span = last + 1 - first;
     let group = span.div_ceil(bins.max(1)).max(1);
@@ -1022,7 +1031,12 @@ pub fn sweep(s: &Sweep) -> PlotResult<String> {
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], REF_MID));
         }
         for (x, label, color, dash) in [
-            (s.idle_hz, format!("idle firing {:.1} Hz", s.idle_hz), BLACK, 0),
+            (
+                s.idle_hz,
+                format!("idle firing {:.1} Hz", s.idle_hz),
+                BLACK,
+                0,
+            ),
             (
                 s.limit_hz,
                 format!("isolation limit {:.1} Hz", s.limit_hz),
@@ -1076,9 +1090,11 @@ fn draw_marks<DB: DrawingBackend, X: Ranged<ValueType = f64>, Y: Ranged<ValueTyp
             .draw_series(marks.iter().map(|p| TriangleMarker::new(*p, 6, s)))
             .map(|_| ()),
         2 => chart
-            .draw_series(marks.iter().map(|p| {
-                EmptyElement::at(*p) + Rectangle::new([(-4, -4), (4, 4)], s)
-            }))
+            .draw_series(
+                marks
+                    .iter()
+                    .map(|p| EmptyElement::at(*p) + Rectangle::new([(-4, -4), (4, 4)], s)),
+            )
             .map(|_| ()),
         _ => chart
             .draw_series(marks.iter().map(|p| Cross::new(*p, 5, s)))

@@ -122,7 +122,10 @@ pub fn sections(dir: &Path, label: &str) -> Result<Vec<Section>, HtmlError> {
         HashMap::new()
     };
     let its = items(&r);
-    let mut s1 = Section::new(format!("Tolerance sweep of {}: capability ({label})", r.problem));
+    let mut s1 = Section::new(format!(
+        "Tolerance sweep of {}: capability ({label})",
+        r.problem
+    ));
     s1.push(Block::Facts {
         items: vec![
             (
@@ -183,7 +186,10 @@ fn histogram_svg(it: &Item, h: Option<&read::Histogram>) -> Result<String, HtmlE
         lo: lo * s,
         hi: hi * s,
         counts,
-        limits: (st.limits.lower.map(|l| l * s), st.limits.upper.map(|u| u * s)),
+        limits: (
+            st.limits.lower.map(|l| l * s),
+            st.limits.upper.map(|u| u * s),
+        ),
         mean: st.mean * s,
     })
     .map_err(HtmlError::Plot)
@@ -241,7 +247,8 @@ fn capability_table(its: &[Item]) -> Block {
 
 fn switch_table(r: &Robust) -> Block {
     Block::Table {
-        caption: "Probability that each mode's dominant DOF differs from the nominal design's".into(),
+        caption: "Probability that each mode's dominant DOF differs from the nominal design's"
+            .into(),
         header: ["mode", "nominal f (Hz)", "nominal dominant", "P(switch)"]
             .map(String::from)
             .to_vec(),

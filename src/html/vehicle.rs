@@ -171,8 +171,18 @@ fn sweep_section(
     let mut svgs = Vec::new();
     let mut overlap = false;
     for (table, title, y_desc, unit_line) in [
-        (trans, trans_title(&tr.frame), "transmissibility (ratio, log scale)", true),
-        (force, force_title(&tr.frame), "transmitted force amplitude (N, log scale)", false),
+        (
+            trans,
+            trans_title(&tr.frame),
+            "transmissibility (ratio, log scale)",
+            true,
+        ),
+        (
+            force,
+            force_title(&tr.frame),
+            "transmitted force amplitude (N, log scale)",
+            false,
+        ),
     ] {
         let Some(t) = table else { continue };
         let names: Vec<String> = t.header[1..].to_vec();
