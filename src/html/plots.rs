@@ -78,7 +78,8 @@ where
 
 fn text_style(size: u32, color: RGBColor, h: HPos, v: VPos) -> TextStyle<'static> {
     TextStyle {
-        font: (FONT, size).into_font(),
+        // plotters' SVG backend writes a font of size s as s / 1.24 px; undo that.
+        font: (FONT, f64::from(size) * 1.24).into_font(),
         color: color.to_backend_color(),
         pos: Pos::new(h, v),
     }
@@ -139,8 +140,10 @@ pub fn ked_heatmap(
                 ))
                 .map_err(err)?;
                 let tc = if *p > 55.0 { WHITE } else { black };
+                // No "-0.0": shares that round to zero are zero.
+                let shown = if p.abs() < 0.05 { 0.0 } else { *p };
                 root.draw(&Text::new(
-                    format!("{p:.1}"),
+                    format!("{shown:.1}"),
                     (x0 + cw / 2, y0 + ch / 2),
                     text_style(13, tc, HPos::Center, VPos::Center),
                 ))
@@ -230,7 +233,7 @@ pub fn modes_band(title: &str, sets: &[ModeSet], band: Band) -> PlotResult<Strin
         .unwrap_or(6);
     svg_with((760, 340), title, |root| {
         let mut chart = ChartBuilder::on(root)
-            .caption(title, (FONT, 17))
+            .caption(title, (FONT, 21))
             .margin(12)
             .x_label_area_size(42)
             .y_label_area_size(48)
@@ -238,7 +241,10 @@ pub fn modes_band(title: &str, sets: &[ModeSet], band: Band) -> PlotResult<Strin
             .map_err(err)?;
         chart
             .configure_mesh()
+            .label_style((FONT, 15))
+            .axis_desc_style((FONT, 16))
             .x_desc("frequency (Hz)")
+            .x_label_formatter(&|x| format!("{x:.0}"))
             .y_desc("mode")
             .y_labels(n + 1)
             .y_label_formatter(&|y| {
@@ -321,7 +327,7 @@ pub fn modes_band(title: &str, sets: &[ModeSet], band: Band) -> PlotResult<Strin
             .position(SeriesLabelPosition::LowerRight)
             .background_style(WHITE.mix(0.9))
             .border_style(RGBColor(180, 180, 180))
-            .label_font((FONT, 12))
+            .label_font((FONT, 15))
             .draw()
             .map_err(err)?;
         Ok(())
@@ -329,8 +335,8 @@ pub fn modes_band(title: &str, sets: &[ModeSet], band: Band) -> PlotResult<Strin
 }
 
 /// A vertical reference line at `x` from `y0` to `y1`, solid (`dash` 0) or dashed.
-fn vline<DB: DrawingBackend, Y>(
-    chart: &mut ChartContext<DB, Cartesian2d<plotters::coord::types::RangedCoordf64, Y>>,
+fn vline<'a, DB: DrawingBackend + 'a, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<plotters::coord::types::RangedCoordf64, Y>>,
     x: f64,
     y0: Y::ValueType,
     y1: Y::ValueType,
@@ -357,8 +363,14 @@ where
             ))
             .map_err(|e| e.to_string())?
     };
-    anno.label(label)
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+    // The legend shows a dashed line dashed (two strokes), a solid one solid.
+    anno.label(label).legend(move |(x, y)| {
+        let s = color.stroke_width(2);
+        let gap = if dash == 0 { 0 } else { 5 };
+        EmptyElement::at((x, y))
+            + PathElement::new(vec![(0, 0), (8, 0)], s)
+            + PathElement::new(vec![(8 + gap, 0), (20, 0)], s)
+    });
     Ok(())
 }
 
@@ -396,7 +408,7 @@ pub fn tra_target(title: &str, crank: [f64; 3], items: &[(&str, [f64; 3])]) -> P
     // Plot area 440 × 440 px: 12 + 52 + 440 + 12 wide, 12 + caption + 440 + 42 + 12 high.
     svg_with((516, 540), title, |root| {
         let mut chart = ChartBuilder::on(root)
-            .caption(title, (FONT, 17))
+            .caption(title, (FONT, 21))
             .margin(12)
             .x_label_area_size(42)
             .y_label_area_size(52)
@@ -404,6 +416,8 @@ pub fn tra_target(title: &str, crank: [f64; 3], items: &[(&str, [f64; 3])]) -> P
             .map_err(err)?;
         chart
             .configure_mesh()
+            .label_style((FONT, 15))
+            .axis_desc_style((FONT, 16))
             .x_desc(format!("angle from crank axis towards {n2} (deg)"))
             .y_desc(format!("angle from crank axis towards {n3} (deg)"))
             .light_line_style(WHITE)
@@ -460,7 +474,7 @@ pub fn tra_target(title: &str, crank: [f64; 3], items: &[(&str, [f64; 3])]) -> P
             .position(SeriesLabelPosition::LowerLeft)
             .background_style(WHITE.mix(0.9))
             .border_style(RGBColor(180, 180, 180))
-            .label_font((FONT, 12))
+            .label_font((FONT, 15))
             .draw()
             .map_err(err)?;
         Ok(())
@@ -547,7 +561,7 @@ pub fn grouped_bars(
     let width = (180 + 110 * ng as u32).clamp(520, 900);
     svg_with((width, 340), title, |root| {
         let mut chart = ChartBuilder::on(root)
-            .caption(title, (FONT, 17))
+            .caption(title, (FONT, 21))
             .margin(12)
             .x_label_area_size(36)
             .y_label_area_size(64)
@@ -556,6 +570,8 @@ pub fn grouped_bars(
         let names = groups.to_vec();
         chart
             .configure_mesh()
+            .label_style((FONT, 15))
+            .axis_desc_style((FONT, 16))
             .y_desc(y_desc)
             .x_labels(2 * ng + 1)
             .x_label_formatter(&|x| {
@@ -596,7 +612,7 @@ pub fn grouped_bars(
             .position(SeriesLabelPosition::UpperRight)
             .background_style(WHITE.mix(0.9))
             .border_style(RGBColor(180, 180, 180))
-            .label_font((FONT, 12))
+            .label_font((FONT, 15))
             .draw()
             .map_err(err)?;
         Ok(())
@@ -631,7 +647,7 @@ pub fn convergence(title: &str, evaluations: &[f64], best: &[f64]) -> PlotResult
     svg_with((760, 340), title, |root| {
         let mut builder = ChartBuilder::on(root);
         builder
-            .caption(title, (FONT, 17))
+            .caption(title, (FONT, 21))
             .margin(12)
             .x_label_area_size(42)
             .y_label_area_size(70);
@@ -643,6 +659,10 @@ pub fn convergence(title: &str, evaluations: &[f64], best: &[f64]) -> PlotResult
                 .map_err(err)?;
             chart
                 .configure_mesh()
+                .label_style((FONT, 15))
+                .axis_desc_style((FONT, 16))
+                .label_style((FONT, 15))
+                .axis_desc_style((FONT, 16))
                 .x_desc("evaluations (log scale)")
                 .x_label_formatter(&xf)
                 .y_desc("best objective J (log scale)")
@@ -658,6 +678,10 @@ pub fn convergence(title: &str, evaluations: &[f64], best: &[f64]) -> PlotResult
                 .map_err(err)?;
             chart
                 .configure_mesh()
+                .label_style((FONT, 15))
+                .axis_desc_style((FONT, 16))
+                .label_style((FONT, 15))
+                .axis_desc_style((FONT, 16))
                 .x_desc("evaluations (log scale)")
                 .x_label_formatter(&xf)
                 .y_desc("best objective J")
@@ -824,7 +848,7 @@ pub fn histogram(d: &Distribution) -> PlotResult<String> {
     let top = bins.iter().copied().max().unwrap_or(1).max(1) as f64 * 1.25;
     svg_with((420, 250), d.title, |root| {
         let mut chart = ChartBuilder::on(root)
-            .caption(d.title, (FONT, 14))
+            .caption(d.title, (FONT, 16))
             .margin(8)
             .x_label_area_size(36)
             .y_label_area_size(52)
@@ -832,12 +856,13 @@ pub fn histogram(d: &Distribution) -> PlotResult<String> {
             .map_err(err)?;
         chart
             .configure_mesh()
+            .label_style((FONT, 15))
+            .axis_desc_style((FONT, 16))
             .x_desc(d.x_desc)
             .y_desc("samples")
             .x_labels(5)
             .y_labels(4)
             .y_label_formatter(&|y| format!("{y:.0}"))
-            .label_style((FONT, 11))
             .disable_x_mesh()
             .light_line_style(RGBColor(240, 240, 240))
             .draw()
@@ -872,9 +897,19 @@ pub fn histogram(d: &Distribution) -> PlotResult<String> {
                     .map_err(err)?;
                 chart
                     .draw_series(std::iter::once(Text::new(
-                        format!("{name} {}", fmt_sig(l)),
+                        format!(" {name} {} ", fmt_sig(l)),
                         (l, ty),
-                        text_style(10, REF_DARK, HPos::Center, VPos::Top),
+                        // Written on the side of the line away from the nearer edge.
+                        text_style(
+                            10,
+                            REF_DARK,
+                            if l < (a + b) / 2.0 {
+                                HPos::Left
+                            } else {
+                                HPos::Right
+                            },
+                            VPos::Top,
+                        ),
                     )))
                     .map_err(err)?;
             } else {
@@ -980,15 +1015,19 @@ pub fn sweep(s: &Sweep) -> PlotResult<String> {
     let caption = sweep_title(s.title, s.curves);
     svg_with((900, 460), &caption, |root| {
         let mut chart = ChartBuilder::on(root)
-            .caption(&caption, (FONT, 17))
+            .caption(&caption, (FONT, 21))
             .margin(12)
+            .margin_right(34)
             .x_label_area_size(42)
             .y_label_area_size(64)
             .build_cartesian_2d(f0..f1, (lo..hi).log_scale())
             .map_err(err)?;
         chart
             .configure_mesh()
+            .label_style((FONT, 15))
+            .axis_desc_style((FONT, 16))
             .x_desc("frequency (Hz)")
+            .x_label_formatter(&|x| format!("{x:.0}"))
             .y_desc(s.y_desc)
             .light_line_style(RGBColor(240, 240, 240))
             .draw()
@@ -1053,7 +1092,7 @@ pub fn sweep(s: &Sweep) -> PlotResult<String> {
             .position(SeriesLabelPosition::UpperRight)
             .background_style(WHITE.mix(0.9))
             .border_style(RGBColor(180, 180, 180))
-            .label_font((FONT, 12))
+            .label_font((FONT, 15))
             .draw()
             .map_err(err)?;
         Ok(())
