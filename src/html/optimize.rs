@@ -33,7 +33,7 @@ pub fn plot_titles(s: &Summary, best: Option<&Analysis>) -> Vec<String> {
         t.push(variables_title(i, pages));
     }
     if best.is_some() {
-        t.push("KED heatmap of the best design, vehicle axes (%)".to_string());
+        t.push("KED heatmap of the best design on the rigid base, vehicle axes (%)".to_string());
     }
     t
 }
@@ -168,6 +168,9 @@ pub fn sections(dir: &Path, label: &str) -> Result<Vec<Section>, HtmlError> {
     s1.push(terms_table(&s.nominal, &s.terms));
     let mut out = vec![s1, convergence_section(&s, &history, &titles[1])?];
     out.extend(variables_sections(&s, &best_units(dir))?);
+    if let Some(v) = s.vehicle.as_ref().and_then(vehicle_section) {
+        out.push(v);
+    }
     if let Some(a) = &best {
         let mut sb = Section::new(format!(
             "Best design of {}: KED and torque roll axis",
@@ -392,4 +395,74 @@ fn variables_sections(s: &Summary, units: &toml::Table) -> Result<Vec<Section>, 
             Ok(sec)
         })
         .collect()
+}
+
+/// The full-vehicle re-ranking of `[optimize.vehicle]` (summary.json `vehicle`), if present.
+fn vehicle_section(v: &serde_json::Value) -> Option<Section> {
+    let f = |x: &serde_json::Value, k: &str| x.get(k).and_then(serde_json::Value::as_f64);
+    let total = |x: &serde_json::Value, k: &str| {
+        x.get(k)
+            .and_then(|m| m.get("terms"))
+            .and_then(|t| f(t, "total"))
+            .map_or("–".to_string(), |j| format!("{j:.4}"))
+    };
+    let freqs = |x: &serde_json::Value| {
+        x.get("vehicle")
+            .and_then(|m| m.get("frequencies_hz"))
+            .and_then(serde_json::Value::as_array)
+            .map(|a| {
+                a.iter()
+                    .filter_map(serde_json::Value::as_f64)
+                    .map(|h| format!("{h:.2}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            })
+            .unwrap_or_default()
+    };
+    let rows: Vec<Vec<Cell>> = v
+        .get("candidates")?
+        .as_array()?
+        .iter()
+        .map(|c| {
+            let rank = |k: &str| {
+                c.get(k)
+                    .and_then(serde_json::Value::as_u64)
+                    .map_or("–".into(), |r| r.to_string())
+            };
+            vec![
+                Cell::num(rank("vehicle_rank")),
+                Cell::num(rank("search_rank")),
+                Cell::num(total(c, "rigid_base")),
+                Cell::num(total(c, "vehicle")),
+                Cell::num(
+                    c.get("vehicle")
+                        .and_then(|m| f(m, "margin_percent"))
+                        .map_or("–".into(), |m| format!("{m:.3}")),
+                ),
+                Cell::text(freqs(c)),
+            ]
+        })
+        .collect();
+    let mut sec = Section::new("Full-vehicle re-ranking of the candidates");
+    if let Some(chosen) = v.get("chosen").and_then(serde_json::Value::as_str) {
+        sec.text(format!("best.toml: {chosen}."));
+    }
+    sec.push(Block::Table {
+        caption: "Candidates on the rigid base and on the full stage-4 vehicle (J dimensionless; \
+                  margin: 6th minus 7th powertrain share, points; frequencies of the six \
+                  powertrain modes, Hz)"
+            .into(),
+        header: [
+            "vehicle rank",
+            "search rank",
+            "J rigid base",
+            "J full vehicle",
+            "margin",
+            "full-vehicle powertrain modes (Hz)",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows,
+    });
+    Some(sec)
 }

@@ -1141,3 +1141,71 @@ fn draw_marks<DB: DrawingBackend, X: Ranged<ValueType = f64>, Y: Ranged<ValueTyp
     };
     r.map_err(err)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn finish_puts_the_title_first_and_drops_the_namespace_url() {
+        let svg = svg_with((50, 40), "a <b> & c", |_| Ok(())).unwrap();
+        assert!(!svg.contains("http"), "{svg}");
+        let open = svg.find('>').unwrap();
+        assert!(svg[..open].starts_with("<svg") && svg[..open].ends_with("role=\"img\""));
+        assert!(svg[open + 1..]
+            .trim_start()
+            .starts_with("<title>a &lt;b&gt; &amp; c</title>"));
+    }
+
+    #[test]
+    fn rebin_keeps_every_sample_and_spans_the_occupied_bins() {
+        let mut counts = vec![0u64; 4096];
+        for (i, c) in counts.iter_mut().enumerate().skip(1000).take(1500) {
+            *c = (i % 7) as u64;
+        }
+        let total: u64 = counts.iter().sum();
+        let (x0, w, bins) = rebin(0.0, 4096.0, &counts, 40);
+        assert_eq!(bins.iter().sum::<u64>(), total);
+        assert!(bins.len() <= 40);
+        // Bin 1000 is the first occupied one (1000 % 7 = 6).
+        assert_eq!(x0, 1000.0);
+        assert!(x0 + w * bins.len() as f64 >= 2500.0);
+    }
+
+    #[test]
+    fn overlap_is_pairwise_and_needs_most_of_the_range() {
+        let a: Vec<f64> = (0..100).map(|i| 1.0 + i as f64).collect();
+        let close: Vec<f64> = a.iter().map(|v| v * 1.05).collect();
+        let far: Vec<f64> = a.iter().map(|v| v * 2.0).collect();
+        // Close at 79 % of the points only: not overlapping.
+        let partly: Vec<f64> = a
+            .iter()
+            .enumerate()
+            .map(|(i, v)| if i < 79 { *v } else { v * 3.0 })
+            .collect();
+        assert!(overlaps(&a, &close));
+        assert!(!overlaps(&a, &far));
+        assert!(!overlaps(&a, &partly));
+        assert_eq!(
+            overlapping(&[a.clone(), close, far]),
+            vec![true, true, false]
+        );
+        assert!(sweep_title("T", &[a.clone(), a.clone()]).contains("overlapping"));
+        assert_eq!(sweep_title("T", &[a, partly]), "T");
+    }
+
+    #[test]
+    fn numbers_to_four_significant_figures() {
+        assert_eq!(fmt_sig(1709.227), "1709");
+        assert_eq!(fmt_sig(45.00000004), "45.00");
+        assert_eq!(fmt_sig(-0.0123456), "-0.01235");
+        assert_eq!(fmt_sig(1.5e7), "1.500e7");
+    }
+
+    #[test]
+    fn axis_angle_ignores_the_sign_of_an_axis() {
+        let a = [1.0, 0.0, 0.0];
+        let b = [-1.0, -(5.0f64).to_radians().tan(), 0.0];
+        assert!((axis_angle_deg(a, b) - 5.0).abs() < 1e-9);
+    }
+}
