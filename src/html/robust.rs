@@ -86,7 +86,15 @@ fn items(r: &Robust) -> Vec<Item<'_>> {
 
 fn title(it: &Item) -> String {
     let c = &it.stat.capability;
+    let st = it.stat;
     let cap = match (c.sigma_level, c.cpk) {
+        _ if st.max == st.min => format!(
+            ": constant, {} {} in every sample",
+            fmt_sig(st.min * it.scale),
+            it.unit
+        )
+        .trim_end()
+        .to_string(),
         (Some(s), Some(k)) => format!(": {s:.2} σ, Cpk {k:.2}"),
         _ => ": no limit".to_string(),
     };
