@@ -15,6 +15,7 @@ pub mod export;
 pub mod finite;
 pub mod frames;
 pub mod geometry;
+pub mod html;
 pub mod io;
 pub mod ked;
 pub mod modal;

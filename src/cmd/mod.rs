@@ -5,6 +5,7 @@
 pub mod analyze;
 pub mod export;
 pub mod optimize;
+pub mod report;
 pub mod robust;
 pub mod vehicle;
 
