@@ -2,14 +2,19 @@
 //! statics, firing frequency and verdicts. This is what `mountopt analyze` reports.
 //!
 //! Units in every field are SI and named in the field (`_hz`, `_m`, `_n`, `_rad`, …).
-//! Verdicts (thesis chapter 7): every mode at or below `upper_limit_factor × f_idle`
-//! (0.707 by default: isolation starts above √2·fₙ), adjacent modes at least
-//! `min_separation_hz` apart, and optionally the first mode above `lower_limit_hz`.
+//! Verdicts (thesis chapter 7) against the layout's one set of [`FrequencyLimits`]
+//! (`crate::limits`): the first mode at or above the lower limit (`lower_limit_hz`, 5 Hz
+//! by default, the optimizer's floor), every mode at or below the upper limit
+//! (`upper_limit_factor × f_idle`, 0.707 by default: isolation starts above √2·fₙ), and
+//! adjacent modes at least the required gap apart (`min_separation_hz`). A file with an
+//! `[optimize]` section is judged by its `[optimize.objective]`'s band and gap
+//! ([`analyze_with_limits`]), the same numbers the optimizer's feasibility uses.
 
 use crate::elastic::{elastic_centre, ElasticCentre};
 use crate::error::SolveError;
 use crate::frames::{Frame, COORDINATE_NAMES};
 use crate::ked::{KedTable, KineticEnergy};
+use crate::limits::FrequencyLimits;
 use crate::modal::{ModalResult, ModalSolver};
 use crate::model::{MountLayout, Problem};
 use crate::statics::{statics, Statics};
@@ -63,16 +68,20 @@ pub struct PrincipalInertia {
 /// Pass/fail verdicts.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Verdicts {
+    /// The limits judged by (band, gap, and the table they come from).
+    pub limits: FrequencyLimits,
     /// Every mode ≤ the upper limit.
     pub all_below_upper_limit: bool,
     /// Highest mode, Hz.
     pub max_frequency_hz: f64,
-    /// First mode ≥ the lower limit, if one is set.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub above_lower_limit: Option<bool>,
-    /// Every adjacent pair at least `required_separation_hz` apart.
+    /// First mode ≥ the lower limit.
+    pub above_lower_limit: bool,
+    /// Lowest mode, Hz.
+    pub min_frequency_hz: f64,
+    /// Every adjacent pair at least its required gap apart.
     pub separation_ok: bool,
-    /// Required gap, Hz.
+    /// Required gap of the pair with the smallest margin (gap − required), Hz (the fixed
+    /// gap when the separation is given in Hz).
     pub required_separation_hz: f64,
     /// Smallest adjacent gap, Hz.
     pub min_gap_hz: f64,
@@ -80,6 +89,8 @@ pub struct Verdicts {
     pub close_pairs: Vec<[usize; 2]>,
     /// All verdicts pass.
     pub pass: bool,
+    /// Why not, with the amounts (empty when every verdict passes).
+    pub reasons: Vec<String>,
 }
 
 /// The complete analysis.
@@ -91,7 +102,8 @@ pub struct Analysis {
     pub units: &'static str,
     /// Idle firing frequency, Hz.
     pub firing_frequency_hz: f64,
-    /// `upper_limit_factor × firing frequency`, Hz.
+    /// The upper limit of the verdicts, Hz: `upper_limit_factor × firing frequency`
+    /// (or `[optimize.objective] f_hi` when the file sets it).
     pub upper_limit_hz: f64,
     /// The factor used (default 0.707).
     pub upper_limit_factor: f64,
@@ -127,36 +139,49 @@ pub fn evaluate(
     (modal, ked)
 }
 
-fn verdicts(problem: &Problem, f: &[f64; 6]) -> Verdicts {
-    let upper = problem.upper_limit_hz();
-    let req = problem.criteria.min_separation_hz;
-    let max_frequency_hz = f[5];
-    let mut close_pairs = Vec::new();
-    let mut min_gap_hz = f64::INFINITY;
-    for j in 0..5 {
-        let gap = f[j + 1] - f[j];
-        min_gap_hz = min_gap_hz.min(gap);
-        if gap < req {
-            close_pairs.push([j + 1, j + 2]);
-        }
-    }
-    let all_below_upper_limit = max_frequency_hz <= upper;
-    let above_lower_limit = problem.criteria.lower_limit_hz.map(|lo| f[0] >= lo);
+/// The verdicts of frequencies `f` (Hz, ascending) against `limits`.
+pub fn verdicts(limits: &FrequencyLimits, f: &[f64; 6]) -> Verdicts {
+    let min_gap_hz = (0..5)
+        .map(|j| f[j + 1] - f[j])
+        .fold(f64::INFINITY, f64::min);
+    let tightest = (0..5)
+        .map(|j| (f[j + 1] - f[j] - limits.separation.required_gap_hz(f[j]), j))
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .map_or(0, |(_, j)| j);
+    let close_pairs = limits
+        .close_pairs(f)
+        .iter()
+        .map(|&(j, _, _)| [j + 1, j + 2])
+        .collect::<Vec<_>>();
+    let all_below_upper_limit = f[5] <= limits.upper_hz;
+    let above_lower_limit = f[0] >= limits.lower_hz;
     let separation_ok = close_pairs.is_empty();
     Verdicts {
+        limits: *limits,
         all_below_upper_limit,
-        max_frequency_hz,
+        max_frequency_hz: f[5],
         above_lower_limit,
+        min_frequency_hz: f[0],
         separation_ok,
-        required_separation_hz: req,
+        required_separation_hz: limits.separation.required_gap_hz(f[tightest]),
         min_gap_hz,
         close_pairs,
-        pass: all_below_upper_limit && separation_ok && above_lower_limit.unwrap_or(true),
+        pass: all_below_upper_limit && separation_ok && above_lower_limit,
+        reasons: limits.reasons(f),
     }
 }
 
-/// Analyse a validated problem.
+/// Analyse a validated problem against its `[criteria]` limits.
 pub fn analyze(problem: &Problem) -> Result<Analysis, SolveError> {
+    analyze_with_limits(problem, &FrequencyLimits::from_criteria(problem))
+}
+
+/// Analyse a validated problem, judging its modes by `limits` (a file's
+/// `[optimize.objective]` limits when it has one: [`crate::objective::Objective::limits`]).
+pub fn analyze_with_limits(
+    problem: &Problem,
+    limits: &FrequencyLimits,
+) -> Result<Analysis, SolveError> {
     let m = problem.mass_matrix();
     let k = problem.stiffness_matrix();
     let solver = ModalSolver::new(&m)?;
@@ -221,7 +246,7 @@ pub fn analyze(problem: &Problem) -> Result<Analysis, SolveError> {
         name: problem.name.clone(),
         units: "SI: m, kg, N, N/m, kg*m^2, rad; frequencies in Hz, KED in %",
         firing_frequency_hz: problem.firing_frequency_hz(),
-        upper_limit_hz: problem.upper_limit_hz(),
+        upper_limit_hz: limits.upper_hz,
         upper_limit_factor: problem.criteria.upper_limit_factor,
         modes,
         ked: KedTables {
@@ -239,7 +264,7 @@ pub fn analyze(problem: &Problem) -> Result<Analysis, SolveError> {
         },
         elastic_centre: elastic_centre(&k, &problem.powertrain.cg),
         statics,
-        verdicts: verdicts(problem, &f),
+        verdicts: verdicts(limits, &f),
         warnings,
     })
 }

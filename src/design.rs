@@ -40,7 +40,7 @@ use std::path::Path;
 pub const MAX_CATALOGUE_PARTS: usize = 100_000;
 /// Largest rate tolerance of a catalogue part, as a fraction of its rate: 1 (±100 %;
 /// beyond it a sampled rate would change sign).
-pub const MAX_PART_TOLERANCE: f64 = 1.0;
+pub const MAX_PART_TOLERANCE: f64 = crate::problem::validate::MAX_RATE_TOLERANCE;
 /// Smallest lower bound of a rate on a log scale, N/m: 10⁻⁶ (`lo·(hi/lo)^u` must not
 /// overflow; a micro-newton per metre is no rate at all).
 pub const MIN_LOG_RATE_N_PER_M: f64 = 1e-6;

@@ -83,7 +83,8 @@ pub enum OutputError {
     Other(String),
 }
 
-/// Create `dir` (and its parents) if needed, then write every output into it atomically
+/// Create `dir` (and its parents, and the directory of a name such as `spec/index.html`)
+/// if needed, then write every output into it atomically
 /// (each file on its own: temporary file + rename), in order. Every CSV and TOML output is
 /// checked first for non-finite numbers ([`crate::finite::check_bytes`]); if one has any,
 /// nothing is written and the error names the file and the cell or key.
@@ -100,6 +101,13 @@ pub fn write_outputs(dir: &Path, outputs: &[Output]) -> Result<(), WriteError> {
     })?;
     for o in outputs {
         let path = dir.join(&o.name);
+        // A name with a directory (`spec/index.html`) gets its directory.
+        if let Some(sub) = path.parent().filter(|p| *p != dir) {
+            std::fs::create_dir_all(sub).map_err(|source| WriteError {
+                path: sub.to_path_buf(),
+                source,
+            })?;
+        }
         write_atomic(&path, &o.contents).map_err(|source| WriteError { path, source })?;
     }
     Ok(())

@@ -54,7 +54,8 @@ impl Command {
             Command::Analyze { file, .. }
             | Command::Optimize { file, .. }
             | Command::Robust { file, .. }
-            | Command::Vehicle { file, .. } => quote(file),
+            | Command::Vehicle { file, .. }
+            | Command::Spec { file, .. } => quote(file),
             Command::Merge { dirs, .. } => dirs.iter().map(quote).collect::<Vec<_>>().join(", "),
         }
     }
@@ -140,6 +141,15 @@ enum Command {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
     },
+    /// Supplier specification of a layout (e.g. an optimize best.toml): per mount a sheet
+    /// (CSV, JSON, printable HTML) and an index.
+    Spec {
+        /// Problem file (.toml or .json).
+        file: PathBuf,
+        /// Output directory (default results/<name>-spec/).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
     /// Full vehicle: the powertrain on its mounts on a frame, suspension and tyres.
     Vehicle {
         /// Problem file with a [vehicle] section.
@@ -214,6 +224,7 @@ fn run(cli: &Cli) -> ExitCode {
             quiet: *quiet,
         }),
         Command::Merge { dirs, out } => cmd::robust::merge(dirs, out).map(|()| false),
+        Command::Spec { file, out } => cmd::spec::spec(file, out.as_deref()).map(|()| false),
         Command::Vehicle {
             file,
             stages,

@@ -69,6 +69,11 @@ pub struct Mount {
     pub orientation_source: OrientationSource,
     /// Free text from the problem file.
     pub note: Option<String>,
+    /// Supplier part number, if the file names one (`[[mount]] part`).
+    pub part: Option<String>,
+    /// Rate tolerances of the part along u, v, w as fractions (±), if given
+    /// (`[[mount]] rate_tolerance`).
+    pub rate_tolerance: Option<[f64; 3]>,
 }
 
 impl Mount {
@@ -197,13 +202,18 @@ pub struct Axes {
     pub crank_spec: AxisSpec,
 }
 
+/// Default lower limit on the first mode, Hz (`[criteria] lower_limit_hz`, and the
+/// optimizer's `f_lo`): mount modes stay clear of the body and suspension modes (1–3 Hz).
+pub const DEFAULT_LOWER_LIMIT_HZ: f64 = 5.0;
+
 /// Pass/fail thresholds.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Criteria {
     /// Upper limit as a fraction of the idle firing frequency (default 0.707).
     pub upper_limit_factor: f64,
-    /// Optional lower limit on the first mode, Hz.
-    pub lower_limit_hz: Option<f64>,
+    /// Lower limit on the first mode, Hz (default [`DEFAULT_LOWER_LIMIT_HZ`], 5 Hz: the
+    /// floor the optimizer uses too).
+    pub lower_limit_hz: f64,
     /// Minimum gap between adjacent modes, Hz (default 1).
     pub min_separation_hz: f64,
     /// Gravitational acceleration, m/s².
@@ -214,7 +224,7 @@ impl Default for Criteria {
     fn default() -> Self {
         Self {
             upper_limit_factor: 0.707,
-            lower_limit_hz: None,
+            lower_limit_hz: DEFAULT_LOWER_LIMIT_HZ,
             min_separation_hz: 1.0,
             gravity: 9.80665,
         }
@@ -276,6 +286,8 @@ mod tests {
             axes,
             orientation_source: OrientationSource::Default,
             note: None,
+            part: None,
+            rate_tolerance: None,
         }
     }
 

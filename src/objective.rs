@@ -13,7 +13,10 @@
 //!   and the same for loads;
 //! - rate-ratio limits: `ρ_r Σ [max(0, (lo − r)/lo)² + max(0, (r − hi)/hi)²]`.
 //!
-//! Defaults `w_j = 1`, `ρ_f = ρ_s = 10`, `f_lo = 5 Hz`, Δ = 1 Hz. Constraint violations
+//! Defaults `w_j = 1`, `ρ_f = ρ_s = 10`; the band and the gap default to `[criteria]`
+//! (`f_lo` = `lower_limit_hz`, 5 Hz; `f_hi` = 0.707 × idle; Δ = `min_separation_hz`,
+//! 1 Hz): [`Objective::limits`] is the one set of limits `analyze` judges by too
+//! ([`crate::limits`]). Constraint violations
 //! (band, separation, targets, statics, ratios) are also reported as amounts, with a
 //! feasible flag. [`Objective::evaluate`]'s total is always finite.
 
@@ -21,6 +24,7 @@ use crate::design::RatioLimit;
 use crate::error::FieldError;
 use crate::frames::{Frame, FrameKind, COORDINATE_NAMES};
 use crate::ked::ked_fractions;
+use crate::limits::{FrequencyLimits, LimitsSource};
 use crate::model::{MountLayout, Problem};
 use crate::problem::raw_optimize::{
     DecouplingForm, FrameName, ObjectiveSpec, StaticLimitSpec, TargetSpec,
@@ -32,15 +36,7 @@ use serde::Serialize;
 /// Cost returned for a design whose evaluation is not finite.
 pub const NON_FINITE_COST: f64 = 1e12;
 
-/// Required gap between adjacent modes.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Separation {
-    /// A fixed gap, Hz.
-    Hz(f64),
-    /// A fraction of the lower mode's frequency.
-    Ratio(f64),
-}
+pub use crate::limits::Separation;
 
 /// A target-DOF-per-mode term.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -372,7 +368,10 @@ impl Objective {
             &format!("{f}.threshold_percent"),
             spec.threshold_percent.unwrap_or(90.0),
         )? / 100.0;
-        let f_lo = positive(&format!("{f}.f_lo"), spec.f_lo.unwrap_or(5.0))?;
+        let f_lo = positive(
+            &format!("{f}.f_lo"),
+            spec.f_lo.unwrap_or(problem.criteria.lower_limit_hz),
+        )?;
         let f_hi = positive(
             &format!("{f}.f_hi"),
             spec.f_hi.unwrap_or_else(|| problem.upper_limit_hz()),
@@ -601,6 +600,44 @@ impl Objective {
             t.separation += self.rho_separation * short * short;
             v.separation_hz = v.separation_hz.max(short);
         }
+    }
+
+    /// The band and separation of this objective as the layout's frequency limits (what
+    /// `analyze` judges a file with an `[optimize]` section by).
+    pub fn limits(&self) -> FrequencyLimits {
+        FrequencyLimits {
+            lower_hz: self.f_lo,
+            upper_hz: self.f_hi,
+            separation: self.separation,
+            source: LimitsSource::OptimizeObjective,
+        }
+    }
+
+    /// Which constraints a design with frequencies `f` (Hz) and violations `v` breaks,
+    /// each in plain words with its amount (empty when it is feasible): the band and gaps
+    /// mode by mode ([`FrequencyLimits::reasons`]), then the target shares, static limits
+    /// and rate ratios by their largest violation.
+    pub fn reasons(&self, f: &[f64; 6], v: &Violations) -> Vec<String> {
+        let mut out = self.limits().reasons(f);
+        if v.target_percent > 0.0 {
+            out.push(format!(
+                "a target KE share is {:.2} percentage points short",
+                v.target_percent
+            ));
+        }
+        if v.statics_relative > 0.0 {
+            out.push(format!(
+                "a static deflection or load is {:.1} % over its limit",
+                v.statics_relative * 100.0
+            ));
+        }
+        if v.ratio_relative > 0.0 {
+            out.push(format!(
+                "a rate ratio is {:.1} % outside its limits",
+                v.ratio_relative * 100.0
+            ));
+        }
+        out
     }
 
     /// The mass matrix (vehicle axes).

@@ -168,38 +168,40 @@ fn static_cases(out: &mut String, a: &Analysis) {
     }
 }
 
-/// Pass/fail of the frequency limits and the mode separation.
+/// Pass/fail of the frequency limits and the mode separation: the limits and where they
+/// come from, one line per verdict, then why a failing layout fails, with the amounts.
 fn verdicts(out: &mut String, a: &Analysis) {
     let v = &a.verdicts;
-    let _ = writeln!(out, "\nVerdicts");
+    let l = &v.limits;
+    let mark = |ok: bool| if ok { "pass" } else { "FAIL" };
+    let _ = writeln!(out, "\nVerdicts (limits: {})", l.describe());
+    let _ = writeln!(
+        out,
+        "  [{}] first mode >= {:.2} Hz (lowest {:.2} Hz)",
+        mark(v.above_lower_limit),
+        l.lower_hz,
+        v.min_frequency_hz
+    );
     let _ = writeln!(
         out,
         "  [{}] every mode <= {:.2} Hz (highest {:.2} Hz)",
-        if v.all_below_upper_limit {
-            "pass"
-        } else {
-            "FAIL"
-        },
-        a.upper_limit_hz,
+        mark(v.all_below_upper_limit),
+        l.upper_hz,
         v.max_frequency_hz
     );
-    if let Some(ok) = v.above_lower_limit {
-        let _ = writeln!(
-            out,
-            "  [{}] first mode above the lower limit",
-            if ok { "pass" } else { "FAIL" }
-        );
-    }
     let pairs: Vec<String> = v
         .close_pairs
         .iter()
         .map(|p| format!("{}-{}", p[0], p[1]))
         .collect();
+    let need = match l.separation {
+        crate::limits::Separation::Hz(d) => format!("{d:.2} Hz"),
+        crate::limits::Separation::Ratio(r) => format!("{:.1} % of the lower mode", r * 100.0),
+    };
     let _ = writeln!(
         out,
-        "  [{}] adjacent modes >= {:.2} Hz apart (smallest gap {:.3} Hz{})",
-        if v.separation_ok { "pass" } else { "FAIL" },
-        v.required_separation_hz,
+        "  [{}] adjacent modes >= {need} apart (smallest gap {:.3} Hz{})",
+        mark(v.separation_ok),
         v.min_gap_hz,
         if pairs.is_empty() {
             String::new()
@@ -207,6 +209,9 @@ fn verdicts(out: &mut String, a: &Analysis) {
             format!("; too close: {}", pairs.join(", "))
         }
     );
+    for r in &v.reasons {
+        let _ = writeln!(out, "  fails: {r}");
+    }
 }
 
 /// `modes.csv`: one row per mode with frequency, dominant DOFs and the vehicle-axes KED.

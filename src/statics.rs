@@ -101,18 +101,17 @@ pub fn solve_case(
     }
 }
 
+/// The gravity load at the CG, `[−m g · vertical; 0]` (N, N·m).
+pub fn gravity_load(problem: &Problem) -> Vector6<f64> {
+    let g =
+        -problem.axes.vertical.into_inner() * problem.powertrain.mass * problem.criteria.gravity;
+    Vector6::new(g.x, g.y, g.z, 0.0, 0.0, 0.0)
+}
+
 /// Gravity and (if given) torque-reaction statics of a problem.
 pub fn statics(problem: &Problem, k: &Matrix6<f64>) -> Statics {
     let cg = &problem.powertrain.cg;
-    let w = problem.powertrain.mass * problem.criteria.gravity;
-    let g = -problem.axes.vertical.into_inner() * w;
-    let gravity = solve_case(
-        &problem.layout,
-        cg,
-        k,
-        "gravity",
-        Vector6::new(g.x, g.y, g.z, 0.0, 0.0, 0.0),
-    );
+    let gravity = solve_case(&problem.layout, cg, k, "gravity", gravity_load(problem));
     let torque_reaction = problem.engine.reaction_torque.map(|t| {
         let m = problem.axes.crank.into_inner() * t;
         solve_case(

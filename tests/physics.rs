@@ -23,6 +23,8 @@ fn mount(name: &str, p: Vector3<f64>, k: [f64; 3], axes: Matrix3<f64>) -> Mount 
         axes,
         orientation_source: OrientationSource::Axes,
         note: None,
+        part: None,
+        rate_tolerance: None,
     }
 }
 

@@ -21,6 +21,8 @@ fn arb_mount() -> impl Strategy<Value = Mount> {
             axes: EulerSequence::EulerZxz.matrix(a),
             orientation_source: OrientationSource::Axes,
             note: None,
+            part: None,
+            rate_tolerance: None,
         })
 }
 

@@ -9,7 +9,7 @@ use std::path::Path;
 pub fn analyze(file: &Path, json: bool, out: Option<&Path>) -> anyhow::Result<()> {
     check_out_dir(out)?;
     let problem = mountopt::problem::load(file).map_err(InputError::Problem)?;
-    let analysis = mountopt::analysis::analyze(&problem)
+    let analysis = mountopt::analysis::analyze_with_limits(&problem, &problem.frequency_limits())
         .with_context(|| format!("analysing {}", file.display()))?;
     // Nothing non-finite is printed or written, whatever the output form.
     mountopt::finite::check_value(&analysis)

@@ -5,6 +5,7 @@
 pub mod analyze;
 pub mod optimize;
 pub mod robust;
+pub mod spec;
 pub mod vehicle;
 
 use mountopt::error::ProblemError;

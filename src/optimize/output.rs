@@ -15,8 +15,8 @@ use crate::objective::Term;
 use crate::problem::raw::{OrientationSpec, ProblemFile};
 use crate::problem::raw_optimize::VehicleEvaluate;
 use crate::search::HistoryRow;
-use crate::statics::solve_case;
-use nalgebra::Vector6;
+use crate::spec::{mount_part, PartInfo, SpecInput};
+use crate::statics::{gravity_load, solve_case};
 use std::fmt::Write;
 
 fn set_euler(o: &mut OrientationSpec, seq: EulerSequence, a: [f64; 3]) {
@@ -79,16 +79,7 @@ pub fn mounts_csv(ev: &DesignEvaluator, a: &Assessment) -> Result<Vec<u8>, csv::
     let u = &ev.problem.units;
     let (ls, ks, an) = (u.length_symbol(), u.stiffness_symbol(), u.angle_symbol());
     let k = a.layout.stiffness_matrix(ev.cg());
-    let g = -ev.problem.axes.vertical.into_inner()
-        * ev.problem.powertrain.mass
-        * ev.problem.criteria.gravity;
-    let grav = solve_case(
-        &a.layout,
-        ev.cg(),
-        &k,
-        "gravity",
-        Vector6::new(g.x, g.y, g.z, 0.0, 0.0, 0.0),
-    );
+    let grav = solve_case(&a.layout, ev.cg(), &k, "gravity", gravity_load(&ev.problem));
     let parts = ev.space.parts_at(&a.u);
     let mut w = csv::Writer::from_writer(Vec::new());
     let mut header: Vec<String> = vec!["mount".into(), "part".into()];
@@ -131,6 +122,41 @@ pub fn mounts_csv(ev: &DesignEvaluator, a: &Assessment) -> Result<Vec<u8>, csv::
         w.write_record(&row)?;
     }
     w.into_inner().map_err(|e| e.into_error().into())
+}
+
+/// The supplier specification's input for design `a`: its layout, orientations as the
+/// design space states them, the catalogue part each mount picked (else the mount's own
+/// `part` / `rate_tolerance` while its rates are the file's), the `[tolerance]` section.
+pub fn spec_input<'a>(ev: &'a DesignEvaluator, a: &'a Assessment) -> SpecInput<'a> {
+    let parts = ev.space.parts_at(&a.u);
+    SpecInput {
+        problem: &ev.problem,
+        layout: &a.layout,
+        orientations: (0..a.layout.mounts.len())
+            .map(|i| ev.space.angles_at(i, &a.u))
+            .collect(),
+        parts: a
+            .layout
+            .mounts
+            .iter()
+            .enumerate()
+            .map(|(i, m)| match parts.iter().find(|(mi, _)| *mi == i) {
+                Some((_, p)) => Some(PartInfo {
+                    part: p.part.clone(),
+                    tolerance: p.tolerance,
+                    source: format!("catalogue part {} (tol_ku, tol_kv, tol_kw)", p.part),
+                }),
+                None => {
+                    let nominal = &ev.problem.layout.mounts[i];
+                    (nominal.rate == m.rate)
+                        .then(|| mount_part(nominal, "[[mount]] rate_tolerance"))
+                        .flatten()
+                }
+            })
+            .collect(),
+        tolerances: ev.tolerances.as_ref(),
+        subject: "the best design of mountopt optimize".into(),
+    }
 }
 
 /// `history.csv`: `evaluations,best_objective`.
@@ -181,6 +207,15 @@ pub fn before_after(ev: &DesignEvaluator, before: &Assessment, after: &Assessmen
         f(before.violations.feasible),
         f(after.violations.feasible)
     );
+    let _ = writeln!(out, "limits: {}", ev.objective.limits().describe());
+    for (name, a) in [("before", before), ("after", after)] {
+        let freq = a
+            .vehicle_frequencies_hz
+            .unwrap_or_else(|| a.modal.frequencies_hz.into());
+        for r in ev.objective.reasons(&freq, &a.violations) {
+            let _ = writeln!(out, "{name} infeasible: {r}");
+        }
+    }
     out
 }
 

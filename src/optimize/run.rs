@@ -631,7 +631,11 @@ pub fn outputs(ev: &DesignEvaluator, o: &Outcome) -> Result<Vec<Output>, Optimiz
     // Output::json refuses a non-finite number (crate::finite), naming its key.
     let summary_json = Output::json("summary.json", &summary)
         .map_err(|e| OptimizeError::Input(format!("the results are not finite: {e}")))?;
-    Ok(vec![
+    let spec = crate::spec::build(&output::spec_input(ev, &o.after))
+        .map_err(|e| OptimizeError::Input(format!("spec: {e}")))?;
+    let spec_files = crate::spec::outputs_in("spec", &spec)
+        .map_err(|e| OptimizeError::Input(format!("spec: {e}")))?;
+    Ok([
         Output::new("best.toml", format!("{header}{toml_text}")),
         summary_json,
         Output::new(
@@ -644,5 +648,8 @@ pub fn outputs(ev: &DesignEvaluator, o: &Outcome) -> Result<Vec<Output>, Optimiz
             output::mounts_csv(ev, &o.after)
                 .map_err(|e| OptimizeError::Input(format!("mounts.csv: {e}")))?,
         ),
-    ])
+    ]
+    .into_iter()
+    .chain(spec_files)
+    .collect())
 }

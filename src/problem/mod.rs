@@ -75,6 +75,16 @@ pub struct LoadedProblem {
 }
 
 impl LoadedProblem {
+    /// The layout's one set of frequency limits: the `[optimize.objective]`'s band and
+    /// gap when the file has an `[optimize]` section (what the optimizer's feasibility
+    /// uses), else `[criteria]` ([`crate::limits`]).
+    pub fn frequency_limits(&self) -> crate::limits::FrequencyLimits {
+        match &self.optimize {
+            Some(o) => o.objective.limits(),
+            None => crate::limits::FrequencyLimits::from_criteria(&self.problem),
+        }
+    }
+
     /// The model alone.
     pub fn into_problem(self) -> Problem {
         self.problem

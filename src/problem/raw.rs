@@ -202,4 +202,15 @@ pub struct MountSpec {
     /// Free text (e.g. an assumption about the data).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub note: Option<String>,
+    /// Supplier part number (e.g. the catalogue part `optimize` picked).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub part: Option<String>,
+    /// The part's rate tolerances along u, v, w as fractions (`0.1` = ±10 %), e.g. a
+    /// catalogue's `tol_ku, tol_kv, tol_kw`; the supplier specification's windows.
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "super::exact::opt_array"
+    )]
+    pub rate_tolerance: Option<[f64; 3]>,
 }

@@ -376,7 +376,7 @@ fn criteria(file: &ProblemFile) -> Result<Criteria, FieldError> {
                 format!("expected a frequency >= 0 Hz, found {f}"),
             ));
         }
-        criteria.lower_limit_hz = Some(f);
+        criteria.lower_limit_hz = f;
     }
     if let Some(f) = c.min_separation_hz {
         finite("criteria.min_separation_hz", &[f])?;
@@ -489,9 +489,31 @@ fn mounts(
             axes,
             orientation_source: source,
             note: m.note.clone(),
+            part: m.part.clone(),
+            rate_tolerance: rate_tolerance(&path, m.rate_tolerance)?,
         });
     }
     Ok(MountLayout { mounts })
+}
+
+/// Largest rate tolerance of a part (`[[mount]] rate_tolerance`, a catalogue's `tol_*`),
+/// as a fraction of its rate: 1 (±100 %).
+pub const MAX_RATE_TOLERANCE: f64 = 1.0;
+
+/// `[[mount]] rate_tolerance` (mount key path `path`): three fractions in `[0, 1]`.
+fn rate_tolerance(path: &str, t: Option<[f64; 3]>) -> Result<Option<[f64; 3]>, FieldError> {
+    let Some(t) = t else { return Ok(None) };
+    let field = format!("{path}.rate_tolerance");
+    if let Some(x) = t
+        .iter()
+        .find(|x| !(x.is_finite() && (0.0..=MAX_RATE_TOLERANCE).contains(*x)))
+    {
+        return Err(FieldError::new(
+            field,
+            format!("expected fractions from 0 to {MAX_RATE_TOLERANCE} (0.1 = ±10 %), found {x}"),
+        ));
+    }
+    Ok(Some(t))
 }
 
 fn orientation(

@@ -19,10 +19,9 @@
 //! resuming (`optimize` refuses a checkpoint of another run, or one without a tag).
 //!
 //! Writing is atomic: the JSON goes to a temporary file in the target's directory,
-//! is flushed and synced, then renamed over the target (`tempfile::NamedTempFile::persist`),
-//! so a crash never leaves a truncated checkpoint.
+//! is flushed and synced, then renamed over the target (`crate::io::write_atomic`, mode
+//! from the umask), so a crash never leaves a truncated checkpoint.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -134,23 +133,14 @@ impl Checkpoint {
     }
 
     /// Writes the checkpoint atomically to `path` (temporary file in the same directory,
-    /// then rename).
+    /// then rename: [`crate::io::write_atomic`], so its mode follows the umask like every
+    /// other output, not the `0o600` of a bare temporary file).
     pub fn save(&self, path: &Path) -> Result<(), SearchError> {
         let json = self.to_json()?;
-        let dir = match path.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        let io = |e: std::io::Error| SearchError::Io {
+        crate::io::write_atomic(path, json.as_bytes()).map_err(|e| SearchError::Io {
             path: path.to_path_buf(),
             source: e,
-        };
-        let mut tmp = tempfile::NamedTempFile::new_in(&dir).map_err(io)?;
-        tmp.write_all(json.as_bytes()).map_err(io)?;
-        tmp.flush().map_err(io)?;
-        tmp.as_file().sync_all().map_err(io)?;
-        tmp.persist(path).map_err(|e| io(e.error))?;
-        Ok(())
+        })
     }
 
     /// Reads a checkpoint written by [`Self::save`].
