@@ -25,7 +25,7 @@ fn tmp() -> tempfile::TempDir {
 }
 
 /// Optimize `file` into `dir/out` with the quick budget, then analyze `out/best.toml`:
-/// its frequencies must equal summary.json's to 1e-9 relative.
+/// its frequencies must equal summary.json's to the rounding of best.toml ([`ROUNDED`]).
 fn round_trip(file: &Path, dir: &Path) -> PathBuf {
     let out = dir.join("out");
     let r = optimize_ok(file, &out, &["--budget", QUICK, "--seed", "3"], &[]);
@@ -58,7 +58,7 @@ fn round_trip(file: &Path, dir: &Path) -> PathBuf {
     assert_eq!(f_an.len(), 6);
     for j in 0..6 {
         assert!(
-            rel(f_an[j], f_opt[j]) < 1e-9,
+            rel(f_an[j], f_opt[j]) < ROUNDED,
             "{}: mode {}: analyze {} Hz vs summary {} Hz",
             file.display(),
             j + 1,
@@ -67,11 +67,13 @@ fn round_trip(file: &Path, dir: &Path) -> PathBuf {
         );
     }
     // Its objective terms, recomputed by hand from the analysis, are summary.json's.
-    let (dec, band, sep) = hand_terms(&analysis);
+    // Band and separation from summary's frequencies (exact), decoupling from best.toml's
+    // KED (to its rounding).
+    let (dec, band, sep) = hand_terms_at(&analysis, &f_opt);
     let t = &s["terms"];
     let num = |k: &str| t[k].as_f64().unwrap();
     assert!(
-        rel(num("decoupling"), dec) < 1e-9,
+        rel(num("decoupling"), dec) < ROUNDED,
         "{} vs {dec}",
         num("decoupling")
     );
@@ -85,7 +87,10 @@ fn round_trip(file: &Path, dir: &Path) -> PathBuf {
         "{} vs {sep}",
         num("separation")
     );
-    assert!(rel(s["objective"].as_f64().unwrap(), dec + band + sep) < 1e-9);
+    assert!(rel(s["objective"].as_f64().unwrap(), dec + band + sep) < ROUNDED);
+    // The header says how best.toml was rounded.
+    let text = std::fs::read_to_string(out.join("best.toml")).unwrap();
+    assert!(text.contains("# Rounded for people: rates to 4 significant figures"));
     // The optimum moved away from the nominal design (else the round trip proves little).
     let f_nom = f64s(&s["nominal_frequencies_hz"]);
     assert!(
@@ -319,7 +324,7 @@ fn interrupt(args: &[std::ffi::OsString], cwd: &Path, dir: &Path, min_evals: u64
     let fs = f64s(&s["frequencies_hz"]);
     let fa = analysis_frequencies(&analyze_json(&dir.join("best.toml")));
     assert!(
-        (0..6).all(|j| rel(fs[j], fa[j]) < 1e-9),
+        (0..6).all(|j| rel(fs[j], fa[j]) < ROUNDED),
         "best so far round-trips"
     );
     s
@@ -448,10 +453,10 @@ fn check_parts(out: &Path, mounts: &[&str], parts: &[(String, [f64; 3])]) -> Vec
                 "{name}: best.toml {k:?} vs {rates:?}"
             );
         }
-        let note = m["note"].as_str().unwrap_or("");
+        assert_eq!(m["part"].as_str(), Some(part.as_str()), "{name}: part");
         assert!(
-            note.contains(&format!("catalogue part {part}")),
-            "{name}: note {note:?}"
+            m.contains_key("rate_tolerance"),
+            "{name}: the part's tolerances"
         );
         chosen.push(part.clone());
     }
@@ -492,7 +497,7 @@ fn catalogue_problem_picks_valid_parts() {
     // best.toml analyses as is.
     let fs = f64s(&s["frequencies_hz"]);
     let fa = analysis_frequencies(&analyze_json(&out.join("best.toml")));
-    assert!((0..6).all(|j| rel(fs[j], fa[j]) < 1e-9));
+    assert!((0..6).all(|j| rel(fs[j], fa[j]) < ROUNDED));
 }
 
 #[test]
@@ -912,7 +917,7 @@ fn stop_before_the_first_iteration_reports_the_nominal_design() {
     assert!((s["objective"].as_f64().unwrap() - 26.2015).abs() < 1e-4);
     let fs = f64s(&s["frequencies_hz"]);
     let fa = analysis_frequencies(&analyze_json(&dir.join("best.toml")));
-    assert!((0..6).all(|j| rel(fs[j], fa[j]) < 1e-9));
+    assert!((0..6).all(|j| rel(fs[j], fa[j]) < ROUNDED));
     // Its checkpoint resumes to the uninterrupted result.
     let config = || run::search_config(&ev, Some(1), Some(1000)).unwrap();
     let resumed = run::optimize(&ev, None, config(), &dir, true, None, None).unwrap();

@@ -157,25 +157,36 @@ fn final_reranks_candidates_on_the_vehicle_and_writes_the_vehicle_best() {
     let f_rigid = f64s(&best["rigid_base"]["frequencies_hz"]);
     let f_an = analysis_frequencies(&analyze_json(&out.join("best.toml")));
     for j in 0..6 {
-        assert!(rel(f_an[j], f_rigid[j]) < 1e-9, "{f_an:?} vs {f_rigid:?}");
+        assert!(
+            rel(f_an[j], f_rigid[j]) < ROUNDED,
+            "{f_an:?} vs {f_rigid:?}"
+        );
     }
     // ... and through `mountopt vehicle` the vehicle figures.
     let f_veh = f64s(&best["vehicle"]["frequencies_hz"]);
     let (f_full, ked, _) = vehicle_stage4(&out.join("best.toml"));
     for j in 0..6 {
-        assert!(rel(f_full[j], f_veh[j]) < 1e-9, "{f_full:?} vs {f_veh:?}");
+        assert!(
+            rel(f_full[j], f_veh[j]) < ROUNDED,
+            "{f_full:?} vs {f_veh:?}"
+        );
     }
     // The vehicle objective's terms by hand: band and separation from the vehicle's
     // frequencies, decoupling Σ (1 − max share) from the powertrain part's KED.
     let t = &best["vehicle"]["terms"];
-    let (band, sep) = band_and_separation(&f_full);
+    // Band and separation from the candidate's own vehicle frequencies (exact); the
+    // decoupling from best.toml's vehicle KED (to best.toml's rounding).
+    let (band, sep) = band_and_separation(&f_veh);
     let dec: f64 = ked
         .iter()
         .map(|k| 1.0 - k.iter().cloned().fold(f64::MIN, f64::max) / k.iter().sum::<f64>())
         .sum();
     assert!((num(&t["band"]) - band).abs() < 1e-9 * band.max(1.0), "{t}");
     assert!((num(&t["separation"]) - sep).abs() < 1e-9, "{t}");
-    assert!((num(&t["decoupling"]) - dec).abs() < 1e-9, "{t} vs {dec}");
+    assert!(
+        (num(&t["decoupling"]) - dec).abs() < ROUNDED,
+        "{t} vs {dec}"
+    );
     // The console shows the table with both objectives of the chosen design.
     assert!(r.stdout.contains("Full vehicle (stage 4"), "{}", r.stdout);
     let chosen = r
@@ -231,7 +242,7 @@ fn every_reports_the_reduced_vehicle_of_best_toml_same_for_one_and_two_threads()
         .expect("reduction")
         .powertrain_modes(&p.layout);
     for j in 0..6 {
-        assert!(rel(f_ind[j], f_red[j]) < 1e-9, "{f_ind:?} vs {f_red:?}");
+        assert!(rel(f_ind[j], f_red[j]) < ROUNDED, "{f_ind:?} vs {f_red:?}");
     }
     // The full model: every reduced powertrain frequency is a full-model mode within
     // 0.5 %; when the selection is unambiguous (margin between the 6th and 7th
@@ -244,7 +255,10 @@ fn every_reports_the_reduced_vehicle_of_best_toml_same_for_one_and_two_threads()
     }
     let f_veh = f64s(&c["vehicle"]["frequencies_hz"]);
     for j in 0..6 {
-        assert!(rel(f_veh[j], f_full[j]) < 1e-9, "{f_veh:?} vs {f_full:?}");
+        assert!(
+            rel(f_veh[j], f_full[j]) < ROUNDED,
+            "{f_veh:?} vs {f_full:?}"
+        );
     }
     if num(&st["margin_percent"]) > 0.1 {
         for j in 0..6 {

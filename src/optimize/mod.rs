@@ -3,6 +3,7 @@
 //! objective ([`robust`]), and the full-vehicle step ([`vehicle`]) with the vehicle it
 //! uses ([`vehicle_step`], held by the evaluator).
 
+pub mod best_toml;
 pub mod evaluator;
 pub mod output;
 pub mod robust;

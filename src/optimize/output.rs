@@ -8,70 +8,15 @@
 use super::evaluator::{Assessment, DesignEvaluator};
 use super::vehicle::{Candidate, Figures, VehicleOutcome};
 use crate::frames::COORDINATE_NAMES;
-use crate::geometry::EulerSequence;
 use crate::ked::ked_percent;
-use crate::model::OrientationSource;
 use crate::objective::Term;
-use crate::problem::raw::{OrientationSpec, ProblemFile};
 use crate::problem::raw_optimize::VehicleEvaluate;
 use crate::search::HistoryRow;
 use crate::spec::{mount_part, PartInfo, SpecInput};
 use crate::statics::{gravity_load, solve_case};
 use std::fmt::Write;
 
-fn set_euler(o: &mut OrientationSpec, seq: EulerSequence, a: [f64; 3]) {
-    match seq {
-        EulerSequence::EulerZxz => o.euler_zxz = Some(a),
-        EulerSequence::EulerZyx => o.euler_zyx = Some(a),
-        EulerSequence::EulerXyz => o.euler_xyz = Some(a),
-    }
-}
-
-/// The problem file of design `a`: the source problem with the mounts replaced, in the
-/// source's units, without its `[optimize]` section.
-pub fn best_problem_file(ev: &DesignEvaluator, a: &Assessment, note: &str) -> ProblemFile {
-    let src = ev.source.file();
-    let u = &src.units;
-    let mut file = src.clone();
-    file.optimize = None;
-    file.description = Some(match &src.description {
-        Some(d) => format!("{d} | {note}"),
-        None => note.to_string(),
-    });
-    let parts = ev.space.parts_at(&a.u);
-    for (i, (spec, m)) in file.mounts.iter_mut().zip(&a.layout.mounts).enumerate() {
-        spec.position = (m.position / u.length_to_si()).into();
-        spec.stiffness = (m.rate.static_rates() / u.stiffness_to_si()).into();
-        let free_or_mirrored =
-            ev.space.angles_free[i] || ev.space.mirrors.iter().any(|mi| mi.mount == i);
-        let source = ev.problem.layout.mounts[i].orientation_source;
-        spec.orientation = match source {
-            OrientationSource::Axes if !ev.space.angles_free[i] => {
-                let (c0, c1) = (m.axes.column(0), m.axes.column(1));
-                Some(OrientationSpec {
-                    u: Some([c0[0], c0[1], c0[2]]),
-                    v: Some([c1[0], c1[1], c1[2]]),
-                    ..Default::default()
-                })
-            }
-            OrientationSource::Default if !free_or_mirrored => None,
-            _ => {
-                let (seq, ang) = ev.space.angles_at(i, &a.u);
-                let mut o = OrientationSpec::default();
-                set_euler(&mut o, seq, ang.map(|x| x / u.angle_to_si()));
-                Some(o)
-            }
-        };
-        if let Some((_, part)) = parts.iter().find(|(mi, _)| *mi == i) {
-            let text = format!("catalogue part {}", part.part);
-            spec.note = Some(match &spec.note {
-                Some(n) => format!("{n}; {text}"),
-                None => text,
-            });
-        }
-    }
-    file
-}
+pub use super::best_toml::best_problem_file;
 
 /// `mounts.csv`: per mount its name, part, position, orientation (Euler angles of its
 /// sequence and the u, v, w axes), rates, gravity reaction and deflection (local axes).

@@ -599,13 +599,7 @@ pub fn outputs(ev: &DesignEvaluator, o: &Outcome) -> Result<Vec<Output>, Optimiz
         ),
         None => note,
     };
-    let best = output::best_problem_file(ev, &o.after, &note);
-    let toml_text = toml::to_string(&best)
-        .map_err(|e| OptimizeError::Input(format!("serialising best.toml: {e}")))?;
-    let header = format!(
-        "# {note}\n# Written by mountopt {}.\n",
-        env!("CARGO_PKG_VERSION")
-    );
+    let best = super::best_toml::best_toml(ev, &o.after, &note)?;
     let summary = Summary {
         problem: &ev.problem.name,
         version: env!("CARGO_PKG_VERSION"),
@@ -636,7 +630,7 @@ pub fn outputs(ev: &DesignEvaluator, o: &Outcome) -> Result<Vec<Output>, Optimiz
     let spec_files = crate::spec::outputs_in("spec", &spec)
         .map_err(|e| OptimizeError::Input(format!("spec: {e}")))?;
     Ok([
-        Output::new("best.toml", format!("{header}{toml_text}")),
+        Output::new("best.toml", best),
         summary_json,
         Output::new(
             "history.csv",

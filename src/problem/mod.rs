@@ -34,12 +34,30 @@ use std::path::Path;
 #[derive(Debug, Clone, PartialEq)]
 pub struct ProblemSource {
     file: ProblemFile,
+    toml_text: Option<String>,
 }
 
 impl ProblemSource {
     /// Wrap a parsed file.
     pub fn new(file: ProblemFile) -> Self {
-        Self { file }
+        Self {
+            file,
+            toml_text: None,
+        }
+    }
+
+    /// Wrap a parsed file with its TOML text (what `best.toml` edits in place, keeping
+    /// its comments and layout).
+    pub fn with_toml_text(file: ProblemFile, text: String) -> Self {
+        Self {
+            file,
+            toml_text: Some(text),
+        }
+    }
+
+    /// The source's text, if it was TOML.
+    pub fn toml_text(&self) -> Option<&str> {
+        self.toml_text.as_deref()
     }
 
     /// The file as parsed.
@@ -252,6 +270,9 @@ pub fn from_str(text: &str, format: Format, path: &Path) -> Result<LoadedProblem
         optimize: s.optimize,
         tolerance: s.tolerance,
         vehicle: s.vehicle,
-        source: ProblemSource::new(file),
+        source: match format {
+            Format::Toml => ProblemSource::with_toml_text(file, text.to_string()),
+            Format::Json => ProblemSource::new(file),
+        },
     })
 }

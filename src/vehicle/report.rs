@@ -386,10 +386,53 @@ pub fn sweep_csv(t: &TransmissibilityReport, force: bool) -> Result<Vec<u8>, csv
 
 /// SVG plot of the transmissibility curves (log ratio vs frequency), with the idle firing
 /// frequency and `limit_factor × idle` marked; the SVG document as text.
+///
+/// Legibility: the mounts' colours are the Okabe–Ito palette without its yellow (distinct
+/// for colour-blind readers, none black or grey), each curve has its own marker placed at
+/// staggered points, and the reference lines are black (idle firing: solid; the 0.707
+/// limit: dashed) over a light grid, so no curve shares a colour with a reference line or
+/// the grid. When the curves lie nearly on top of each other (the spread
+/// `max_i r_i / min_i r_i − 1` is below [`OVERLAP_SPREAD`] over 90 % of the sweep, as on a
+/// rigid frame, where every mount sees nearly the same motion) the plot says so.
 pub fn plot_svg(t: &TransmissibilityReport, idle_hz: f64, limit_hz: f64) -> Result<String, String> {
     let mut svg = String::new();
     draw_plot(t, idle_hz, limit_hz, &mut svg)?;
     Ok(svg)
+}
+
+/// The spread below which (over 90 % of the sweep) the curves are said to overlap.
+pub const OVERLAP_SPREAD: f64 = 0.25;
+
+/// The mounts' line colours (Okabe–Ito without yellow).
+const CURVE_COLOURS: [(u8, u8, u8); 6] = [
+    (0, 114, 178),
+    (213, 94, 0),
+    (0, 158, 115),
+    (204, 121, 167),
+    (230, 159, 0),
+    (86, 180, 233),
+];
+
+/// The 90th percentile over the sweep of the curves' spread `max_i r_i / min_i r_i − 1`
+/// (`None` with fewer than two curves or no positive point).
+pub fn curve_spread(ratio: &[Vec<f64>]) -> Option<f64> {
+    if ratio.len() < 2 {
+        return None;
+    }
+    let n = ratio.iter().map(Vec::len).min().unwrap_or(0);
+    let mut spread: Vec<f64> = (0..n)
+        .filter_map(|j| {
+            let (lo, hi) = ratio.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), r| {
+                (lo.min(r[j]), hi.max(r[j]))
+            });
+            (lo > 0.0 && hi.is_finite()).then_some(hi / lo - 1.0)
+        })
+        .collect();
+    if spread.is_empty() {
+        return None;
+    }
+    spread.sort_by(f64::total_cmp);
+    Some(spread[((spread.len() - 1) as f64 * 0.9).round() as usize])
 }
 
 /// Draw the chart of [`plot_svg`] into `svg`.
@@ -430,51 +473,124 @@ fn draw_plot(
         .map_err(|x| e(&x))?;
     chart
         .configure_mesh()
+        .bold_line_style(RGBColor(205, 205, 205))
+        .light_line_style(RGBColor(238, 238, 238))
         .x_desc("frequency (Hz)")
         .y_desc("transmissibility")
         .draw()
         .map_err(|x| e(&x))?;
+    let n = sw.frequencies_hz.len();
+    let every = (n / 12).max(1);
+    let count = t.mounts.len().max(1);
     for (i, (name, r)) in t.mounts.iter().zip(&sw.ratio).enumerate() {
-        let color = Palette99::pick(i).to_rgba();
-        chart
-            .draw_series(LineSeries::new(
-                sw.frequencies_hz
-                    .iter()
-                    .copied()
-                    .zip(r.iter().map(|v| v.max(lo))),
-                color.stroke_width(2),
-            ))
+        let (cr, cg, cb) = CURVE_COLOURS[i % CURVE_COLOURS.len()];
+        let color = RGBColor(cr, cg, cb);
+        let points = sw
+            .frequencies_hz
+            .iter()
+            .copied()
+            .zip(r.iter().map(|v| v.max(lo)));
+        let series = chart
+            .draw_series(LineSeries::new(points.clone(), color.stroke_width(2)))
             .map_err(|x| e(&x))?
-            .label(name.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
-    }
-    // Reference lines are neutral (black, grey): the mounts' palette starts with a red,
-    // and a red limit line read as the front mount's curve.
-    for (f, label, color) in [
-        (idle_hz, format!("idle firing {idle_hz:.1} Hz"), BLACK),
-        (
-            limit_hz,
-            format!("0.707 x idle {limit_hz:.1} Hz"),
-            RGBColor(120, 120, 120),
-        ),
-    ] {
-        if f >= f0 && f <= f1 {
-            chart
-                .draw_series(LineSeries::new(
-                    vec![(f, lo), (f, hi)],
-                    color.stroke_width(1),
-                ))
-                .map_err(|x| e(&x))?
-                .label(label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+            .label(name.clone());
+        // Markers at staggered points, so curves on top of each other stay apart; the
+        // legend shows each curve's line and marker.
+        let shift = i * every / count;
+        let at = points
+            .enumerate()
+            .filter(move |(j, _)| j % every == shift)
+            .map(|(_, p)| p);
+        let style = color.filled();
+        macro_rules! marked {
+            ($shape:expr) => {{
+                series.legend(move |(x, y)| {
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (20, 0)], color.stroke_width(2))
+                        + $shape((10, 0))
+                });
+                chart
+                    .draw_series(at.map(|p| EmptyElement::at(p) + $shape((0, 0))))
+                    .map_err(|x| e(&x))?;
+            }};
+        }
+        match i % 4 {
+            0 => marked!(|c| Circle::new(c, 4, style)),
+            1 => marked!(|c| TriangleMarker::new(c, 5, style)),
+            2 => marked!(|(x, y): (i32, i32)| Rectangle::new(
+                [(x - 4, y - 4), (x + 4, y + 4)],
+                style
+            )),
+            _ => marked!(|c| Cross::new(c, 5, color.stroke_width(2))),
         }
     }
+    reference_lines(&mut chart, (f0, f1), (lo, hi), idle_hz, limit_hz)?;
     chart
         .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
+        .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .draw()
         .map_err(|x| e(&x))?;
+    if let Some(s) = curve_spread(&sw.ratio).filter(|s| *s < OVERLAP_SPREAD) {
+        root.draw(&Text::new(
+            format!(
+                "The {} curves lie on top of each other (within {:.0} % over 90 % of the sweep): on a {} frame every mount sees nearly the same motion; markers tell them apart.",
+                t.mounts.len(),
+                s * 100.0,
+                t.frame
+            ),
+            (80, 44),
+            ("sans-serif", 13).into_font().color(&BLACK),
+        ))
+        .map_err(|x| e(&x))?;
+    }
     root.present().map_err(|x| e(&x))?;
+    Ok(())
+}
+
+/// The idle firing line (black, solid) and the isolation limit (black, dashed), each with
+/// its legend entry, where they fall inside the frequency range.
+fn reference_lines<'a, DB: plotters::prelude::DrawingBackend + 'a>(
+    chart: &mut plotters::prelude::ChartContext<
+        'a,
+        DB,
+        plotters::prelude::Cartesian2d<
+            plotters::coord::types::RangedCoordf64,
+            plotters::coord::combinators::LogCoord<f64>,
+        >,
+    >,
+    (f0, f1): (f64, f64),
+    (lo, hi): (f64, f64),
+    idle_hz: f64,
+    limit_hz: f64,
+) -> Result<(), String> {
+    use plotters::prelude::*;
+    let e = |x: &dyn std::fmt::Display| x.to_string();
+    if (f0..=f1).contains(&idle_hz) {
+        chart
+            .draw_series(LineSeries::new(
+                vec![(idle_hz, lo), (idle_hz, hi)],
+                BLACK.stroke_width(2),
+            ))
+            .map_err(|x| e(&x))?
+            .label(format!("idle firing {idle_hz:.1} Hz"))
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+    }
+    if (f0..=f1).contains(&limit_hz) {
+        chart
+            .draw_series(DashedLineSeries::new(
+                vec![(limit_hz, lo), (limit_hz, hi)],
+                8,
+                5,
+                BLACK.stroke_width(2),
+            ))
+            .map_err(|x| e(&x))?
+            .label(format!("0.707 x idle {limit_hz:.1} Hz (dashed)"))
+            .legend(|(x, y)| {
+                EmptyElement::at((x, y))
+                    + PathElement::new(vec![(0, 0), (8, 0)], BLACK.stroke_width(2))
+                    + PathElement::new(vec![(13, 0), (20, 0)], BLACK.stroke_width(2))
+            });
+    }
     Ok(())
 }

@@ -326,8 +326,19 @@ offset = {off}
 /// Terms of the default objective from an analysis JSON (vehicle axes):
 /// decoupling `Σ_j (1 − max_k KE_kj)`, band `10 Σ_j [max(0, 5 − f_j)² + max(0, f_j − 0.707 f_idle)²]`,
 /// separation `10 Σ_j max(0, 1 − (f_{j+1} − f_j))²`.
+/// How close `best.toml` re-analyses to the design it writes: it rounds rates to 4
+/// significant figures (frequencies move by about half their relative change, at most
+/// 2.5e-4), positions to 0.1 mm and angles to 0.01 deg; 1e-3 relative bounds the effect on
+/// frequencies and KE shares.
+pub const ROUNDED: f64 = 1e-3;
+
 pub fn hand_terms(analysis: &Value) -> (f64, f64, f64) {
-    let f = analysis_frequencies(analysis);
+    hand_terms_at(analysis, &analysis_frequencies(analysis))
+}
+
+/// [`hand_terms`] with the band and separation from frequencies `f` (Hz) and the
+/// decoupling from the analysis's KED.
+pub fn hand_terms_at(analysis: &Value, f: &[f64]) -> (f64, f64, f64) {
     let f_hi = 0.707 * analysis["firing_frequency_hz"].as_f64().unwrap();
     let modes = analysis["modes"].as_array().unwrap();
     let decoupling: f64 = modes
