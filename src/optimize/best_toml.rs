@@ -22,7 +22,6 @@
 //! header says so.
 
 use super::evaluator::{Assessment, DesignEvaluator};
-use super::run::OptimizeError;
 use crate::geometry::EulerSequence;
 use crate::limits::Separation;
 use crate::model::OrientationSource;
@@ -383,12 +382,9 @@ fn verdict_flags(text: &str) -> Result<[bool; 3], String> {
 }
 
 /// `best.toml` of design `a` (see the module docs): the first rounding in [`ROUNDINGS`]
-/// whose file re-analyses to the verdicts of the unrounded design, with its header.
-pub fn best_toml(
-    ev: &DesignEvaluator,
-    a: &Assessment,
-    note: &str,
-) -> Result<String, OptimizeError> {
+/// whose file re-analyses to the verdicts of the unrounded design, with its header. The
+/// error says why the file could not be written or does not load again.
+pub fn best_toml(ev: &DesignEvaluator, a: &Assessment, note: &str) -> Result<String, String> {
     let f: [f64; 6] = a.modal.frequencies_hz.into();
     let v = crate::analysis::verdicts(&ev.objective.limits(), &f);
     let want = [
@@ -397,14 +393,14 @@ pub fn best_toml(
         v.separation_ok,
     ];
     let ratio = matches!(ev.objective.separation, Separation::Ratio(_));
-    let mut last = Err(OptimizeError::Input("best.toml: no rounding tried".into()));
+    let mut last = Err("best.toml: no rounding tried".to_string());
     for r in &ROUNDINGS {
         let values = mount_values(ev, a, r);
         let body = match ev.source.toml_text() {
             Some(text) => edit_toml(ev, text, &values, note),
             None => toml::to_string(&problem_file(ev, &values, note)).map_err(|e| e.to_string()),
         }
-        .map_err(|e| OptimizeError::Input(format!("writing best.toml: {e}")))?;
+        .map_err(|e| format!("writing best.toml: {e}"))?;
         let mut header = format!(
             "# {note}\n# Written by mountopt {}: the source file with the design's mounts, without [optimize].\n# Rounded for people: {}; re-analysed: the same verdicts as the unrounded design.\n",
             env!("CARGO_PKG_VERSION"),
@@ -414,8 +410,8 @@ pub fn best_toml(
             header.push_str("# The optimizer's separation_ratio has no [criteria] form: analyze judges the gaps by min_separation_hz.\n");
         }
         let text = format!("{header}{body}");
-        let got = verdict_flags(&text)
-            .map_err(|e| OptimizeError::Input(format!("best.toml does not load again: {e}")))?;
+        let got =
+            verdict_flags(&text).map_err(|e| format!("best.toml does not load again: {e}"))?;
         last = Ok(text);
         if got == want || ratio {
             break;

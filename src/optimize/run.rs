@@ -599,7 +599,7 @@ pub fn outputs(ev: &DesignEvaluator, o: &Outcome) -> Result<Vec<Output>, Optimiz
         ),
         None => note,
     };
-    let best = super::best_toml::best_toml(ev, &o.after, &note)?;
+    let best = super::best_toml::best_toml(ev, &o.after, &note).map_err(OptimizeError::Input)?;
     let summary = Summary {
         problem: &ev.problem.name,
         version: env!("CARGO_PKG_VERSION"),
