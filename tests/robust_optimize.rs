@@ -46,7 +46,8 @@ fn robust_optimization_reports_nominal_and_robust_figures() {
     // best.toml still analyses (it keeps the tolerances, drops [optimize]).
     let best = out.join("best.toml");
     let text = std::fs::read_to_string(&best).unwrap();
-    assert!(text.contains("[[tolerance.mount]]") && !text.contains("[optimize"));
+    let table: toml::Table = text.parse().unwrap();
+    assert!(text.contains("[[tolerance.mount]]") && !table.contains_key("optimize"));
     let a = Command::new(env!("CARGO_BIN_EXE_mountopt"))
         .args(["analyze", best.to_str().unwrap(), "--json"])
         .output()

@@ -402,7 +402,7 @@ pub fn best_toml(ev: &DesignEvaluator, a: &Assessment, note: &str) -> Result<Str
         }
         .map_err(|e| format!("writing best.toml: {e}"))?;
         let mut header = format!(
-            "# {note}\n# Written by mountopt {}: the source file with the design's mounts, without [optimize].\n# Rounded for people: {}; re-analysed: the same verdicts as the unrounded design.\n",
+            "# {note}\n# Written by mountopt {}: the source file with the design's mounts, its optimize section removed.\n# Rounded for people: {}; re-analysed: the same verdicts as the unrounded design.\n",
             env!("CARGO_PKG_VERSION"),
             r.label
         );

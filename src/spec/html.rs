@@ -16,12 +16,13 @@ table { border-collapse: collapse; width: 100%; margin: 0.2em 0; }
 th, td { border: 1px solid #bbb; padding: 2px 5px; text-align: right; }
 th { background: #eee; font-weight: 600; }
 td.l, th.l { text-align: left; }
+td.nw { white-space: nowrap; }
 .conv { font-size: 8pt; color: #333; }
 .conv p { margin: 0.25em 0; }
 .na { color: #a00; font-style: italic; }
 footer { margin-top: 1em; font-size: 8pt; color: #666; }
 @page { size: A4 portrait; margin: 12mm; }
-@media print { body { margin: 0; max-width: none; } a { color: #111; text-decoration: none; } section.sheet { page-break-after: always; break-after: page; } }
+@media print { body { margin: 0; max-width: none; } a { color: #111; text-decoration: none; } section.sheet + section.sheet { page-break-before: always; break-before: page; } body { font-size: 9pt; } .conv { font-size: 7pt; } h2 { margin-top: 0.7em; } }
 ";
 
 fn page(title: &str, body: Markup) -> String {
@@ -210,7 +211,7 @@ pub fn index(spec: &Spec) -> String {
                     @for s in &spec.mounts {
                         tr {
                             td.l { a href={ (s.file_stem) ".html" } { (s.name) } }
-                            td.l { (s.part.clone().unwrap_or_default()) }
+                            td.l.nw { (s.part.clone().unwrap_or_default()) }
                             @for x in s.position { td { (fixed(x, spec.position_decimals)) } }
                             @for d in &s.directions { td { (num(d.static_rate)) } }
                             td { (num(s.preload_magnitude_n)) }
