@@ -140,14 +140,16 @@ impl FrequencyLimits {
             .map(|(j, fj, by)| {
                 if fj < self.lower_hz {
                     format!(
-                        "mode {} at {fj:.3} Hz is {by:.3} Hz below the lower limit {:.2} Hz",
+                        "mode {} at {fj:.3} Hz is {} Hz below the lower limit {:.2} Hz",
                         j + 1,
+                        amount(by),
                         self.lower_hz
                     )
                 } else {
                     format!(
-                        "mode {} at {fj:.3} Hz is {by:.3} Hz above the upper limit {:.2} Hz",
+                        "mode {} at {fj:.3} Hz is {} Hz above the upper limit {:.2} Hz",
                         j + 1,
+                        amount(by),
                         self.upper_hz
                     )
                 }
@@ -155,13 +157,23 @@ impl FrequencyLimits {
             .collect();
         out.extend(self.close_pairs(f).into_iter().map(|(j, gap, need)| {
             format!(
-                "modes {} and {} are {gap:.3} Hz apart, {:.3} Hz short of the required {need:.3} Hz",
+                "modes {} and {} are {gap:.3} Hz apart, {} Hz short of the required {need:.3} Hz",
                 j + 1,
                 j + 2,
-                need - gap
+                amount(need - gap)
             )
         }));
         out
+    }
+}
+
+/// An amount (> 0) as the reasons print it: three decimals, or three significant figures
+/// when it is below 0.001 (so a violation never reads as `0.000`).
+pub fn amount(x: f64) -> String {
+    if x >= 1e-3 {
+        format!("{x:.3}")
+    } else {
+        format!("{x:.2e}")
     }
 }
 
@@ -210,5 +222,8 @@ mod tests {
         assert_eq!(pairs[0].0, 1);
         assert!((pairs[0].2 - 0.67).abs() < 1e-12);
         assert!(l.describe().contains("10.0 % of the lower one"));
+        // A tiny violation is not printed as 0.000.
+        let r = l.reasons(&[4.99999, 6.0, 7.0, 8.0, 9.0, 10.0]);
+        assert!(r[0].contains("is 1.00e-5 Hz below"), "{r:?}");
     }
 }
