@@ -55,7 +55,8 @@ impl Command {
             | Command::Optimize { file, .. }
             | Command::Robust { file, .. }
             | Command::Vehicle { file, .. }
-            | Command::Export { file, .. } => quote(file),
+            | Command::Export { file, .. }
+            | Command::Spec { file, .. } => quote(file),
             Command::Merge { dirs, .. } | Command::Report { dirs, .. } => {
                 dirs.iter().map(quote).collect::<Vec<_>>().join(", ")
             }
@@ -152,6 +153,15 @@ enum Command {
         /// Where to write the merged robust.json.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
+    },
+    /// Supplier specification of a layout (e.g. an optimize best.toml): per mount a sheet
+    /// (CSV, JSON, printable HTML) and an index.
+    Spec {
+        /// Problem file (.toml or .json).
+        file: PathBuf,
+        /// Output directory (default results/<name>-spec/).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
     },
     /// Full vehicle: the powertrain on its mounts on a frame, suspension and tyres.
     Vehicle {
@@ -279,6 +289,7 @@ fn run(cli: &Cli) -> ExitCode {
         })
         .and_then(|(interrupted, dir)| with_report(*report, Some(&dir), interrupted)),
         Command::Merge { dirs, out } => cmd::robust::merge(dirs, out).map(|()| false),
+        Command::Spec { file, out } => cmd::spec::spec(file, out.as_deref()).map(|()| false),
         Command::Vehicle {
             file,
             stages,

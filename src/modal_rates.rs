@@ -312,6 +312,8 @@ mod tests {
             orientation_source: OrientationSource::Axes,
             body_point: None,
             note: None,
+            part: None,
+            rate_tolerance: None,
         }
     }
 

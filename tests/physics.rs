@@ -24,6 +24,8 @@ fn mount(name: &str, p: Vector3<f64>, k: [f64; 3], axes: Matrix3<f64>) -> Mount 
         orientation_source: OrientationSource::Axes,
         body_point: None,
         note: None,
+        part: None,
+        rate_tolerance: None,
     }
 }
 

@@ -22,6 +22,8 @@ fn arb_mount() -> impl Strategy<Value = Mount> {
             orientation_source: OrientationSource::Axes,
             body_point: None,
             note: None,
+            part: None,
+            rate_tolerance: None,
         })
 }
 

@@ -7,6 +7,7 @@ pub mod export;
 pub mod optimize;
 pub mod report;
 pub mod robust;
+pub mod spec;
 pub mod vehicle;
 
 use mountopt::error::ProblemError;

@@ -8,74 +8,15 @@
 use super::evaluator::{Assessment, DesignEvaluator};
 use super::vehicle::{Candidate, Figures, VehicleOutcome};
 use crate::frames::COORDINATE_NAMES;
-use crate::geometry::EulerSequence;
 use crate::ked::ked_percent;
-use crate::model::OrientationSource;
 use crate::objective::Term;
-use crate::problem::rate_spec;
-use crate::problem::raw::{OrientationSpec, ProblemFile};
 use crate::problem::raw_optimize::VehicleEvaluate;
 use crate::search::HistoryRow;
-use crate::statics::solve_case;
-use nalgebra::Vector6;
+use crate::spec::{mount_part, PartInfo, SpecInput};
+use crate::statics::{gravity_load, solve_case};
 use std::fmt::Write;
 
-fn set_euler(o: &mut OrientationSpec, seq: EulerSequence, a: [f64; 3]) {
-    match seq {
-        EulerSequence::EulerZxz => o.euler_zxz = Some(a),
-        EulerSequence::EulerZyx => o.euler_zyx = Some(a),
-        EulerSequence::EulerXyz => o.euler_xyz = Some(a),
-    }
-}
-
-/// The problem file of design `a`: the source problem with the mounts replaced, in the
-/// source's units, without its `[optimize]` section.
-pub fn best_problem_file(ev: &DesignEvaluator, a: &Assessment, note: &str) -> ProblemFile {
-    let src = ev.source.file();
-    let u = &src.units;
-    let mut file = src.clone();
-    file.optimize = None;
-    file.description = Some(match &src.description {
-        Some(d) => format!("{d} | {note}"),
-        None => note.to_string(),
-    });
-    let parts = ev.space.parts_at(&a.u);
-    for (i, (spec, m)) in file.mounts.iter_mut().zip(&a.layout.mounts).enumerate() {
-        spec.position = (m.position / u.length_to_si()).into();
-        rate_spec::write_back(spec, &ev.problem.layout.mounts[i].rate, &m.rate, u);
-        if m.body_point.is_some() {
-            continue; // a rod: no orientation, its axis is its two points
-        }
-        let free_or_mirrored =
-            ev.space.angles_free[i] || ev.space.mirrors.iter().any(|mi| mi.mount == i);
-        let source = ev.problem.layout.mounts[i].orientation_source;
-        spec.orientation = match source {
-            OrientationSource::Axes if !ev.space.angles_free[i] => {
-                let (c0, c1) = (m.axes.column(0), m.axes.column(1));
-                Some(OrientationSpec {
-                    u: Some([c0[0], c0[1], c0[2]]),
-                    v: Some([c1[0], c1[1], c1[2]]),
-                    ..Default::default()
-                })
-            }
-            OrientationSource::Default if !free_or_mirrored => None,
-            _ => {
-                let (seq, ang) = ev.space.angles_at(i, &a.u);
-                let mut o = OrientationSpec::default();
-                set_euler(&mut o, seq, ang.map(|x| x / u.angle_to_si()));
-                Some(o)
-            }
-        };
-        if let Some((_, part)) = parts.iter().find(|(mi, _)| *mi == i) {
-            let text = format!("catalogue part {}", part.part);
-            spec.note = Some(match &spec.note {
-                Some(n) => format!("{n}; {text}"),
-                None => text,
-            });
-        }
-    }
-    file
-}
+pub use super::best_toml::best_problem_file;
 
 /// `mounts.csv`: per mount its name, part, position, orientation (Euler angles of its
 /// sequence and the u, v, w axes), rates, gravity reaction and deflection (local axes).
@@ -83,16 +24,7 @@ pub fn mounts_csv(ev: &DesignEvaluator, a: &Assessment) -> Result<Vec<u8>, csv::
     let u = &ev.problem.units;
     let (ls, ks, an) = (u.length_symbol(), u.stiffness_symbol(), u.angle_symbol());
     let k = a.layout.stiffness_matrix(ev.cg());
-    let g = -ev.problem.axes.vertical.into_inner()
-        * ev.problem.powertrain.mass
-        * ev.problem.criteria.gravity;
-    let grav = solve_case(
-        &a.layout,
-        ev.cg(),
-        &k,
-        "gravity",
-        Vector6::new(g.x, g.y, g.z, 0.0, 0.0, 0.0),
-    );
+    let grav = solve_case(&a.layout, ev.cg(), &k, "gravity", gravity_load(&ev.problem));
     let parts = ev.space.parts_at(&a.u);
     let mut w = csv::Writer::from_writer(Vec::new());
     let mut header: Vec<String> = vec!["mount".into(), "part".into()];
@@ -135,6 +67,41 @@ pub fn mounts_csv(ev: &DesignEvaluator, a: &Assessment) -> Result<Vec<u8>, csv::
         w.write_record(&row)?;
     }
     w.into_inner().map_err(|e| e.into_error().into())
+}
+
+/// The supplier specification's input for design `a`: its layout, orientations as the
+/// design space states them, the catalogue part each mount picked (else the mount's own
+/// `part` / `rate_tolerance` while its rates are the file's), the `[tolerance]` section.
+pub fn spec_input<'a>(ev: &'a DesignEvaluator, a: &'a Assessment) -> SpecInput<'a> {
+    let parts = ev.space.parts_at(&a.u);
+    SpecInput {
+        problem: &ev.problem,
+        layout: &a.layout,
+        orientations: (0..a.layout.mounts.len())
+            .map(|i| ev.space.angles_at(i, &a.u))
+            .collect(),
+        parts: a
+            .layout
+            .mounts
+            .iter()
+            .enumerate()
+            .map(|(i, m)| match parts.iter().find(|(mi, _)| *mi == i) {
+                Some((_, p)) => Some(PartInfo {
+                    part: p.part.clone(),
+                    tolerance: p.tolerance,
+                    source: format!("catalogue part {} (tol_ku, tol_kv, tol_kw)", p.part),
+                }),
+                None => {
+                    let nominal = &ev.problem.layout.mounts[i];
+                    (nominal.rate == m.rate)
+                        .then(|| mount_part(nominal, "[[mount]] rate_tolerance"))
+                        .flatten()
+                }
+            })
+            .collect(),
+        tolerances: ev.tolerances.as_ref(),
+        subject: "the best design of mountopt optimize".into(),
+    }
 }
 
 /// `history.csv`: `evaluations,best_objective`.
@@ -185,6 +152,15 @@ pub fn before_after(ev: &DesignEvaluator, before: &Assessment, after: &Assessmen
         f(before.violations.feasible),
         f(after.violations.feasible)
     );
+    let _ = writeln!(out, "limits: {}", ev.objective.limits().describe());
+    for (name, a) in [("before", before), ("after", after)] {
+        let freq = a
+            .vehicle_frequencies_hz
+            .unwrap_or_else(|| a.modal.frequencies_hz.into());
+        for r in ev.objective.reasons(&freq, &a.violations) {
+            let _ = writeln!(out, "{name} infeasible: {r}");
+        }
+    }
     out
 }
 

@@ -599,13 +599,7 @@ pub fn outputs(ev: &DesignEvaluator, o: &Outcome) -> Result<Vec<Output>, Optimiz
         ),
         None => note,
     };
-    let best = output::best_problem_file(ev, &o.after, &note);
-    let toml_text = toml::to_string(&best)
-        .map_err(|e| OptimizeError::Input(format!("serialising best.toml: {e}")))?;
-    let header = format!(
-        "# {note}\n# Written by mountopt {}.\n",
-        env!("CARGO_PKG_VERSION")
-    );
+    let best = super::best_toml::best_toml(ev, &o.after, &note).map_err(OptimizeError::Input)?;
     let summary = Summary {
         problem: &ev.problem.name,
         version: env!("CARGO_PKG_VERSION"),
@@ -631,8 +625,12 @@ pub fn outputs(ev: &DesignEvaluator, o: &Outcome) -> Result<Vec<Output>, Optimiz
     // Output::json refuses a non-finite number (crate::finite), naming its key.
     let summary_json = Output::json("summary.json", &summary)
         .map_err(|e| OptimizeError::Input(format!("the results are not finite: {e}")))?;
-    Ok(vec![
-        Output::new("best.toml", format!("{header}{toml_text}")),
+    let spec = crate::spec::build(&output::spec_input(ev, &o.after))
+        .map_err(|e| OptimizeError::Input(format!("spec: {e}")))?;
+    let spec_files = crate::spec::outputs_in("spec", &spec)
+        .map_err(|e| OptimizeError::Input(format!("spec: {e}")))?;
+    Ok([
+        Output::new("best.toml", best),
         summary_json,
         Output::new(
             "history.csv",
@@ -644,5 +642,8 @@ pub fn outputs(ev: &DesignEvaluator, o: &Outcome) -> Result<Vec<Output>, Optimiz
             output::mounts_csv(ev, &o.after)
                 .map_err(|e| OptimizeError::Input(format!("mounts.csv: {e}")))?,
         ),
-    ])
+    ]
+    .into_iter()
+    .chain(spec_files)
+    .collect())
 }
