@@ -78,8 +78,9 @@ fn bench(c: &mut Criterion) {
     let frac = fractional(&p.layout);
     let dynamic = load("problems/dynamic-mounts.toml");
     let mut g = c.benchmark_group("dynamic_rates");
+    // What the search evaluates: the modes (no damping) and the KED.
     let run = |layout: &MountLayout, cg, rates| {
-        let d = modal_rates::solve(&solver, layout, cg, rates).unwrap();
+        let d = modal_rates::solve_modes(&solver, layout, cg, rates).unwrap();
         ked_percent(&m, &d.modal.modes)
     };
     g.bench_function("thesis_fractional_static", |b| {
@@ -103,6 +104,17 @@ fn bench(c: &mut Criterion) {
             run(
                 black_box(&dynamic.layout),
                 black_box(&dcg),
+                ModalRates::AtMode,
+            )
+        })
+    });
+    // What `analyze` adds: the modal damping from the loss stiffness.
+    g.bench_function("thesis_fractional_at_mode_with_damping", |b| {
+        b.iter(|| {
+            modal_rates::solve(
+                &solver,
+                black_box(&frac),
+                black_box(&cg),
                 ModalRates::AtMode,
             )
         })

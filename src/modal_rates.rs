@@ -113,8 +113,20 @@ pub fn solve(
     cg: &Vector3<f64>,
     rates: ModalRates,
 ) -> Result<DynamicModes, ModalRateError> {
+    let mut d = solve_modes(solver, layout, cg, rates)?;
+    d.damping_ratio = damping_ratios(layout, cg, &d.modal);
+    Ok(d)
+}
+
+/// [`solve`] without the damping ratios (left 0): what a search needs. Allocation-free.
+pub fn solve_modes(
+    solver: &ModalSolver,
+    layout: &MountLayout,
+    cg: &Vector3<f64>,
+    rates: ModalRates,
+) -> Result<DynamicModes, ModalRateError> {
     let one = |modal: ModalResult, f: f64| DynamicModes {
-        damping_ratio: damping_ratios(layout, cg, &modal),
+        damping_ratio: [0.0; 6],
         modal,
         rate_frequency_hz: [f; 6],
         iterations: [1; 6],
@@ -272,7 +284,7 @@ pub(crate) fn at_mode(
     }
     fix_signs(solver.mass(), &mut modal.modes);
     Ok(DynamicModes {
-        damping_ratio: damping_ratios(layout, cg, &modal),
+        damping_ratio: [0.0; 6],
         modal,
         rate_frequency_hz,
         iterations,

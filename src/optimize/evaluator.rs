@@ -202,7 +202,7 @@ impl DesignEvaluator {
     pub fn modes(&self, layout: &MountLayout) -> ModalResult {
         match self.rates {
             ModalRates::Static => self.solver.solve(&layout.stiffness_matrix(&self.cg)),
-            rates => match modal_rates::solve(&self.solver, layout, &self.cg, rates) {
+            rates => match modal_rates::solve_modes(&self.solver, layout, &self.cg, rates) {
                 Ok(d) => d.modal,
                 Err(_) => {
                     let mut m = self.solver.solve(&layout.stiffness_matrix(&self.cg));

@@ -459,7 +459,7 @@ impl ToleranceSweep {
         let m = s.pt.mass_matrix();
         let d = ModalSolver::new(&m)
             .ok()
-            .and_then(|solver| modal_rates::solve(&solver, &s.layout, &cg, self.rates).ok());
+            .and_then(|solver| modal_rates::solve_modes(&solver, &s.layout, &cg, self.rates).ok());
         let Some(d) = d else {
             out.fill(f64::NAN);
             return;
