@@ -230,9 +230,11 @@ fn best_toml_of_dynamic_laws_reanalyses_to_the_optimizers_modes() {
         .iter()
         .map(|x| x.as_f64().unwrap())
         .collect();
+    // best.toml rounds rates to 4 significant figures (≤ 5e-5 relative, ≤ 2.5e-5 in a
+    // frequency); unscaled laws would be off by the design's rate factors (up to 2×).
     for j in 0..6 {
         assert!(
-            (f[j] - want[j]).abs() < 1e-6 * want[j],
+            (f[j] - want[j]).abs() < 1e-4 * want[j],
             "mode {}: {} vs {}",
             j + 1,
             f[j],
