@@ -123,6 +123,14 @@ fn analyze_report_has_band_ked_tra_statics() {
     assert!(page.contains("0.707 × idle 23.57 Hz"));
     // Every KED cell of the vehicle table is printed: mode 1 is 31.6 % x and 63.4 % rz.
     assert!(draws(&page, "31.6") && draws(&page, "63.4"));
+    // A failing design says which verdict fails and why, with the analysis's reason:
+    // the thesis's mode 1 (3.408 Hz) is below the 5 Hz floor of its [criteria].
+    assert!(page.contains("first mode ≥ f_lo"));
+    assert!(page.contains("mode 1 at 3.408 Hz is 1.592 Hz below the lower limit 5.00 Hz"));
+    assert!(
+        page.contains("the problem&#x27;s [criteria] limits")
+            || page.contains("the problem's [criteria] limits")
+    );
 }
 
 #[test]

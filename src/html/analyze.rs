@@ -57,9 +57,18 @@ fn statics_title(c: &StaticCase) -> String {
 
 /// The band of an analysis: lower limit and where it came from.
 pub fn band(a: &Analysis) -> (Band, &'static str) {
-    let (lo, from) = match a.lower_limit_hz.or(a.verdicts.lower_limit_hz) {
-        Some(l) => (l, "the problem's lower limit"),
-        None => (DEFAULT_F_LO_HZ, "the optimizer's default f_lo"),
+    let from_limits = a.verdicts.limits.as_ref().and_then(|l| {
+        let src = match l.source.as_deref() {
+            Some("criteria") => "the problem's [criteria] limits",
+            Some(_) => "the [optimize.objective] band",
+            None => "the verdicts' limits",
+        };
+        l.lower_hz.map(|lo| (lo, src))
+    });
+    let (lo, from) = match (from_limits, a.lower_limit_hz.or(a.verdicts.lower_limit_hz)) {
+        (Some(x), _) => x,
+        (None, Some(l)) => (l, "the problem's lower limit"),
+        (None, None) => (DEFAULT_F_LO_HZ, "the optimizer's default f_lo"),
     };
     (
         Band {
@@ -109,6 +118,20 @@ pub fn sections(a: &Analysis, label: &str) -> Result<Vec<Section>, HtmlError> {
                 Cell::text(format!("{:.2} Hz ({from})", band.lower_hz.unwrap_or(0.0))),
             ),
             (
+                "first mode ≥ f_lo".into(),
+                match a.verdicts.above_lower_limit {
+                    Some(ok) => Cell::verdict(
+                        ok,
+                        format!(
+                            "{} (mode 1 at {:.3} Hz)",
+                            if ok { "pass" } else { "fail" },
+                            freqs.first().copied().unwrap_or(f64::NAN)
+                        ),
+                    ),
+                    None => Cell::text("not checked (no lower limit)".to_string()),
+                },
+            ),
+            (
                 "every mode ≤ upper limit".into(),
                 verdict(a.verdicts.all_below_upper_limit),
             ),
@@ -123,7 +146,15 @@ pub fn sections(a: &Analysis, label: &str) -> Result<Vec<Section>, HtmlError> {
                 ),
             ),
             ("overall".into(), verdict(a.verdicts.pass)),
-        ],
+        ]
+        .into_iter()
+        .chain(
+            a.verdicts
+                .reasons
+                .iter()
+                .map(|r| ("fails because".to_string(), Cell::verdict(false, r.clone()))),
+        )
+        .collect(),
     });
     s1.plots(
         vec![plots::modes_band(

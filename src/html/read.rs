@@ -253,6 +253,23 @@ pub struct Verdicts {
     /// The lower limit, Hz, if the file states one (newer versions).
     #[serde(default)]
     pub lower_limit_hz: Option<f64>,
+    /// The limits the verdicts used (newer versions: `lower_hz`, `source`, …).
+    #[serde(default)]
+    pub limits: Option<VerdictLimits>,
+    /// Why the design fails, one sentence each with the amount (newer versions).
+    #[serde(default)]
+    pub reasons: Vec<String>,
+}
+
+/// `verdicts.limits` of analysis.json (the parts the report shows).
+#[derive(Debug, Clone, Deserialize, Default)]
+pub struct VerdictLimits {
+    /// Lower band limit, Hz.
+    #[serde(default)]
+    pub lower_hz: Option<f64>,
+    /// Where the limits come from (`criteria` or `optimize.objective`).
+    #[serde(default)]
+    pub source: Option<String>,
 }
 
 /// analysis.json, the parts the report draws.
