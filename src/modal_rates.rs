@@ -35,7 +35,7 @@ use crate::eigen6::basis::ModalBasis;
 pub use crate::error::ModalRateError;
 use crate::modal::{fix_signs, ModalResult, ModalSolver};
 use crate::model::{ModalRates, MountLayout, Problem};
-use nalgebra::{Matrix6, Vector3, Vector6};
+use nalgebra::{Vector3, Vector6};
 use std::f64::consts::PI;
 
 /// Relative convergence of `at_mode`: `|g_j(f) − f| ≤ 10⁻¹⁰ f`.
@@ -78,11 +78,6 @@ pub fn effective(p: &Problem) -> ModalRates {
     }
 }
 
-/// The loss stiffness `K″(f)` about `cg` (N/m, N·m/rad).
-pub fn loss_stiffness(layout: &MountLayout, cg: &Vector3<f64>, f_hz: f64) -> Matrix6<f64> {
-    layout.loss_stiffness_matrix_at(cg, f_hz)
-}
-
 /// `ζ_j = ½ φ_jᵀ K″(f_j) φ_j / λ_j` for each mode of `modal`.
 pub fn damping_ratios(layout: &MountLayout, cg: &Vector3<f64>, modal: &ModalResult) -> [f64; 6] {
     let mut z = [0.0; 6];
@@ -99,7 +94,7 @@ pub fn damping_ratios(layout: &MountLayout, cg: &Vector3<f64>, modal: &ModalResu
             continue;
         }
         let phi: Vector6<f64> = modal.modes.column(j).into_owned();
-        let kl = loss_stiffness(layout, cg, modal.frequencies_hz[j]);
+        let kl = layout.loss_stiffness_matrix_at(cg, modal.frequencies_hz[j]);
         *zj = 0.5 * (phi.transpose() * kl * phi)[0] / lam;
     }
     z

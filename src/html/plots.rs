@@ -661,8 +661,6 @@ pub fn convergence(title: &str, evaluations: &[f64], best: &[f64]) -> PlotResult
                 .configure_mesh()
                 .label_style((FONT, 15))
                 .axis_desc_style((FONT, 16))
-                .label_style((FONT, 15))
-                .axis_desc_style((FONT, 16))
                 .x_desc("evaluations (log scale)")
                 .x_label_formatter(&xf)
                 .y_desc("best objective J (log scale)")
@@ -678,8 +676,6 @@ pub fn convergence(title: &str, evaluations: &[f64], best: &[f64]) -> PlotResult
                 .map_err(err)?;
             chart
                 .configure_mesh()
-                .label_style((FONT, 15))
-                .axis_desc_style((FONT, 16))
                 .label_style((FONT, 15))
                 .axis_desc_style((FONT, 16))
                 .x_desc("evaluations (log scale)")
