@@ -367,7 +367,7 @@ mod tests {
     #[test]
     fn constant_storage_gives_the_static_modes_through_the_iteration_too() {
         let pt = powertrain();
-        let kv = layout(|k| AxisRate::KelvinVoigt { k, c: 2e-3 * k });
+        let kv = layout(|k| AxisRate::kelvin_voigt(k, 2e-3 * k));
         let s = solver(&pt);
         let stat = solve(&s, &kv, &pt.cg, ModalRates::Static).unwrap();
         // The public path short-cuts; the iteration itself must agree as well.
@@ -429,18 +429,10 @@ mod tests {
         // exact complex eigenvalues λ* of M⁻¹K* give ζ_exact = Im λ* / (2 Re λ*) (the
         // equivalent viscous ratio of a hysteretic mode at resonance).
         let pt = powertrain();
-        let mut lay = layout(|k| AxisRate::Hysteretic {
-            k_static: k,
-            k_dyn: k,
-            eta: 0.0,
-        });
+        let mut lay = layout(|k| AxisRate::hysteretic(k, k, 0.0));
         for (m, eta) in lay.mounts.iter_mut().zip([0.05, 0.15, 0.10, 0.20]) {
             let k = m.rate.static_rates();
-            m.rate = RateModel::from_laws([0, 1, 2].map(|a| AxisRate::Hysteretic {
-                k_static: k[a],
-                k_dyn: k[a],
-                eta,
-            }));
+            m.rate = RateModel::from_laws([0, 1, 2].map(|a| AxisRate::hysteretic(k[a], k[a], eta)));
         }
         let s = solver(&pt);
         let d = solve(&s, &lay, &pt.cg, ModalRates::AtFrequency(10.0)).unwrap();
@@ -464,11 +456,8 @@ mod tests {
         // Proportional damping (one η everywhere) is exact: ζ = η/2.
         for m in &mut lay.mounts {
             let k = m.rate.static_rates();
-            m.rate = RateModel::from_laws([0, 1, 2].map(|a| AxisRate::Hysteretic {
-                k_static: k[a],
-                k_dyn: k[a],
-                eta: 0.12,
-            }));
+            m.rate =
+                RateModel::from_laws([0, 1, 2].map(|a| AxisRate::hysteretic(k[a], k[a], 0.12)));
         }
         let d = solve(&s, &lay, &pt.cg, ModalRates::Static).unwrap();
         for z in d.damping_ratio {

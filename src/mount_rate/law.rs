@@ -26,11 +26,11 @@ use std::sync::Arc;
 /// The most terms of a Prony series.
 pub const MAX_PRONY_TERMS: usize = 8;
 
-/// The rate law of one local direction, SI (N/m, s, Hz).
+/// A frequency-dependent law of one local direction as the problem file gives it, before
+/// any scaling (N/m, N·s/m, s, Hz). Shared (behind an `Arc`) by every copy of a layout:
+/// the optimizer's and the sweeps' per-design layouts only change an [`AxisRate`]'s scale.
 #[derive(Debug, Clone, PartialEq)]
-pub enum AxisRate {
-    /// `K* = k` at every frequency.
-    Constant(f64),
+pub enum RateLaw {
     /// `K* = k_dyn (1 + iη)` for `f > 0`; static rate `k_static`.
     Hysteretic {
         /// Static rate, N/m.
@@ -58,50 +58,169 @@ pub enum AxisRate {
         /// `cos(απ/2)`, `sin(απ/2)`, kept with α.
         cos_sin: (f64, f64),
     },
-    /// `K* = k∞ + Σ kᵢ iωτᵢ/(1 + iωτᵢ)` over the first `n` terms `(kᵢ N/m, τᵢ s)`.
+    /// `K* = k∞ + Σ kᵢ iωτᵢ/(1 + iωτᵢ)` over the terms `(kᵢ N/m, τᵢ s)`.
     Maxwell {
         /// Static (relaxed) rate `k∞`, N/m.
         k_inf: f64,
-        /// Number of terms used.
-        n: usize,
-        /// Terms `(kᵢ, τᵢ)`.
-        terms: [(f64, f64); MAX_PRONY_TERMS],
+        /// Terms `(kᵢ, τᵢ)` (validation allows at most [`MAX_PRONY_TERMS`]).
+        terms: Vec<(f64, f64)>,
     },
-    /// A measured curve times `scale`.
-    Table {
-        /// The curve as measured (N/m).
-        table: Arc<RateTable>,
-        /// Factor on the whole curve.
-        scale: f64,
-    },
-    /// The lumped hydraulic model times `scale`.
-    Hydraulic {
-        /// The parameters as given.
-        model: Hydraulic,
+    /// A measured curve (N/m).
+    Table(RateTable),
+    /// The lumped hydraulic model.
+    Hydraulic(Hydraulic),
+}
+
+impl RateLaw {
+    /// The static rate `K′(f → 0)` of the law times `s` (hysteretic: the given static
+    /// rate), N/m. Each parameter is scaled before the formula, so a law scaled once is
+    /// bit for bit the law with scaled parameters.
+    #[inline]
+    fn static_rate(&self, s: f64) -> f64 {
+        match self {
+            RateLaw::Hysteretic { k_static, .. } => k_static * s,
+            RateLaw::KelvinVoigt { k, .. } => k * s,
+            RateLaw::Fractional { k0, .. } => k0 * s,
+            RateLaw::Maxwell { k_inf, .. } => k_inf * s,
+            RateLaw::Table(table) => s * table.static_rate(),
+            RateLaw::Hydraulic(model) => s * model.static_rate(),
+        }
+    }
+
+    /// `s K*(f)` for `f > 0`, N/m, with `ω = 2πf` (the closed forms of the module docs).
+    fn dynamic(&self, s: f64, f_hz: f64) -> Complex<f64> {
+        let w = 2.0 * PI * f_hz;
+        match self {
+            RateLaw::Hysteretic { k_dyn, eta, .. } => {
+                let k = k_dyn * s;
+                Complex::new(k, k * eta)
+            }
+            RateLaw::KelvinVoigt { k, c } => Complex::new(k * s, w * (c * s)),
+            RateLaw::Fractional {
+                k0,
+                k1,
+                alpha,
+                cos_sin: (c, si),
+            } => {
+                let m = (k1 * s) * w.powf(*alpha);
+                Complex::new(k0 * s + m * c, m * si)
+            }
+            RateLaw::Maxwell { k_inf, terms } => {
+                let mut out = Complex::new(k_inf * s, 0.0);
+                for &(k, tau) in terms {
+                    let (k, wt) = (k * s, w * tau);
+                    let d = 1.0 + wt * wt;
+                    out += Complex::new(k * wt * wt / d, k * wt / d);
+                }
+                out
+            }
+            RateLaw::Table(table) => table.dynamic(f_hz) * s,
+            RateLaw::Hydraulic(model) => model.dynamic(f_hz) * s,
+        }
+    }
+}
+
+/// The rate law of one local direction, SI (N/m, s, Hz): a constant rate, or a shared
+/// [`RateLaw`] times a scale (the optimizer's rate variables and the tolerance factors
+/// scale the whole curve). Small (24 bytes) so that the per-design copies of a layout
+/// stay cheap.
+#[derive(Debug, PartialEq)]
+pub enum AxisRate {
+    /// `K* = k` at every frequency.
+    Constant(f64),
+    /// `scale · K*_law(f)`.
+    Curve {
+        /// The law as given.
+        law: Arc<RateLaw>,
         /// Factor on the whole curve.
         scale: f64,
     },
 }
 
+impl Clone for AxisRate {
+    fn clone(&self) -> Self {
+        match self {
+            AxisRate::Constant(k) => AxisRate::Constant(*k),
+            AxisRate::Curve { law, scale } => AxisRate::Curve {
+                law: Arc::clone(law),
+                scale: *scale,
+            },
+        }
+    }
+
+    /// The per-design reset of the search and the sweeps: the same law only copies its
+    /// scale (no reference counting).
+    #[inline]
+    fn clone_from(&mut self, source: &Self) {
+        match (self, source) {
+            (AxisRate::Constant(k), AxisRate::Constant(k0)) => *k = *k0,
+            (AxisRate::Curve { law, scale }, AxisRate::Curve { law: l0, scale: s0 })
+                if Arc::ptr_eq(law, l0) =>
+            {
+                *scale = *s0
+            }
+            (this, _) => *this = source.clone(),
+        }
+    }
+}
+
 impl AxisRate {
+    /// An unscaled law.
+    fn curve(law: RateLaw) -> Self {
+        AxisRate::Curve {
+            law: Arc::new(law),
+            scale: 1.0,
+        }
+    }
+
+    /// The hysteretic law: static rate `k_static`, dynamic storage rate `k_dyn` (N/m) and
+    /// loss factor `eta`.
+    pub fn hysteretic(k_static: f64, k_dyn: f64, eta: f64) -> Self {
+        Self::curve(RateLaw::Hysteretic {
+            k_static,
+            k_dyn,
+            eta,
+        })
+    }
+
+    /// The Kelvin–Voigt law: rate `k` (N/m) and damping `c` (N·s/m).
+    pub fn kelvin_voigt(k: f64, c: f64) -> Self {
+        Self::curve(RateLaw::KelvinVoigt { k, c })
+    }
+
     /// The fractional law with its trigonometric factors.
     pub fn fractional(k0: f64, k1: f64, alpha: f64) -> Self {
         let a = alpha * PI / 2.0;
-        AxisRate::Fractional {
+        Self::curve(RateLaw::Fractional {
             k0,
             k1,
             alpha,
             cos_sin: (a.cos(), a.sin()),
+        })
+    }
+
+    /// A Prony series from its terms `(kᵢ N/m, τᵢ s)`.
+    pub fn maxwell(k_inf: f64, terms: &[(f64, f64)]) -> Self {
+        Self::curve(RateLaw::Maxwell {
+            k_inf,
+            terms: terms.to_vec(),
+        })
+    }
+
+    /// A measured curve times `scale`.
+    pub fn table(table: RateTable, scale: f64) -> Self {
+        AxisRate::Curve {
+            law: Arc::new(RateLaw::Table(table)),
+            scale,
         }
     }
 
-    /// A Prony series from its terms (at most [`MAX_PRONY_TERMS`]; more are ignored, which
-    /// validation prevents).
-    pub fn maxwell(k_inf: f64, terms: &[(f64, f64)]) -> Self {
-        let mut t = [(0.0, 0.0); MAX_PRONY_TERMS];
-        let n = terms.len().min(MAX_PRONY_TERMS);
-        t[..n].copy_from_slice(&terms[..n]);
-        AxisRate::Maxwell { k_inf, n, terms: t }
+    /// The lumped hydraulic model times `scale`.
+    pub fn hydraulic(model: Hydraulic, scale: f64) -> Self {
+        AxisRate::Curve {
+            law: Arc::new(RateLaw::Hydraulic(model)),
+            scale,
+        }
     }
 
     /// The static rate `K′(f → 0)` (hysteretic: the given static rate), N/m.
@@ -109,45 +228,16 @@ impl AxisRate {
     pub fn static_rate(&self) -> f64 {
         match self {
             AxisRate::Constant(k) => *k,
-            AxisRate::Hysteretic { k_static, .. } => *k_static,
-            AxisRate::KelvinVoigt { k, .. } => *k,
-            AxisRate::Fractional { k0, .. } => *k0,
-            AxisRate::Maxwell { k_inf, .. } => *k_inf,
-            AxisRate::Table { table, scale } => scale * table.static_rate(),
-            AxisRate::Hydraulic { model, scale } => scale * model.static_rate(),
+            AxisRate::Curve { law, scale } => law.static_rate(*scale),
         }
     }
 
     /// `K*(f)`, N/m (`f ≤ 0`: the static rate, real).
     pub fn dynamic(&self, f_hz: f64) -> Complex<f64> {
-        if f_hz <= 0.0 {
-            return Complex::new(self.static_rate(), 0.0);
-        }
-        let w = 2.0 * PI * f_hz;
         match self {
             AxisRate::Constant(k) => Complex::new(*k, 0.0),
-            AxisRate::Hysteretic { k_dyn, eta, .. } => Complex::new(*k_dyn, k_dyn * eta),
-            AxisRate::KelvinVoigt { k, c } => Complex::new(*k, w * c),
-            AxisRate::Fractional {
-                k0,
-                k1,
-                alpha,
-                cos_sin: (c, s),
-            } => {
-                let m = k1 * w.powf(*alpha);
-                Complex::new(k0 + m * c, m * s)
-            }
-            AxisRate::Maxwell { k_inf, n, terms } => {
-                let mut out = Complex::new(*k_inf, 0.0);
-                for &(k, tau) in &terms[..*n] {
-                    let wt = w * tau;
-                    let d = 1.0 + wt * wt;
-                    out += Complex::new(k * wt * wt / d, k * wt / d);
-                }
-                out
-            }
-            AxisRate::Table { table, scale } => table.dynamic(f_hz) * *scale,
-            AxisRate::Hydraulic { model, scale } => model.dynamic(f_hz) * *scale,
+            _ if f_hz <= 0.0 => Complex::new(self.static_rate(), 0.0),
+            AxisRate::Curve { law, scale } => law.dynamic(*scale, f_hz),
         }
     }
 
@@ -156,8 +246,10 @@ impl AxisRate {
     pub fn storage(&self, f_hz: f64) -> f64 {
         match self {
             AxisRate::Constant(k) => *k,
-            AxisRate::KelvinVoigt { k, .. } => *k,
-            _ => self.dynamic(f_hz).re,
+            AxisRate::Curve { law, scale } => match **law {
+                RateLaw::KelvinVoigt { k, .. } => k * scale,
+                _ => self.dynamic(f_hz).re,
+            },
         }
     }
 
@@ -171,40 +263,25 @@ impl AxisRate {
     /// Kelvin–Voigt): modes at any frequency are then the static modes.
     #[inline]
     pub fn has_constant_storage(&self) -> bool {
-        matches!(self, AxisRate::Constant(_) | AxisRate::KelvinVoigt { .. })
+        match self {
+            AxisRate::Constant(_) => true,
+            AxisRate::Curve { law, .. } => matches!(**law, RateLaw::KelvinVoigt { .. }),
+        }
     }
 
     /// `K*(f) → s K*(f)`.
+    #[inline]
     pub fn scale(&mut self, s: f64) {
         match self {
             AxisRate::Constant(k) => *k *= s,
-            AxisRate::Hysteretic {
-                k_static, k_dyn, ..
-            } => {
-                *k_static *= s;
-                *k_dyn *= s;
-            }
-            AxisRate::KelvinVoigt { k, c } => {
-                *k *= s;
-                *c *= s;
-            }
-            AxisRate::Fractional { k0, k1, .. } => {
-                *k0 *= s;
-                *k1 *= s;
-            }
-            AxisRate::Maxwell { k_inf, n, terms } => {
-                *k_inf *= s;
-                for t in &mut terms[..*n] {
-                    t.0 *= s;
-                }
-            }
-            AxisRate::Table { scale, .. } | AxisRate::Hydraulic { scale, .. } => *scale *= s,
+            AxisRate::Curve { scale, .. } => *scale *= s,
         }
     }
 
     /// Scale the curve so the static rate becomes `value` (N/m); the constant law is set
     /// exactly (bit for bit). A curve with a zero static rate is set to the constant
     /// `value` (validation allows a zero static rate only for the constant law).
+    #[inline]
     pub fn set_static_rate(&mut self, value: f64) {
         match self {
             AxisRate::Constant(k) => *k = value,
@@ -223,19 +300,24 @@ impl AxisRate {
     pub fn name(&self) -> &'static str {
         match self {
             AxisRate::Constant(_) => "static",
-            AxisRate::Hysteretic { .. } => "hysteretic",
-            AxisRate::KelvinVoigt { .. } => "kelvin_voigt",
-            AxisRate::Fractional { .. } => "fractional",
-            AxisRate::Maxwell { .. } => "maxwell",
-            AxisRate::Table { .. } => "table",
-            AxisRate::Hydraulic { .. } => "hydraulic",
+            AxisRate::Curve { law, .. } => match **law {
+                RateLaw::Hysteretic { .. } => "hysteretic",
+                RateLaw::KelvinVoigt { .. } => "kelvin_voigt",
+                RateLaw::Fractional { .. } => "fractional",
+                RateLaw::Maxwell { .. } => "maxwell",
+                RateLaw::Table(_) => "table",
+                RateLaw::Hydraulic(_) => "hydraulic",
+            },
         }
     }
 
     /// The measured range of a table law, Hz.
     pub fn table_range_hz(&self) -> Option<(f64, f64)> {
         match self {
-            AxisRate::Table { table, .. } => Some(table.range_hz()),
+            AxisRate::Curve { law, .. } => match &**law {
+                RateLaw::Table(table) => Some(table.range_hz()),
+                _ => None,
+            },
             _ => None,
         }
     }
@@ -250,11 +332,7 @@ mod tests {
 
     #[test]
     fn hysteretic_is_its_closed_form() {
-        let l = AxisRate::Hysteretic {
-            k_static: 1e5,
-            k_dyn: 1.4e5,
-            eta: 0.12,
-        };
+        let l = AxisRate::hysteretic(1e5, 1.4e5, 0.12);
         assert_eq!(l.static_rate(), 1e5);
         for f in FREQS {
             let k = l.dynamic(f);
@@ -265,7 +343,7 @@ mod tests {
 
     #[test]
     fn kelvin_voigt_loss_grows_with_frequency() {
-        let l = AxisRate::KelvinVoigt { k: 2e5, c: 300.0 };
+        let l = AxisRate::kelvin_voigt(2e5, 300.0);
         for f in FREQS {
             let k = l.dynamic(f);
             assert_eq!(k.re, 2e5);
@@ -327,18 +405,11 @@ mod tests {
     #[test]
     fn scaling_keeps_the_loss_factor_and_sets_the_static_rate() {
         let laws = [
-            AxisRate::Hysteretic {
-                k_static: 1e5,
-                k_dyn: 1.3e5,
-                eta: 0.1,
-            },
-            AxisRate::KelvinVoigt { k: 1e5, c: 200.0 },
+            AxisRate::hysteretic(1e5, 1.3e5, 0.1),
+            AxisRate::kelvin_voigt(1e5, 200.0),
             AxisRate::fractional(1e5, 1.2e4, 0.3),
             AxisRate::maxwell(1e5, &[(3e4, 0.01)]),
-            AxisRate::Hydraulic {
-                model: super::super::hydraulic::tests_support::notes_mount(),
-                scale: 1.0,
-            },
+            AxisRate::hydraulic(super::super::hydraulic::tests_support::notes_mount(), 1.0),
         ];
         for l in laws {
             let mut s = l.clone();
@@ -351,5 +422,70 @@ mod tests {
                 assert_relative_eq!(b.im, r * a.im, max_relative = 1e-14);
             }
         }
+    }
+
+    #[test]
+    fn a_law_scaled_once_is_the_law_of_scaled_parameters_bit_for_bit() {
+        // The optimizer scales the nominal law once per design; before the laws were shared
+        // the parameters themselves were scaled. Both must give the same numbers.
+        let s = 1.37;
+        let pairs = [
+            (
+                AxisRate::hysteretic(1e5, 1.3e5, 0.1),
+                AxisRate::hysteretic(1e5 * s, 1.3e5 * s, 0.1),
+            ),
+            (
+                AxisRate::kelvin_voigt(1e5, 200.0),
+                AxisRate::kelvin_voigt(1e5 * s, 200.0 * s),
+            ),
+            (
+                AxisRate::fractional(1e5, 1.2e4, 0.3),
+                AxisRate::fractional(1e5 * s, 1.2e4 * s, 0.3),
+            ),
+            (
+                AxisRate::maxwell(1e5, &[(3e4, 0.01), (2e4, 0.001)]),
+                AxisRate::maxwell(1e5 * s, &[(3e4 * s, 0.01), (2e4 * s, 0.001)]),
+            ),
+        ];
+        for (mut scaled, direct) in pairs {
+            scaled.scale(s);
+            assert_eq!(
+                scaled.static_rate(),
+                direct.static_rate(),
+                "{}",
+                direct.name()
+            );
+            for f in FREQS {
+                assert_eq!(
+                    scaled.dynamic(f),
+                    direct.dynamic(f),
+                    "{} {f}",
+                    direct.name()
+                );
+                assert_eq!(scaled.storage(f), direct.storage(f));
+            }
+        }
+    }
+
+    #[test]
+    fn a_per_design_reset_shares_the_law_and_copies_the_scale() {
+        assert!(std::mem::size_of::<AxisRate>() <= 24);
+        let nominal = AxisRate::fractional(1e5, 1.2e4, 0.3);
+        let mut design = nominal.clone();
+        design.set_static_rate(3e5);
+        assert_relative_eq!(design.static_rate(), 3e5, max_relative = 1e-15);
+        design.clone_from(&nominal);
+        assert_eq!(design, nominal);
+        let (AxisRate::Curve { law: a, .. }, AxisRate::Curve { law: b, .. }) = (&design, &nominal)
+        else {
+            panic!("a fractional law is a curve");
+        };
+        assert!(Arc::ptr_eq(a, b));
+        // A reset across kinds replaces the law.
+        let mut c = AxisRate::Constant(5.0);
+        c.clone_from(&nominal);
+        assert_eq!(c, nominal);
+        design.clone_from(&AxisRate::Constant(7.0));
+        assert_eq!(design.static_rate(), 7.0);
     }
 }

@@ -46,16 +46,33 @@ pub mod law;
 pub mod table;
 
 pub use hydraulic::Hydraulic;
-pub use law::{AxisRate, MAX_PRONY_TERMS};
+pub use law::{AxisRate, RateLaw, MAX_PRONY_TERMS};
 pub use table::RateTable;
 
 use nalgebra::{Complex, Matrix3, Vector3};
 
 /// A mount's rates along its local axes u, v, w: static, storage and complex dynamic
 /// stiffness (N/m) at a frequency (Hz). See the module docs.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct RateModel {
     axes: [AxisRate; 3],
+}
+
+impl Clone for RateModel {
+    fn clone(&self) -> Self {
+        RateModel {
+            axes: self.axes.clone(),
+        }
+    }
+
+    /// Direction by direction ([`AxisRate`]'s `clone_from`: a shared law copies only its
+    /// scale), so that resetting a design's layout to the nominal one is a few copies.
+    #[inline]
+    fn clone_from(&mut self, source: &Self) {
+        for (a, s) in self.axes.iter_mut().zip(&source.axes) {
+            a.clone_from(s);
+        }
+    }
 }
 
 impl RateModel {

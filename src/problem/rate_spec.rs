@@ -25,7 +25,6 @@ use crate::mount_rate::{AxisRate, Hydraulic, RateModel, RateTable, MAX_PRONY_TER
 use crate::units::Units;
 use nalgebra::Vector3;
 use std::path::Path;
-use std::sync::Arc;
 
 /// How far a table's or hydraulic model's own static rate may be from the given one.
 pub const STATIC_RATE_AGREEMENT: f64 = 0.01;
@@ -239,16 +238,11 @@ fn axis_law(
                     "{field}: dynamic-to-static rate ratio {ratio:.2} is outside the usual 1.0–2.0 of rubber mounts"
                 ));
             }
-            AxisRate::Hysteretic {
-                k_static: k,
-                k_dyn,
-                eta,
-            }
+            AxisRate::hysteretic(k, k_dyn, eta)
         }
-        "kelvin_voigt" => AxisRate::KelvinVoigt {
-            k,
-            c: ks * number(field, "damping", s.damping, 0.0, false)?,
-        },
+        "kelvin_voigt" => {
+            AxisRate::kelvin_voigt(k, ks * number(field, "damping", s.damping, 0.0, false)?)
+        }
         "fractional" => {
             let alpha = number(field, "alpha", s.alpha, 0.0, true)?;
             if alpha >= 1.0 {
@@ -394,7 +388,7 @@ fn hydraulic_law(
         k,
         units,
     )?;
-    Ok(AxisRate::Hydraulic { model, scale })
+    Ok(AxisRate::hydraulic(model, scale))
 }
 
 fn table_law(
@@ -446,10 +440,7 @@ fn table_law(
         k,
         cx.units,
     )?;
-    Ok(AxisRate::Table {
-        table: Arc::new(table),
-        scale: scale * to_k,
-    })
+    Ok(AxisRate::table(table, scale * to_k))
 }
 
 /// Read a measured rate table: one curve per amplitude (ascending); amplitude NaN when
