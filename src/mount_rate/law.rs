@@ -253,6 +253,28 @@ impl AxisRate {
         }
     }
 
+    /// The storage rate's rise above the static rate, `K′(f) − K′(0)`, when it is
+    /// `c ω^α` for every `f > 0` (fractional: `c = k₁ cos(απ/2)`; hysteretic: α = 0,
+    /// `c = k_dyn − k_static`), as `(c N/m, α)`; `None` for the other laws. Lets a solver
+    /// sum the springs of one α once (`modal_rates::rayleigh`).
+    pub fn storage_rise_power(&self) -> Option<(f64, f64)> {
+        let AxisRate::Curve { law, scale } = self else {
+            return None;
+        };
+        match **law {
+            RateLaw::Fractional {
+                k1,
+                alpha,
+                cos_sin: (c, _),
+                ..
+            } => Some((k1 * scale * c, alpha)),
+            RateLaw::Hysteretic {
+                k_static, k_dyn, ..
+            } => Some(((k_dyn - k_static) * scale, 0.0)),
+            _ => None,
+        }
+    }
+
     /// Whether `K*(f)` is one real rate at every frequency.
     #[inline]
     pub fn is_frequency_independent(&self) -> bool {
@@ -487,5 +509,29 @@ mod tests {
         assert_eq!(c, nominal);
         design.clone_from(&AxisRate::Constant(7.0));
         assert_eq!(design.static_rate(), 7.0);
+    }
+
+    #[test]
+    fn the_power_rise_is_the_storage_rate_above_the_static_rate() {
+        let laws = [
+            AxisRate::hysteretic(1e5, 1.3e5, 0.1),
+            AxisRate::fractional(1e5, 1.2e4, 0.3),
+            AxisRate::fractional(2e5, 3.2e4, 0.45),
+        ];
+        for mut l in laws {
+            l.scale(1.7);
+            let (c, alpha) = l.storage_rise_power().unwrap();
+            for f in FREQS {
+                let want = l.storage(f) - l.static_rate();
+                let got = c * (2.0 * PI * f).powf(alpha);
+                assert_relative_eq!(got, want, max_relative = 1e-12);
+            }
+        }
+        let others = [
+            AxisRate::Constant(3e5),
+            AxisRate::kelvin_voigt(1e5, 200.0),
+            AxisRate::maxwell(1e5, &[(3e4, 0.01)]),
+        ];
+        assert!(others.iter().all(|l| l.storage_rise_power().is_none()));
     }
 }

@@ -17,7 +17,12 @@
 //! from the static frequency, then secant steps on `h(f) = g_j(f) − f`, kept inside a
 //! sign-change bracket once one is known (bisection when a step leaves it); converged when
 //! `|h(f)| ≤ 10⁻¹⁰ f` ([`AT_MODE_TOLERANCE`]), at most [`AT_MODE_MAX_ITERATIONS`]
-//! evaluations, else [`ModalRateError::NotConverged`] naming the mode. Each returned
+//! evaluations, else [`ModalRateError::NotConverged`] naming the mode. That is the
+//! general iteration (a modal solve per evaluation); each mode first tries the fast path
+//! of [`rayleigh`] (Rayleigh functional iteration in the static modal basis, the same
+//! fixed point and tolerance, the rank checked by Sylvester inertia), which costs a few
+//! 6×6 factorisations instead of modal solves and hands over to the general iteration
+//! whenever it cannot vouch for its answer (close modes, a wrong rank, no convergence). Each returned
 //! `(f_j, φ_j)` is an exact eigenpair of `K′(f_j)` (each `φ_j` M-normalised; shapes of
 //! different modes come from different `K′` and are M-orthogonal only approximately).
 //!
@@ -30,6 +35,8 @@
 //!
 //! Units: Hz, rad²/s², N/m. References: issue 12; Johnson & Kienholz, AIAA J. 20(9), 1982
 //! (modal strain energy).
+
+pub mod rayleigh;
 
 use crate::eigen6::basis::ModalBasis;
 pub use crate::error::ModalRateError;
@@ -53,7 +60,8 @@ pub struct DynamicModes {
     pub modal: ModalResult,
     /// The frequency each mode's storage rates were taken at, Hz (0 = static rates).
     pub rate_frequency_hz: [f64; 6],
-    /// Modal solves per mode (1 for `static` and `at_frequency`).
+    /// Iterations per mode: 1 for `static` and `at_frequency`; for `at_mode` the steps of
+    /// the fast path ([`rayleigh`]) or the modal solves of the general iteration.
     pub iterations: [u32; 6],
     /// Modal damping ratios `ζ_j` (strain-energy method).
     pub damping_ratio: [f64; 6],
@@ -258,10 +266,19 @@ pub(crate) fn at_mode(
     cg: &Vector3<f64>,
 ) -> Result<DynamicModes, ModalRateError> {
     let start = solver.solve(&layout.stiffness_matrix(cg));
-    let basis = ModalBasis::new(&start.modes);
+    let springs = rayleigh::Springs::new(layout, cg, &start.modes, &start.eigenvalues);
+    let mut basis = None;
     let mut found = [(0.0, 0.0, Vector6::zeros(), 0u32); 6];
     for (j, slot) in found.iter_mut().enumerate() {
-        *slot = mode_at_own_frequency(&basis, layout, cg, j, start.frequencies_hz[j])?;
+        let f0 = start.frequencies_hz[j];
+        // The fast path, else the general iteration (`rayleigh`'s module docs).
+        *slot = match springs.mode(j, f0) {
+            Some((f, lam, y, n)) => (f, lam, start.modes * Vector6::from(y), n),
+            None => {
+                let b = basis.get_or_insert_with(|| ModalBasis::new(&start.modes));
+                mode_at_own_frequency(b, layout, cg, j, f0)?
+            }
+        };
     }
     let mut order = [0usize, 1, 2, 3, 4, 5];
     order.sort_by(|&a, &b| found[a].0.total_cmp(&found[b].0));
@@ -416,7 +433,7 @@ mod tests {
             let ratio = (f / stat.modal.frequencies_hz[j]).powi(2);
             assert!(ratio > 1.15 && ratio < 1.45, "mode {j}: {ratio}");
             assert!(
-                d.iterations[j] > 1 && d.iterations[j] < 12,
+                d.iterations[j] >= 1 && d.iterations[j] < 12,
                 "{:?}",
                 d.iterations
             );
@@ -480,5 +497,95 @@ mod tests {
             }
             other => panic!("expected RunAway, got {other:?}"),
         }
+    }
+
+    /// Layouts for the fast path: fractional everywhere, Maxwell, a hydraulic vertical
+    /// rate beside fractional and constant directions, hysteretic.
+    fn dynamic_layouts() -> Vec<MountLayout> {
+        let hyd = crate::mount_rate::hydraulic::tests_support::notes_mount();
+        let mut mixed = layout(|k| AxisRate::fractional(k, 0.15 * k, 0.25));
+        let k = mixed.mounts[0].rate.static_rates();
+        mixed.mounts[0].rate = RateModel::from_laws([
+            AxisRate::Constant(k[0]),
+            AxisRate::kelvin_voigt(k[1], 1e-3 * k[1]),
+            AxisRate::hydraulic(hyd, k[2] / hyd.static_rate()),
+        ]);
+        vec![
+            layout(|k| AxisRate::fractional(k, 0.127 * k, 0.2)),
+            layout(|k| AxisRate::maxwell(k, &[(0.3 * k, 0.01), (0.2 * k, 0.002)])),
+            mixed,
+            layout(|k| AxisRate::hysteretic(k, 1.4 * k, 0.1)),
+        ]
+    }
+
+    #[test]
+    fn the_fast_path_agrees_with_the_general_iteration() {
+        let pt = powertrain();
+        let s = solver(&pt);
+        for (li, lay) in dynamic_layouts().iter().enumerate() {
+            let start = s.solve(&lay.stiffness_matrix(&pt.cg));
+            let basis = ModalBasis::new(&start.modes);
+            let springs = rayleigh::Springs::new(lay, &pt.cg, &start.modes, &start.eigenvalues);
+            for j in 0..6 {
+                let f0 = start.frequencies_hz[j];
+                let (f, lam, y, n) = springs
+                    .mode(j, f0)
+                    .unwrap_or_else(|| panic!("layout {li} mode {j}: no fast path"));
+                let (f2, lam2, phi2, n2) =
+                    mode_at_own_frequency(&basis, lay, &pt.cg, j, f0).unwrap();
+                assert_relative_eq!(f, f2, max_relative = 1e-9);
+                assert_relative_eq!(lam, lam2, max_relative = 1e-9);
+                let phi = start.modes * Vector6::from(y);
+                let same_sign = if phi.dot(&phi2) < 0.0 { -phi } else { phi };
+                assert!(
+                    (same_sign - phi2).norm() <= 1e-7 * phi2.norm(),
+                    "layout {li} mode {j}: shapes differ by {}",
+                    (same_sign - phi2).norm() / phi2.norm()
+                );
+                assert!(n <= n2, "layout {li} mode {j}: {n} steps vs {n2} solves");
+            }
+        }
+    }
+
+    #[test]
+    fn the_fast_path_refuses_a_wrong_rank_and_close_modes() {
+        let pt = powertrain();
+        let s = solver(&pt);
+        let lay = &dynamic_layouts()[0];
+        let start = s.solve(&lay.stiffness_matrix(&pt.cg));
+        let springs = rayleigh::Springs::new(lay, &pt.cg, &start.modes, &start.eigenvalues);
+        // Started at mode 2's frequency but asked for mode 0 along e_0: the Rayleigh
+        // quotient is mode 0's, the frequency iteration is pulled to it, and it converges
+        // to mode 0 (the rank is checked against the quotient, not the start).
+        let (f, ..) = springs.mode(0, start.frequencies_hz[2]).unwrap();
+        let want = solve(&s, lay, &pt.cg, ModalRates::AtMode).unwrap();
+        assert_relative_eq!(f, want.rate_frequency_hz[0], max_relative = 1e-9);
+        // More single springs than the fast path has room for: it declines, and the
+        // general iteration gives the same modes as a quarter of the rates on the four.
+        let maxwell = |k| AxisRate::maxwell(k, &[(0.3 * k, 0.01)]);
+        let small = layout(|k| maxwell(0.25 * k));
+        let mut many = small.clone();
+        for _ in 0..3 {
+            many.mounts.extend(small.mounts.iter().cloned());
+        }
+        let start = s.solve(&many.stiffness_matrix(&pt.cg));
+        let springs = rayleigh::Springs::new(&many, &pt.cg, &start.modes, &start.eigenvalues);
+        assert!(springs.mode(0, start.frequencies_hz[0]).is_none());
+        let got = solve(&s, &many, &pt.cg, ModalRates::AtMode).unwrap();
+        let want = solve(&s, &layout(maxwell), &pt.cg, ModalRates::AtMode).unwrap();
+        for j in 0..6 {
+            assert_relative_eq!(
+                got.rate_frequency_hz[j],
+                want.rate_frequency_hz[j],
+                max_relative = 1e-9
+            );
+        }
+        // Two equal static modes (a diagonal problem with a repeated eigenvalue): the
+        // pivot of the twin is zero, so the fast path declines.
+        let d = [1.0, 1.0, 3.0, 4.0, 5.0, 6.0];
+        let m: [[f64; 6]; 6] =
+            std::array::from_fn(|i| std::array::from_fn(|k| if i == k { d[i] } else { 0.0 }));
+        assert!(rayleigh::factor_declines(&m, 1.0, 0));
+        assert!(!rayleigh::factor_declines(&m, 3.0, 2));
     }
 }
