@@ -49,7 +49,8 @@ pub struct ModeSummary {
     pub damping_ratio: f64,
     /// The frequency the mode's storage rates were taken at, Hz (0 = static rates).
     pub rate_frequency_hz: f64,
-    /// Modal solves used (`at_mode` iterations; 1 otherwise).
+    /// Iterations used (`at_mode`: steps of the fast path or modal solves of the general
+    /// iteration, `modal_rates::rayleigh`; 1 otherwise).
     pub iterations: u32,
 }
 

@@ -132,8 +132,8 @@ fn dynamic_rates(out: &mut String, a: &Analysis) {
     );
     let _ = writeln!(
         out,
-        "  {:<5}{:>10}{:>16}{:>12}{:>8}",
-        "mode", "freq (Hz)", "rates at (Hz)", "damping %", "solves"
+        "  {:<5}{:>10}{:>16}{:>12}{:>12}",
+        "mode", "freq (Hz)", "rates at (Hz)", "damping %", "iterations"
     );
     for m in &a.modes {
         let at = if m.rate_frequency_hz == 0.0 {
@@ -143,7 +143,7 @@ fn dynamic_rates(out: &mut String, a: &Analysis) {
         };
         let _ = writeln!(
             out,
-            "  {:<5}{:>10.3}{:>16}{:>12.2}{:>8}",
+            "  {:<5}{:>10.3}{:>16}{:>12.2}{:>12}",
             m.mode,
             m.frequency_hz,
             at,

@@ -7,20 +7,21 @@ use mountopt::modal::ModalSolver;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::path::Path;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
 
 thread_local! {
-    // Count only on the thread under test (the harness's own threads allocate freely).
+    // Count only on the thread under test (the harness's own threads allocate freely), and
+    // per thread: tests run in parallel, and another test's deliberate probe allocation
+    // must not land in this one's count.
     static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
 }
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         if COUNTING.with(|c| c.get()) {
-            ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+            ALLOCATIONS.with(|n| n.set(n.get() + 1));
         }
         unsafe { System.alloc(layout) }
     }
@@ -35,19 +36,15 @@ static GLOBAL: Counting = Counting;
 /// Allocations made by `f` on this thread. Also checks that the counter sees a
 /// deliberate allocation, so a zero means something.
 fn allocations(f: impl FnOnce()) -> usize {
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = ALLOCATIONS.with(Cell::get);
     COUNTING.with(|c| c.set(true));
     f();
     COUNTING.with(|c| c.set(false));
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = ALLOCATIONS.with(Cell::get);
     COUNTING.with(|c| c.set(true));
     let probe = std::hint::black_box(vec![1u8; 16]);
     COUNTING.with(|c| c.set(false));
-    assert_eq!(
-        ALLOCATIONS.load(Ordering::SeqCst) - after,
-        1,
-        "counter blind"
-    );
+    assert_eq!(ALLOCATIONS.with(Cell::get) - after, 1, "counter blind");
     drop(probe);
     after - before
 }
@@ -77,6 +74,30 @@ fn evaluate_does_not_allocate() {
     });
     assert!(acc.is_finite());
     assert_eq!(n, 0, "the hot path allocated {n} times");
+}
+
+/// The search's evaluation with `modal_rates = "at_mode"` on `problems/dynamic-mounts.toml`
+/// (hydraulic, fractional, a rod): the Rayleigh fast path and the general iteration.
+#[test]
+fn at_mode_modes_do_not_allocate() {
+    use mountopt::model::ModalRates;
+    let p = load("dynamic-mounts.toml");
+    let solver = ModalSolver::new(&p.mass_matrix()).unwrap();
+    let cg = p.powertrain.cg;
+    let mut layout = p.layout.clone();
+    let mut acc = 0.0;
+    let n = allocations(|| {
+        for i in 0..50 {
+            layout.mounts[1]
+                .rate
+                .set_static_rate(2, 3.0e5 + 1e3 * i as f64);
+            let d = mountopt::modal_rates::solve_modes(&solver, &layout, &cg, ModalRates::AtMode)
+                .unwrap();
+            acc += d.modal.frequencies_hz[0] + d.iterations[0] as f64;
+        }
+    });
+    assert!(acc.is_finite());
+    assert_eq!(n, 0, "at_mode allocated {n} times");
 }
 
 #[test]
