@@ -56,12 +56,16 @@ use nalgebra::{Complex, Matrix3, Vector3};
 #[derive(Debug, PartialEq)]
 pub struct RateModel {
     axes: [AxisRate; 3],
+    /// `axes[a].static_rate()`, kept by every mutator: the static rates are what the hot
+    /// paths read (assembly of `K` per design), so they cost a load, not a branch per law.
+    statics: Vector3<f64>,
 }
 
 impl Clone for RateModel {
     fn clone(&self) -> Self {
         RateModel {
             axes: self.axes.clone(),
+            statics: self.statics,
         }
     }
 
@@ -72,6 +76,7 @@ impl Clone for RateModel {
         for (a, s) in self.axes.iter_mut().zip(&source.axes) {
             a.clone_from(s);
         }
+        self.statics = source.statics;
     }
 }
 
@@ -81,12 +86,18 @@ impl RateModel {
     pub fn constant(rates: Vector3<f64>) -> Self {
         RateModel {
             axes: [0, 1, 2].map(|a| AxisRate::Constant(rates[a])),
+            statics: rates,
         }
     }
 
     /// One law per local direction u, v, w.
     pub fn from_laws(axes: [AxisRate; 3]) -> Self {
-        RateModel { axes }
+        let statics = Vector3::new(
+            axes[0].static_rate(),
+            axes[1].static_rate(),
+            axes[2].static_rate(),
+        );
+        RateModel { axes, statics }
     }
 
     /// The law of local direction `axis` (0 = u, 1 = v, 2 = w).
@@ -105,17 +116,13 @@ impl RateModel {
     /// and of today's modes. Allocation-free.
     #[inline]
     pub fn static_rates(&self) -> Vector3<f64> {
-        Vector3::new(
-            self.axes[0].static_rate(),
-            self.axes[1].static_rate(),
-            self.axes[2].static_rate(),
-        )
+        self.statics
     }
 
     /// The static rate along local axis `axis` (0 = u, 1 = v, 2 = w), N/m.
     #[inline]
     pub fn static_rate(&self, axis: usize) -> f64 {
-        self.axes[axis].static_rate()
+        self.statics[axis]
     }
 
     /// The storage rates `K′(f)` along u, v, w at `f_hz`, N/m.
@@ -154,8 +161,9 @@ impl RateModel {
     /// Scale every direction's whole curve by `factor`: `K*(f) → factor · K*(f)`.
     #[inline]
     pub fn scale(&mut self, factor: f64) {
-        for a in &mut self.axes {
+        for (a, k) in self.axes.iter_mut().zip(self.statics.iter_mut()) {
             a.scale(factor);
+            *k = a.static_rate();
         }
     }
 
@@ -163,6 +171,7 @@ impl RateModel {
     #[inline]
     pub fn scale_axis(&mut self, axis: usize, factor: f64) {
         self.axes[axis].scale(factor);
+        self.statics[axis] = self.axes[axis].static_rate();
     }
 
     /// Scale direction `axis`'s curve so that its static rate becomes `rate` (N/m); for
@@ -170,6 +179,7 @@ impl RateModel {
     #[inline]
     pub fn set_static_rate(&mut self, axis: usize, rate: f64) {
         self.axes[axis].set_static_rate(rate);
+        self.statics[axis] = self.axes[axis].static_rate();
     }
 }
 
@@ -238,6 +248,25 @@ mod tests {
         m.set_static_rate(1, 7.0e4);
         assert_eq!(m.static_rate(1), 7.0e4);
         assert_eq!(m.storage_rates(40.0)[1], 7.0e4);
+        // The kept static rates are the laws' own, after every kind of change.
+        let mut f = RateModel::from_laws([
+            AxisRate::fractional(1e5, 1.2e4, 0.3),
+            AxisRate::Constant(2e5),
+            AxisRate::hysteretic(3e5, 3.6e5, 0.1),
+        ]);
+        let nominal = f.clone();
+        f.scale(1.3);
+        f.scale_axis(0, 0.7);
+        f.set_static_rate(2, 4e5);
+        let check = |m: &RateModel| {
+            for a in 0..3 {
+                assert_eq!(m.static_rate(a), m.law(a).static_rate());
+            }
+        };
+        check(&f);
+        f.clone_from(&nominal);
+        check(&f);
+        assert_eq!(f, nominal);
         // Bit-identical to the plain vector operations it replaces.
         let mut v = k0;
         v *= 1.1;
