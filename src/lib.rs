@@ -11,6 +11,7 @@ pub mod design;
 pub mod eigen6;
 pub mod elastic;
 pub mod error;
+pub mod excitation;
 pub mod export;
 pub mod finite;
 pub mod frames;

@@ -1,0 +1,14 @@
+//! The engine's own excitation (issue 13, first part): the crank train's unbalanced
+//! inertia forces and couples order by order ([`crank`]), and the firing order and mean
+//! torque ([`firing`]). The forced response (the sweep over speed, transmitted forces,
+//! the full vehicle and the objective terms) builds on these and is not here yet.
+//!
+//! Conventions: engine axes `(e_a, e_b, e_c)` along the crank, across, and along the
+//! reference cylinder axis ([`crank::engine_axes`] from the `[axes]` crank and a cylinder
+//! direction); orders per crank revolution; phasors `Re(X̂ e^{inωt})` with `θ = ωt`
+//! and cylinder 1's pin along `e_c` at `t = 0`. Units SI.
+
+pub mod crank;
+pub mod firing;
+
+pub use crank::{CrankTrain, Cylinder, CylinderLayout, OrderLoad};
