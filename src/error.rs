@@ -116,3 +116,14 @@ pub enum ModalRateError {
         f_hz: f64,
     },
 }
+
+/// A forced harmonic response that has no solution (`response`).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ResponseError {
+    /// `K*(f) − ω²M` is singular at this frequency (an undamped resonance hit exactly).
+    #[error("forced response at {f_hz} Hz: K*(f) - w^2 M is singular (an undamped resonance exactly at this frequency); give the mounts some loss or move the frequency")]
+    Singular {
+        /// The frequency, Hz.
+        f_hz: f64,
+    },
+}

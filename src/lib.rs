@@ -29,6 +29,7 @@ pub mod optimize;
 pub mod problem;
 pub mod rate_curves;
 pub mod report;
+pub mod response;
 pub mod robust;
 pub mod search;
 pub mod simd;
