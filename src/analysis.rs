@@ -11,10 +11,13 @@
 //! ([`analyze_with_limits`]), the same numbers the optimizer's feasibility uses.
 
 use crate::elastic::{elastic_centre, ElasticCentre};
+use crate::error::LoadCaseError;
 use crate::error::SolveError;
 use crate::frames::{Frame, COORDINATE_NAMES};
 use crate::ked::{KedTable, KineticEnergy};
 use crate::limits::FrequencyLimits;
+use crate::load_case::LoadCases;
+use crate::load_solve::{solve_all, LoadCaseResults};
 use crate::modal::{ModalResult, ModalSolver};
 use crate::modal_rates::{self, DynamicModes};
 use crate::model::{ModalRates, MountLayout, Problem};
@@ -201,6 +204,9 @@ pub struct Analysis {
     pub elastic_centre: Option<ElasticCentre>,
     /// Static load cases.
     pub statics: Statics,
+    /// The load cases on the nonlinear mounts (`[[load_case]]`; absent without any).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub load_cases: Option<LoadCaseResults>,
     /// Verdicts.
     pub verdicts: Verdicts,
     /// Suspicious input and results.
@@ -289,6 +295,42 @@ fn dynamic_rate_warnings(problem: &Problem, d: &DynamicModes, warnings: &mut Vec
             }
         }
     }
+}
+
+/// A deflection above which a load case warns when the direction has no travel limit, m
+/// (the gravity case's 20 mm).
+pub const UNLIMITED_DEFLECTION_WARNING_M: f64 = 0.02;
+
+/// Add the load cases' equilibria (`load_solve`) to `analysis`, with a warning for each
+/// limit a case exceeds and for each deflection over 20 mm where no travel limit is set.
+pub fn add_load_cases(
+    analysis: &mut Analysis,
+    problem: &Problem,
+    cases: &LoadCases,
+) -> Result<(), LoadCaseError> {
+    let results = solve_all(problem, cases)?;
+    for c in &results.cases {
+        for r in &c.reasons {
+            analysis
+                .warnings
+                .push(format!("load case {:?} fails: {r}", c.name));
+        }
+        for (m, curves) in c.mounts.iter().zip(&cases.mounts) {
+            for (a, axis) in ["u", "v", "w"].iter().enumerate() {
+                let d = m.deflection_local_m[a].abs();
+                if curves.max_deflection_m[a].is_none() && d > UNLIMITED_DEFLECTION_WARNING_M {
+                    analysis.warnings.push(format!(
+                        "load case {:?}: mount {:?} deflects {:.1} mm along {axis} (> 20 mm; no max_deflection_mm set)",
+                        c.name,
+                        m.name,
+                        d * 1e3
+                    ));
+                }
+            }
+        }
+    }
+    analysis.load_cases = Some(results);
+    Ok(())
 }
 
 /// Analyse a validated problem against its `[criteria]` limits.
@@ -404,6 +446,7 @@ pub fn analyze_with_limits(
         },
         elastic_centre: elastic_centre(&k, &problem.powertrain.cg),
         statics,
+        load_cases: None,
         verdicts: verdicts(limits, &f),
         warnings,
     })

@@ -76,6 +76,9 @@ pub enum SolveError {
     /// The modes at their own frequencies were not found (`modal_rates = "at_mode"`).
     #[error(transparent)]
     ModalRates(#[from] ModalRateError),
+    /// A load case has no equilibrium (`[[load_case]]`, the mounts' curves).
+    #[error(transparent)]
+    LoadCase(#[from] LoadCaseError),
 }
 
 /// An `at_mode` modal solve that failed (`crate::modal_rates`).
@@ -114,5 +117,46 @@ pub enum ModalRateError {
         mode: usize,
         /// Its frequency, Hz.
         f_hz: f64,
+    },
+}
+
+/// A load case without a (found) equilibrium (`crate::load_solve`); each names the case.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LoadCaseError {
+    /// Newton's method did not reach the residual tolerance.
+    #[error(
+        "load case {case:?}: no equilibrium found: Newton's method stopped after {iterations} iterations at a force residual of {residual:.2e} of the applied load (tolerance 1e-9); check the case's loads and the mounts' curves"
+    )]
+    NotConverged {
+        /// The case.
+        case: String,
+        /// Iterations done.
+        iterations: u32,
+        /// The last scaled residual, relative to the applied load.
+        residual: f64,
+    },
+    /// The equilibrium lies beyond the end of a mount's table.
+    #[error(
+        "load case {case:?}: no equilibrium on the curves: mount {mount:?} would deflect {deflection_mm:.3} mm along {axis}, beyond the end of its curve at {end_mm:.3} mm (the curve runs out); extend the table or stiffen the layout"
+    )]
+    CurveRunsOut {
+        /// The case.
+        case: String,
+        /// The mount.
+        mount: String,
+        /// The local direction, `u`, `v` or `w`.
+        axis: &'static str,
+        /// The deflection the equilibrium needs, mm.
+        deflection_mm: f64,
+        /// The curve's end on that side, mm.
+        end_mm: f64,
+    },
+    /// The tangent stiffness is singular: a mechanism.
+    #[error(
+        "load case {case:?}: the tangent stiffness is singular (a mechanism): the mounts do not restrain the powertrain at this deflection"
+    )]
+    Mechanism {
+        /// The case.
+        case: String,
     },
 }

@@ -237,6 +237,9 @@ pub struct Axes {
     pub vertical: Unit<Vector3<f64>>,
     /// Crankshaft axis.
     pub crank: Unit<Vector3<f64>>,
+    /// The vehicle's forward direction (horizontal), if given (`axes.forward`; the
+    /// standard load cases need it).
+    pub forward: Option<Unit<Vector3<f64>>>,
     /// The vertical as written in the file.
     pub vertical_spec: AxisSpec,
     /// The crank as written in the file.

@@ -8,6 +8,7 @@ use crate::analysis::Analysis;
 use crate::frames::COORDINATE_NAMES;
 use crate::io::{Output, OutputError};
 use crate::ked::KedTable;
+use crate::load_solve::{CaseResult, LoadCaseResults};
 use crate::statics::StaticCase;
 use std::fmt::Write;
 
@@ -27,10 +28,8 @@ fn ked_table(out: &mut String, title: &str, t: &KedTable) {
     }
 }
 
-fn static_case(out: &mut String, title: &str, c: &StaticCase) {
-    let _ = writeln!(out, "\n{title}");
-    let d = c.cg_displacement_m;
-    let r = c.rotation_rad;
+/// The line of a CG translation `d` (m, printed in mm) and rotation `r` (rad, in mrad).
+fn cg_motion(out: &mut String, d: [f64; 3], r: [f64; 3]) {
     let _ = writeln!(
         out,
         "  CG translation (mm): {:>8.3} {:>8.3} {:>8.3}    rotation (mrad): {:>8.3} {:>8.3} {:>8.3}",
@@ -41,6 +40,11 @@ fn static_case(out: &mut String, title: &str, c: &StaticCase) {
         r[1] * 1e3,
         r[2] * 1e3
     );
+}
+
+fn static_case(out: &mut String, title: &str, c: &StaticCase) {
+    let _ = writeln!(out, "\n{title}");
+    cg_motion(out, c.cg_displacement_m, c.rotation_rad);
     let _ = writeln!(
         out,
         "  {:<12} {:>27}   {:>30}",
@@ -73,6 +77,9 @@ pub fn text(a: &Analysis) -> String {
     ked_tables(&mut out, a);
     axes_and_centre(&mut out, a);
     static_cases(&mut out, a);
+    if let Some(l) = &a.load_cases {
+        load_cases(&mut out, l);
+    }
     verdicts(&mut out, a);
     for w in &a.warnings {
         let _ = writeln!(out, "warning: {w}");
@@ -235,6 +242,83 @@ fn static_cases(out: &mut String, a: &Analysis) {
             &format!("Static, torque reaction {tq:.1} N*m about the crank axis"),
             c,
         );
+    }
+}
+
+/// The load cases: one summary line per case (largest deflection, snubbers engaged,
+/// iterations, pass/fail), then each case's mounts.
+fn load_cases(out: &mut String, l: &LoadCaseResults) {
+    let _ = writeln!(
+        out,
+        "\nLoad cases on the nonlinear mounts ({})",
+        if l.pass { "all pass" } else { "FAIL" }
+    );
+    let _ = writeln!(
+        out,
+        "  {:<18}{:>14}  {:<20}{:>9}{:>7}  verdict",
+        "case", "max defl (mm)", "at", "snubbers", "iter"
+    );
+    for c in &l.cases {
+        let (d, at) = largest_deflection(c);
+        let _ = writeln!(
+            out,
+            "  {:<18}{:>14.3}  {:<20}{:>9}{:>7}  {}",
+            c.name,
+            d * 1e3,
+            at,
+            c.snubbers_engaged,
+            c.iterations,
+            if c.pass { "pass" } else { "FAIL" }
+        );
+    }
+    for c in &l.cases {
+        load_case(out, c);
+    }
+}
+
+/// The largest local deflection of a case, m, and where (`mount axis`).
+fn largest_deflection(c: &CaseResult) -> (f64, String) {
+    let mut best = (0.0, String::from("-"));
+    for m in &c.mounts {
+        for (a, axis) in ["u", "v", "w"].iter().enumerate() {
+            let d = m.deflection_local_m[a].abs();
+            if d > best.0 {
+                best = (d, format!("{} {axis}", m.name));
+            }
+        }
+    }
+    best
+}
+
+fn load_case(out: &mut String, c: &CaseResult) {
+    let _ = writeln!(out, "\nLoad case {}", c.name);
+    cg_motion(out, c.cg_displacement_m, c.rotation_rad);
+    let _ = writeln!(
+        out,
+        "  {:<12} {:>27}   {:>30}   {:>24}",
+        "mount", "deflection u, v, w (mm)", "reaction u, v, w (N)", "snubber u, v, w (mm)"
+    );
+    for m in &c.mounts {
+        let dl = m.deflection_local_m;
+        let fl = m.reaction_local_n;
+        let s = m.snubber_engagement_m;
+        let _ = writeln!(
+            out,
+            "  {:<12} {:>9.3}{:>9.3}{:>9.3}   {:>10.1}{:>10.1}{:>10.1}   {:>8.3}{:>8.3}{:>8.3}",
+            m.name,
+            dl[0] * 1e3,
+            dl[1] * 1e3,
+            dl[2] * 1e3,
+            fl[0],
+            fl[1],
+            fl[2],
+            s[0] * 1e3,
+            s[1] * 1e3,
+            s[2] * 1e3
+        );
+    }
+    for r in &c.reasons {
+        let _ = writeln!(out, "  fails: {r}");
     }
 }
 

@@ -719,3 +719,97 @@ fn at_frequency_needs_its_frequency() {
     let msg = reject("problem.toml", &text);
     assert_names_key(&msg, "criteria.modal_frequency_hz");
 }
+
+// ---------------------------------------------------------------- load cases and curves
+
+/// The thesis with `curve` on the front mount.
+fn reject_front_curve(curve: &str) -> String {
+    let o = "orientation = { euler_zxz = [0, -20, 0] }";
+    reject_edit(o, &format!("{o}\ncurve.v = {curve}"))
+}
+
+#[test]
+fn a_curve_that_is_not_monotone() {
+    let msg =
+        reject_front_curve("{ deflection_mm = [-2, 0, 1, 2], force_n = [-1400, 0, 700, 600] }");
+    assert_names_key(&msg, "mount[0].curve.v.force_n");
+    assert_contains_all(&msg, &["not monotone", "strictly increasing"]);
+}
+
+#[test]
+fn a_curve_not_through_zero() {
+    let msg = reject_front_curve(
+        "{ deflection_mm = [-2, -1, 1, 2], force_n = [-1400, -700, 700, 1400] }",
+    );
+    assert_names_key(&msg, "mount[0].curve.v");
+    assert_contains_all(&msg, &["through zero"]);
+}
+
+#[test]
+fn a_curve_with_nan() {
+    let msg = reject_front_curve("{ deflection_mm = [-2, 0, 2], force_n = [-1400, nan, 1400] }");
+    assert_names_key(&msg, "mount[0].curve.v.force_n");
+    assert_contains_all(&msg, &["finite", "NaN", "index 1"]);
+}
+
+#[test]
+fn a_curve_of_one_point() {
+    let msg = reject_front_curve("{ deflection_mm = [0], force_n = [0] }");
+    assert_names_key(&msg, "mount[0].curve.v.deflection_mm");
+    assert_contains_all(&msg, &["at least two points"]);
+}
+
+#[test]
+fn a_curve_whose_slope_is_not_the_static_rate() {
+    let msg = reject_front_curve("{ deflection_mm = [-2, 0, 2], force_n = [-1000, 0, 1000] }");
+    assert_names_key(&msg, "mount[0].curve.v");
+    assert_contains_all(&msg, &["slope at zero", "static rate", "1 %"]);
+}
+
+#[test]
+fn a_load_case_starting_from_an_unknown_case() {
+    let text = format!("{THESIS}\n[[load_case]]\nname = \"pothole\"\nacceleration_g = [0, -3, 0]\nstart_from = \"curbb\"\n");
+    let msg = reject("problem.toml", &text);
+    assert_names_key(&msg, "load_case[0].start_from");
+    assert_contains_all(&msg, &["unknown load case", "\"curbb\"", "pothole"]);
+}
+
+#[test]
+fn a_torque_case_without_max_torque() {
+    let text = format!("{THESIS}\n[[load_case]]\nname = \"launch\"\ntorque = \"drive\"\n");
+    let msg = reject("problem.toml", &text);
+    assert_names_key(&msg, "load_case[0].torque");
+    assert_contains_all(&msg, &["\"launch\"", "engine.max_torque"]);
+}
+
+#[test]
+fn the_standard_cases_need_forward_and_max_torque() {
+    let msg = reject_edit(
+        "name = \"thesis\"\n",
+        "name = \"thesis\"\nload_cases = \"standard\"\n",
+    );
+    assert_names_key(&msg, "axes.forward");
+    assert_contains_all(&msg, &["missing", "load_cases = \"standard\""]);
+    let text = replace_once(
+        &replace_once(
+            THESIS,
+            "name = \"thesis\"\n",
+            "name = \"thesis\"\nload_cases = \"standard\"\n",
+        ),
+        "crank = \"+x\"",
+        "crank = \"+x\"\nforward = \"+z\"",
+    );
+    let msg = reject("problem.toml", &text);
+    assert_names_key(&msg, "load_cases");
+    assert_contains_all(&msg, &["\"full_throttle\"", "engine.max_torque"]);
+}
+
+#[test]
+fn an_unknown_load_case_set() {
+    let msg = reject_edit(
+        "name = \"thesis\"\n",
+        "name = \"thesis\"\nload_cases = \"severe\"\n",
+    );
+    assert_names_key(&msg, "load_cases");
+    assert_contains_all(&msg, &["unknown variant", "standard"]);
+}

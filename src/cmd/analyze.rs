@@ -9,7 +9,7 @@ use std::path::Path;
 pub fn analyze(file: &Path, json: bool, out: Option<&Path>) -> anyhow::Result<()> {
     check_out_dir(out)?;
     let problem = mountopt::problem::load(file).map_err(InputError::Problem)?;
-    let analysis =
+    let mut analysis =
         match mountopt::analysis::analyze_with_limits(&problem, &problem.frequency_limits()) {
             // A mode without a fixed point is a property of the problem's rate models.
             Err(mountopt::error::SolveError::ModalRates(e)) => {
@@ -21,6 +21,11 @@ pub fn analyze(file: &Path, json: bool, out: Option<&Path>) -> anyhow::Result<()
             }
             r => r.with_context(|| format!("analysing {}", file.display()))?,
         };
+    if let Some(cases) = &problem.load_cases {
+        // A case without equilibrium is a property of the problem's loads and curves.
+        mountopt::analysis::add_load_cases(&mut analysis, &problem, cases)
+            .map_err(|e| InputError::Argument(format!("`{}`: `load_case`: {e}", file.display())))?;
+    }
     // Nothing non-finite is printed or written, whatever the output form.
     mountopt::finite::check_value(&analysis)
         .with_context(|| format!("analysing {}: the results are not finite", file.display()))?;

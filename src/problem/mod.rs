@@ -12,10 +12,12 @@
 //! and robust partials carry) read. Nothing after the loader validates input again.
 
 pub mod bounds;
+pub mod curve_spec;
 pub mod exact;
 pub mod input;
 pub mod rate_spec;
 pub mod raw;
+pub mod raw_load;
 pub mod raw_optimize;
 pub mod raw_rate;
 pub mod raw_tolerance;
@@ -91,6 +93,8 @@ pub struct LoadedProblem {
     pub tolerance: Option<ToleranceSetup>,
     /// The validated `[vehicle]` section.
     pub vehicle: Option<VehicleModel>,
+    /// The validated load cases and mount curves (`None` without a load case).
+    pub load_cases: Option<crate::load_case::LoadCases>,
     /// The file as parsed (for writers and the run identity only).
     pub source: ProblemSource,
 }
@@ -273,6 +277,7 @@ pub fn from_str(text: &str, format: Format, path: &Path) -> Result<LoadedProblem
         optimize: s.optimize,
         tolerance: s.tolerance,
         vehicle: s.vehicle,
+        load_cases: s.load_cases,
         source: match format {
             Format::Toml => ProblemSource::with_toml_text(file, text.to_string()),
             Format::Json => ProblemSource::new(file),

@@ -3,6 +3,9 @@
 //! Every table denies unknown keys so a typo never passes silently. [`super::validate`]
 //! turns this into the typed, SI-unit [`crate::model::Problem`].
 
+pub use super::raw_load::{
+    AxisCurveSpec, LoadCaseSet, LoadCaseSpec, MountCurveSpec, PointLoadSpec, Sides, TorqueSense,
+};
 pub use super::raw_rate::{AxisRateSpec, DecouplerSpec, MountKind, PronyTermSpec, RateModelSpec};
 use crate::geometry::AxisSpec;
 use crate::units::Units;
@@ -17,6 +20,9 @@ pub struct ProblemFile {
     /// Free text.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub description: Option<String>,
+    /// A named set of load cases (`"standard"`), besides (and overridden by) `[[load_case]]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub load_cases: Option<LoadCaseSet>,
     /// Units of every quantity in the file.
     pub units: Units,
     /// Which way is up and where the crankshaft points.
@@ -40,6 +46,9 @@ pub struct ProblemFile {
     /// Frame, suspension and transmissibility for `mountopt vehicle`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub vehicle: Option<super::raw_vehicle::VehicleSpec>,
+    /// Load cases for the nonlinear statics, as an array of tables `[[load_case]]`.
+    #[serde(default, rename = "load_case", skip_serializing_if = "Option::is_none")]
+    pub load_case: Option<Vec<LoadCaseSpec>>,
 }
 
 /// `[axes]`.
@@ -50,6 +59,9 @@ pub struct AxesSpec {
     pub vertical: AxisSpec,
     /// The crankshaft axis (the torque roll axis is computed for a torque about it).
     pub crank: AxisSpec,
+    /// The vehicle's forward direction (needed by the standard load cases).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub forward: Option<AxisSpec>,
 }
 
 /// How the file's products of inertia are to be read.
@@ -241,6 +253,24 @@ pub struct MountSpec {
         deserialize_with = "super::exact::opt_array"
     )]
     pub rate_tolerance: Option<[f64; 3]>,
+    /// Nonlinear force–deflection curves per local direction (default: linear at the
+    /// static rates).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub curve: Option<MountCurveSpec>,
+    /// Travel limits along u, v, w, mm (either sense).
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "super::exact::opt_array"
+    )]
+    pub max_deflection_mm: Option<[f64; 3]>,
+    /// Load limits along u, v, w, N (either sense).
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "super::exact::opt_array"
+    )]
+    pub max_force_n: Option<[f64; 3]>,
 }
 
 fn is_default_kind(k: &MountKind) -> bool {

@@ -1,4 +1,5 @@
-//! Validation of the optional sections, `[vehicle]`, `[tolerance]` and `[optimize]`, once
+//! Validation of the optional sections, `[vehicle]`, `[tolerance]`, `[optimize]` and the
+//! load cases (`load_cases`, `[[load_case]]`, the mounts' curves), once
 //! the core (powertrain, mounts, criteria) is a validated [`Problem`]: each becomes its
 //! typed, SI part ([`VehicleModel`], [`ToleranceSetup`], [`OptimizeSetup`]). They are
 //! validated in that order, because the robust and full-vehicle options of `[optimize]`
@@ -7,6 +8,7 @@
 
 use super::raw::ProblemFile;
 use crate::error::FieldError;
+use crate::load_case::LoadCases;
 use crate::model::Problem;
 use crate::optimize::setup::OptimizeSetup;
 use crate::tolerance::setup::ToleranceSetup;
@@ -22,6 +24,8 @@ pub struct Sections {
     pub tolerance: Option<ToleranceSetup>,
     /// `[vehicle]`.
     pub vehicle: Option<VehicleModel>,
+    /// `load_cases`, `[[load_case]]` with the mounts' curves.
+    pub load_cases: Option<LoadCases>,
 }
 
 /// What is wrong with an optional section.
@@ -65,7 +69,9 @@ pub fn validate(
             )
         })
         .transpose()?;
+    let load_cases = crate::load_case::setup::validate(problem, file)?;
     Ok(Sections {
+        load_cases,
         optimize,
         tolerance,
         vehicle,

@@ -106,6 +106,7 @@ pub fn validate(file: &ProblemFile, base_dir: &Path) -> Result<Problem, FieldErr
         axes: Axes {
             vertical,
             crank,
+            forward: forward(file, &vertical)?,
             vertical_spec: file.axes.vertical.clone(),
             crank_spec: file.axes.crank.clone(),
         },
@@ -147,6 +148,28 @@ fn axes(
         ));
     }
     Ok((vertical, crank))
+}
+
+/// `[axes] forward`: horizontal to within [`AXES_TOLERANCE`] (then made exactly so).
+fn forward(file: &ProblemFile, vertical: &Direction) -> Result<Option<Direction>, FieldError> {
+    let Some(spec) = &file.axes.forward else {
+        return Ok(None);
+    };
+    let f = spec
+        .direction()
+        .ok_or_else(|| FieldError::new("axes.forward", "expected a non-zero, finite direction"))?;
+    let c = f.dot(vertical);
+    if c.abs() > AXES_TOLERANCE {
+        return Err(FieldError::new(
+            "axes.forward",
+            format!(
+                "expected a horizontal direction (normal to axes.vertical to within {AXES_TOLERANCE:e}), found cos = {c:.6}"
+            ),
+        ));
+    }
+    Ok(Some(Unit::new_normalize(
+        f.into_inner() - vertical.into_inner() * c,
+    )))
 }
 
 /// `[powertrain]`: mass, CG and the inertia tensor (symmetric positive definite) in SI.
