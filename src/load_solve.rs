@@ -168,6 +168,9 @@ pub fn equilibrium(
     let mut s = state(layout, curves, cg, load, &q);
     let mut res = scaled_norm(&s.residual, len) / reference;
     let mut iterations = 0;
+    if !res.is_finite() {
+        return Err(not_converged(case, iterations, res));
+    }
     while res > TOLERANCE {
         if iterations == MAX_ITERATIONS {
             return Err(not_converged(case, iterations, res));
@@ -191,7 +194,7 @@ pub fn equilibrium(
             }
             alpha *= 0.5;
         }
-        let Some((trial, t, t_res)) = accepted else {
+        let Some((trial, t, t_res)) = accepted.filter(|a| a.2.is_finite()) else {
             return Err(not_converged(case, iterations, res));
         };
         (q, s, res) = (trial, t, t_res);

@@ -10,17 +10,44 @@
 //!   deflections strictly increasing and reaching both sides of zero, through `(0, 0)`,
 //!   forces strictly increasing (monotone); each side's segment at zero within 1 %
 //!   ([`STATIC_RATE_AGREEMENT`], as a rate table's) of the static rate, then scaled to it;
+//! - every rate of a curve (a snubber rate, a table's segment) between
+//!   [`MIN_RATE_RATIO`] × the static rate and the rate bound, deflections within the
+//!   position bound and forces within [`MAX_FORCE_N`] (the physics stays finite);
 //! - limits: finite and > 0.
 //!
 //! Units: deflections and travels mm, forces N (their unit in the key); snubber rates
 //! `units.stiffness`.
 
+use super::bounds::{within, MAX_RATE_N_PER_M};
 use super::rate_spec::STATIC_RATE_AGREEMENT;
 use super::raw_load::{AxisCurveSpec, MountCurveSpec};
 use crate::error::FieldError;
 use crate::mount_curve::{AxisCurve, CurveTable, MountCurves};
 use crate::units::Units;
 use nalgebra::Vector3;
+
+/// Smallest accepted rate of a curve's part (snubber, table segment) relative to the
+/// static rate: 10⁻³ (softer, the tangent stiffness would be all but singular).
+pub const MIN_RATE_RATIO: f64 = 1e-3;
+/// Largest accepted force of a table and load limit, N: 10¹².
+pub const MAX_FORCE_N: f64 = 1e12;
+/// Largest accepted deflection, travel and travel limit, m: 1000.
+pub const MAX_DEFLECTION_M: f64 = 1e3;
+
+/// A curve part's rate `rate` (N/m) against the static rate `k`: within
+/// `[MIN_RATE_RATIO k, MAX_RATE_N_PER_M]`.
+fn part_rate(field: &str, what: &str, rate: f64, k: f64) -> Result<(), FieldError> {
+    within(field, &[rate], MAX_RATE_N_PER_M, what, "N/m")?;
+    if rate < MIN_RATE_RATIO * k {
+        return Err(FieldError::new(
+            field,
+            format!(
+                "{what} of {rate:e} N/m is below {MIN_RATE_RATIO} x the static rate ({k:e} N/m); the tangent stiffness would be all but singular"
+            ),
+        ));
+    }
+    Ok(())
+}
 
 /// The keys a mount's curves and limits come from.
 pub struct CurveKeys<'a> {
@@ -84,7 +111,14 @@ fn limits(
             format!("expected three finite limits > 0 (u, v, w), found {x}"),
         ));
     }
-    Ok(v.map(|x| Some(x * to_si)))
+    let si = v.map(|x| x * to_si);
+    let (max, what, unit) = if key == "max_force_n" {
+        (MAX_FORCE_N, "a force", "N")
+    } else {
+        (MAX_DEFLECTION_M, "a deflection", "m")
+    };
+    within(&format!("{path}.{key}"), &si, max, what, unit)?;
+    Ok(si.map(Some))
 }
 
 fn axis_curve(
@@ -108,6 +142,11 @@ fn axis_curve(
             let free = sides(field, "free_travel_mm", c.free_travel_mm.map(|s| s.pair()))?;
             let snub = sides(field, "snubber_rate", c.snubber_rate.map(|s| s.pair()))?;
             let ks = units.stiffness_to_si();
+            let f = format!("{field}.free_travel_mm");
+            within(&f, &free.map(|t| t * 1e-3), MAX_DEFLECTION_M, "a travel", "m")?;
+            for r in snub {
+                part_rate(&format!("{field}.snubber_rate"), "a snubber rate", r * ks, k)?;
+            }
             Ok(AxisCurve::Progressive {
                 free_travel_m: free.map(|t| t * 1e-3),
                 snubber_ratio: snub.map(|r| r * ks / k),
@@ -171,8 +210,22 @@ fn table_curve(field: &str, c: &AxisCurveSpec, k: f64) -> Result<AxisCurve, Fiel
             ),
         ));
     }
+    let d_si: Vec<f64> = d.iter().map(|x| x * 1e-3).collect();
+    within(
+        &format!("{field}.deflection_mm"),
+        &d_si,
+        MAX_DEFLECTION_M,
+        "a deflection",
+        "m",
+    )?;
+    within(&format!("{field}.force_n"), f, MAX_FORCE_N, "a force", "N")?;
     increasing(field, "deflection_mm", d)?;
     increasing(field, "force_n", f)?;
+    for j in 0..d.len() - 1 {
+        let rate = (f[j + 1] - f[j]) / (d_si[j + 1] - d_si[j]);
+        let what = format!("the rate between points {j} and {}", j + 1);
+        part_rate(&format!("{field}.force_n"), &what, rate, k)?;
+    }
     let Some(z) = d.iter().position(|x| *x == 0.0).filter(|&z| f[z] == 0.0) else {
         return Err(FieldError::new(
             field,
@@ -201,7 +254,7 @@ fn table_curve(field: &str, c: &AxisCurveSpec, k: f64) -> Result<AxisCurve, Fiel
         }
         scale[side] = 1.0 / slope;
     }
-    let deflection_m: Vec<f64> = d.iter().map(|x| x * 1e-3).collect();
+    let deflection_m = d_si;
     let shape_m: Vec<f64> = f
         .iter()
         .enumerate()
