@@ -1,6 +1,7 @@
 //! The evaluation hot paths allocate nothing, checked with a counting global allocator
 //! around repeated evaluations: one design (assemble K, modal solve, KED), a block of a
-//! tolerance sweep, and one layout on the reduced full-vehicle model.
+//! tolerance sweep, one layout on the reduced full-vehicle model, and the load cases' Newton
+//! solve.
 
 use mountopt::analysis::evaluate;
 use mountopt::modal::ModalSolver;
@@ -167,4 +168,25 @@ fn sparse_solve_and_coupled_sweep_do_not_allocate() {
         }
     }
     assert_eq!(n, 0, "sparse solves + coupled sweep allocated {n} times");
+}
+
+/// The load cases' Newton solve (`load_solve::equilibrium`) of every case of
+/// `problems/load-cases.toml` (snubbers, a table) allocates nothing.
+#[test]
+fn load_case_equilibrium_does_not_allocate() {
+    use mountopt::load_solve::equilibrium;
+    let p = load("load-cases.toml");
+    let cases = p.load_cases.as_ref().expect("load cases");
+    let cg = p.powertrain.cg;
+    let start = nalgebra::Vector6::zeros();
+    let mut acc = 0.0;
+    let n = allocations(|| {
+        for c in &cases.cases {
+            let e = equilibrium(&p.layout, &cases.mounts, &cg, &c.load, &start, &c.name)
+                .expect("equilibrium");
+            acc += e.q[1];
+        }
+    });
+    assert!(acc.is_finite());
+    assert_eq!(n, 0, "the load-case solve allocated {n} times");
 }
