@@ -11,7 +11,6 @@
 //! ([`analyze_with_limits`]), the same numbers the optimizer's feasibility uses.
 
 use crate::elastic::{elastic_centre, ElasticCentre};
-use crate::error::LoadCaseError;
 use crate::error::SolveError;
 use crate::frames::{Frame, COORDINATE_NAMES};
 use crate::ked::{KedTable, KineticEnergy};
@@ -307,7 +306,7 @@ pub fn add_load_cases(
     analysis: &mut Analysis,
     problem: &Problem,
     cases: &LoadCases,
-) -> Result<(), LoadCaseError> {
+) -> Result<(), SolveError> {
     let results = solve_all(problem, cases)?;
     for c in &results.cases {
         for r in &c.reasons {

@@ -125,6 +125,61 @@ fn state(
     }
 }
 
+/// The tangent stiffness `K_t(q)` about `cg` (see the module docs), N/m, N/rad, N·m/rad.
+pub fn tangent_stiffness(
+    layout: &MountLayout,
+    curves: &[MountCurves],
+    cg: &Vector3<f64>,
+    q: &Vector6<f64>,
+) -> Matrix6<f64> {
+    state(layout, curves, cg, &Vector6::zeros(), q).tangent
+}
+
+/// The modes about one case's equilibrium with the tangent rates there (`modes_at`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModesAt {
+    /// The case.
+    pub case: String,
+    /// The modes with the tangent rates, Hz, ascending.
+    pub frequencies_hz: [f64; 6],
+    /// The modes with the static rates, Hz, ascending.
+    pub static_frequencies_hz: [f64; 6],
+    /// `100 (f_tangent / f_static − 1)` per mode (by rank), %.
+    pub change_percent: [f64; 6],
+}
+
+impl ModesAt {
+    /// The modes of `problem` about `q` (the equilibrium of case `case`) with the tangent
+    /// rates of `curves`, and with the static rates.
+    pub fn new(
+        problem: &Problem,
+        curves: &[MountCurves],
+        case: &str,
+        q: &Vector6<f64>,
+    ) -> Result<Self, crate::error::SolveError> {
+        let solver = crate::modal::ModalSolver::new(&problem.mass_matrix())?;
+        let cg = &problem.powertrain.cg;
+        let kt = tangent_stiffness(&problem.layout, curves, cg, q);
+        let f: [f64; 6] = solver.solve(&kt).frequencies_hz.into();
+        let f0: [f64; 6] = solver
+            .solve(&problem.stiffness_matrix())
+            .frequencies_hz
+            .into();
+        Ok(ModesAt {
+            case: case.to_string(),
+            frequencies_hz: f,
+            static_frequencies_hz: f0,
+            change_percent: [0, 1, 2, 3, 4, 5].map(|j| {
+                if f0[j] > 0.0 {
+                    100.0 * (f[j] / f0[j] - 1.0)
+                } else {
+                    0.0
+                }
+            }),
+        })
+    }
+}
+
 /// The rms distance of the mounts from `cg` (at least 1 mm), m: the length that makes
 /// moments comparable with forces in the residual norm.
 pub fn characteristic_length(layout: &MountLayout, cg: &Vector3<f64>) -> f64 {
@@ -273,6 +328,9 @@ pub struct LoadCaseResults {
     pub cases: Vec<CaseResult>,
     /// Every case passes.
     pub pass: bool,
+    /// The modes about a case's equilibrium with the tangent rates (`modes_at`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub modes_at: Option<ModesAt>,
 }
 
 /// Mount `i`'s results at `q`, and the limits it exceeds (pushed to `reasons`).
@@ -399,7 +457,10 @@ pub fn solve_case(
 
 /// Every case of `cases`: first those that start from rest, then those that start from
 /// another case's equilibrium; reported in the problem's order.
-pub fn solve_all(problem: &Problem, cases: &LoadCases) -> Result<LoadCaseResults, LoadCaseError> {
+pub fn solve_all(
+    problem: &Problem,
+    cases: &LoadCases,
+) -> Result<LoadCaseResults, crate::error::SolveError> {
     let n = cases.cases.len();
     let mut out: Vec<Option<(CaseResult, Vector6<f64>)>> = vec![None; n];
     for pass in [false, true] {
@@ -411,10 +472,23 @@ pub fn solve_all(problem: &Problem, cases: &LoadCases) -> Result<LoadCaseResults
             out[j] = Some(solve_case(problem, cases, j, &start)?);
         }
     }
+    let modes_at = match cases.modes_at {
+        Some(j) => {
+            let q = out[j].as_ref().map_or(Vector6::zeros(), |r| r.1);
+            Some(ModesAt::new(
+                problem,
+                &cases.mounts,
+                &cases.cases[j].name,
+                &q,
+            )?)
+        }
+        None => None,
+    };
     let cases: Vec<CaseResult> = out.into_iter().flatten().map(|r| r.0).collect();
     Ok(LoadCaseResults {
         pass: cases.iter().all(|c| c.pass),
         cases,
+        modes_at,
     })
 }
 
@@ -481,6 +555,7 @@ mod tests {
                 case("torque", Vector6::new(0.0, 0.0, 0.0, tq.x, tq.y, tq.z)),
             ],
             mounts: vec![MountCurves::default(); 4],
+            modes_at: None,
         };
         let r = solve_all(&p, &cases).unwrap();
         for (c, s) in r
@@ -639,9 +714,12 @@ mod tests {
             vec![-1e-4, 0.0, 1e-4],
         ));
         match solve_all(&p, &cases) {
-            Err(LoadCaseError::CurveRunsOut {
-                case, mount, axis, ..
-            }) => {
+            Err(crate::error::SolveError::LoadCase(LoadCaseError::CurveRunsOut {
+                case,
+                mount,
+                axis,
+                ..
+            })) => {
                 assert_eq!(
                     (case.as_str(), mount.as_str(), axis),
                     ("curb", "front", "v")

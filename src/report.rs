@@ -246,7 +246,7 @@ fn static_cases(out: &mut String, a: &Analysis) {
 }
 
 /// The load cases: one summary line per case (largest deflection, snubbers engaged,
-/// iterations, pass/fail), then each case's mounts.
+/// iterations, pass/fail), the modes about the `modes_at` case, then each case's mounts.
 fn load_cases(out: &mut String, l: &LoadCaseResults) {
     let _ = writeln!(
         out,
@@ -270,6 +270,28 @@ fn load_cases(out: &mut String, l: &LoadCaseResults) {
             c.iterations,
             if c.pass { "pass" } else { "FAIL" }
         );
+    }
+    if let Some(m) = &l.modes_at {
+        let _ = writeln!(
+            out,
+            "\nModes about the {} equilibrium with the tangent rates",
+            m.case
+        );
+        let _ = writeln!(
+            out,
+            "  {:<5}{:>14}{:>15}{:>10}",
+            "mode", "static (Hz)", "tangent (Hz)", "change"
+        );
+        for j in 0..6 {
+            let _ = writeln!(
+                out,
+                "  {:<5}{:>14.3}{:>15.3}{:>9.2}%",
+                j + 1,
+                m.static_frequencies_hz[j],
+                m.frequencies_hz[j],
+                m.change_percent[j]
+            );
+        }
     }
     for c in &l.cases {
         load_case(out, c);

@@ -813,3 +813,18 @@ fn an_unknown_load_case_set() {
     assert_names_key(&msg, "load_cases");
     assert_contains_all(&msg, &["unknown variant", "standard"]);
 }
+
+#[test]
+fn modes_at_an_unknown_case() {
+    let text = format!(
+        "{}\n[[load_case]]\nname = \"pothole\"\nacceleration_g = [0, -3, 0]\n",
+        replace_once(
+            THESIS,
+            "name = \"thesis\"\n",
+            "name = \"thesis\"\nmodes_at = \"curb\"\n"
+        )
+    );
+    let msg = reject("problem.toml", &text);
+    assert_names_key(&msg, "modes_at");
+    assert_contains_all(&msg, &["unknown load case", "\"curb\"", "pothole"]);
+}

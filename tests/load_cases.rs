@@ -254,3 +254,47 @@ fn results_do_not_depend_on_the_file_units() {
     let (si, _) = run(&in_si(&problem(extra)));
     assert_close(&mm["load_cases"], &si["load_cases"], 1e-9, "load_cases");
 }
+
+#[test]
+fn modes_about_the_curb_with_the_tangent_rates() {
+    // The shipped example: its left rear mount's table is 70 N/mm at the curb position
+    // (50 N/mm at zero), so the modes about the curb move up.
+    let (v, _) = analyze_json(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/load-cases.toml"),
+    );
+    let m = &v["load_cases"]["modes_at"];
+    assert_eq!(m["case"], "curb");
+    let change: Vec<f64> = m["change_percent"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert!(
+        change.iter().all(|c| *c >= -1e-9) && change[0] > 1.0,
+        "{change:?}"
+    );
+    let f0: Vec<f64> = m["static_frequencies_hz"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!(f0, frequencies(&v));
+    // With linear curves the tangent rates are the static ones: no change.
+    let text = format!(
+        "{}\n[[load_case]]\nname = \"rest\"\n",
+        replace_once(
+            THESIS,
+            "name = \"thesis\"\n",
+            "name = \"thesis\"\nmodes_at = \"rest\"\n"
+        )
+    );
+    let (v, _) = run(&text);
+    for c in v["load_cases"]["modes_at"]["change_percent"]
+        .as_array()
+        .unwrap()
+    {
+        assert!(c.as_f64().unwrap().abs() < 1e-9, "{c}");
+    }
+}

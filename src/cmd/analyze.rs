@@ -23,8 +23,14 @@ pub fn analyze(file: &Path, json: bool, out: Option<&Path>) -> anyhow::Result<()
         };
     if let Some(cases) = &problem.load_cases {
         // A case without equilibrium is a property of the problem's loads and curves.
-        mountopt::analysis::add_load_cases(&mut analysis, &problem, cases)
-            .map_err(|e| InputError::Argument(format!("`{}`: `load_case`: {e}", file.display())))?;
+        match mountopt::analysis::add_load_cases(&mut analysis, &problem, cases) {
+            Err(mountopt::error::SolveError::LoadCase(e)) => {
+                return Err(
+                    InputError::Argument(format!("`{}`: `load_case`: {e}", file.display())).into(),
+                )
+            }
+            r => r.with_context(|| format!("analysing {}", file.display()))?,
+        }
     }
     // Nothing non-finite is printed or written, whatever the output form.
     mountopt::finite::check_value(&analysis)

@@ -20,7 +20,9 @@
 //! by one, any other name adds a case. Validation: [`setup`]. A case may name another
 //! (`start_from`, e.g. the curb) whose equilibrium Newton's method starts from: the
 //! preloaded position. With convex mount energies the equilibrium is unique, so the
-//! start changes the iterations, not the result.
+//! start changes the iterations, not the result. `modes_at = "curb"` (any case's name)
+//! also solves the modes about that case's equilibrium with the mounts' tangent rates
+//! `k g′(d)` (the preloaded position: a snubber in contact stiffens the modes).
 //!
 //! Units: SI (m, N, N·m, rad); g in `criteria.gravity`. References:
 //! `shared/pms-model.md`; Yu, Naganathan & Dukkipati, Mech. Mach. Theory 36 (2001).
@@ -70,6 +72,9 @@ pub struct LoadCases {
     pub cases: Vec<LoadCase>,
     /// Each mount's curves and limits, in the layout's order.
     pub mounts: Vec<MountCurves>,
+    /// The case (index in `cases`) about whose equilibrium the modes are also solved with
+    /// the tangent rates (`modes_at`).
+    pub modes_at: Option<usize>,
 }
 
 /// The generalised load at `cg` of a case's parts (see the module docs).

@@ -8,7 +8,8 @@
 //! its ratios and factor are finite and > 0 and its torque within the torque bound; the
 //! ratios are refused without a torque; a point load has a point and a force or a moment,
 //! finite and bounded; `start_from` names another case, which does not itself start from
-//! a case. An error in a key the standard set gave is reported at `load_cases`.
+//! a case; `modes_at` names a case. An error in a key the standard set gave is reported
+//! at `load_cases`.
 
 use super::{case_load, standard, LoadCase, LoadCases, PointLoad};
 use crate::error::FieldError;
@@ -50,16 +51,38 @@ pub fn validate(problem: &Problem, file: &ProblemFile) -> Result<Option<LoadCase
         .collect::<Result<Vec<MountCurves>, _>>()?;
     let specs = merged_specs(problem, file)?;
     if specs.is_empty() {
+        if file.modes_at.is_some() {
+            return Err(FieldError::new(
+                "modes_at",
+                "names a load case, but the problem has none (load_cases = \"standard\" or [[load_case]])",
+            ));
+        }
         return Ok(None);
     }
     let names: Vec<&str> = specs.iter().map(|s| s.spec.name.as_str()).collect();
+    let modes_at = match &file.modes_at {
+        None => None,
+        Some(name) => Some(names.iter().position(|n| n == name).ok_or_else(|| {
+            FieldError::new(
+                "modes_at",
+                format!(
+                    "unknown load case {name:?}; the cases are {}",
+                    names.join(", ")
+                ),
+            )
+        })?),
+    };
     let mut cases = Vec::with_capacity(specs.len());
     for s in &specs {
         let mut case = load_case(problem, file, s)?;
         case.start_from = start_from(s, &specs, &names)?;
         cases.push(case);
     }
-    Ok(Some(LoadCases { cases, mounts }))
+    Ok(Some(LoadCases {
+        cases,
+        mounts,
+        modes_at,
+    }))
 }
 
 /// A case's keys and where they came from.

@@ -23,6 +23,10 @@ pub struct ProblemFile {
     /// A named set of load cases (`"standard"`), besides (and overridden by) `[[load_case]]`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub load_cases: Option<LoadCaseSet>,
+    /// A load case (e.g. `"curb"`) about whose equilibrium the modes are also solved, with
+    /// the mounts' tangent rates there.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub modes_at: Option<String>,
     /// Units of every quantity in the file.
     pub units: Units,
     /// Which way is up and where the crankshaft points.
