@@ -59,9 +59,10 @@ struct State {
     tangent: Matrix6<f64>,
 }
 
-/// The local shapes of mount `m` at `q` about `cg` and its local deflections.
+/// The local shapes of mount `i` (with its `curves`) at `q` about `cg`, and its local
+/// deflections (m). Allocation-free.
 #[inline]
-fn mount_shapes(
+pub fn mount_state(
     layout: &MountLayout,
     curves: &MountCurves,
     i: usize,
@@ -88,7 +89,7 @@ fn state(
     let (mut ktt, mut ktr, mut krr) = (Matrix3::zeros(), Matrix3::zeros(), Matrix3::zeros());
     for (i, c) in curves.iter().enumerate() {
         let m = &layout.mounts[i];
-        let (shapes, _) = mount_shapes(layout, c, i, cg, q);
+        let (shapes, _) = mount_state(layout, c, i, cg, q);
         let k = m.rate.static_rates();
         let mut local = Vector3::zeros();
         let mut slopes = Vector3::zeros();
@@ -343,7 +344,7 @@ fn mount_load(
 ) -> MountLoad {
     let layout = &problem.layout;
     let m = &layout.mounts[i];
-    let (shapes, d) = mount_shapes(layout, curves, i, &problem.powertrain.cg, q);
+    let (shapes, d) = mount_state(layout, curves, i, &problem.powertrain.cg, q);
     let k = m.rate.static_rates();
     let force: [f64; 3] = [0, 1, 2].map(|a| k[a] * shapes[a].g);
     let reaction = m.axes * -Vector3::from(force);
@@ -394,7 +395,7 @@ fn runs_out(
 ) -> Result<(), LoadCaseError> {
     let cg = &problem.powertrain.cg;
     for (i, c) in curves.iter().enumerate() {
-        let (shapes, d) = mount_shapes(&problem.layout, c, i, cg, q);
+        let (shapes, d) = mount_state(&problem.layout, c, i, cg, q);
         if let Some(a) = (0..3).find(|&a| shapes[a].beyond_end_m > 0.0) {
             let side = if d[a] < 0.0 { NEGATIVE } else { POSITIVE };
             let end = c.axes[a].end_m(side).unwrap_or(0.0);

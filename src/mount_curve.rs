@@ -182,6 +182,14 @@ impl AxisCurve {
         }
     }
 
+    /// The free travel on `side` of a progressive curve, m (`None` for the others).
+    pub fn free_travel_m(&self, side: usize) -> Option<f64> {
+        match self {
+            AxisCurve::Progressive { free_travel_m, .. } => Some(free_travel_m[side]),
+            _ => None,
+        }
+    }
+
     /// `linear`, `progressive` or `table`.
     pub fn name(&self) -> &'static str {
         match self {

@@ -10,7 +10,11 @@
 //! - separation `ρ_s Σ_j max(0, Δ_j − (f_{j+1} − f_j))²` (Hz), `Δ_j` = a fixed gap or a
 //!   ratio of `f_j`;
 //! - static limits (gravity, and torque reaction when given): `ρ Σ_i max(0, d_i/d_max − 1)²`
-//!   and the same for loads;
+//!   and the same for loads; with `load_cases = true` also, in every load case (`load_solve`,
+//!   each solved from rest), `ρ Σ_ia max(0, |d_ia|/d_max,ia − 1)²` over the mounts'
+//!   `max_deflection_mm` and the same over `max_force_n`, and in the cases of `no_snubber`
+//!   `ρ Σ_ia (e_ia / t_ia)²`, `e` the snubber engagement and `t` the free travel; a case
+//!   without equilibrium costs [`NON_FINITE_COST`] (infinitely infeasible);
 //! - rate-ratio limits: `ρ_r Σ [max(0, (lo − r)/lo)² + max(0, (r − hi)/hi)²]`.
 //!
 //! Defaults `w_j = 1`, `ρ_f = ρ_s = 10`; the band and the gap default to `[criteria]`
@@ -25,6 +29,8 @@ use crate::error::FieldError;
 use crate::frames::{Frame, FrameKind, COORDINATE_NAMES};
 use crate::ked::ked_fractions;
 use crate::limits::{FrequencyLimits, LimitsSource};
+use crate::load_case::LoadCases;
+use crate::load_solve::{equilibrium, mount_state};
 use crate::model::{MountLayout, Problem};
 use crate::problem::raw_optimize::{
     DecouplingForm, FrameName, ObjectiveSpec, StaticLimitSpec, TargetSpec,
@@ -65,6 +71,22 @@ pub struct StaticLimits {
     /// Load cases `[F; M]` at the CG: gravity, and torque reaction when given.
     #[serde(skip)]
     pub loads: Vec<Vector6<f64>>,
+    /// The nonlinear load cases, when `load_cases = true` or `no_snubber` is given.
+    #[serde(skip)]
+    pub load_cases: Option<LoadCaseLimits>,
+}
+
+/// The load cases of the static limits (`[optimize.objective.static] load_cases`,
+/// `no_snubber`): each mount direction's deflection and force relative to its limits,
+/// and, in the named cases, snubber engagement relative to the free travel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadCaseLimits {
+    /// The cases and the mounts' curves.
+    pub cases: LoadCases,
+    /// Whether the limits of `max_deflection_mm` and `max_force_n` count.
+    pub limits: bool,
+    /// Per case: snubber contact forbidden.
+    pub no_snubber: Vec<bool>,
 }
 
 /// The validated objective.
@@ -300,7 +322,11 @@ fn target(tf: &str, t: &TargetSpec) -> Result<Target, FieldError> {
 
 /// `[optimize.objective.static]`: limits in SI and the load cases (gravity, and torque
 /// reaction when given).
-fn static_limits(problem: &Problem, s: &StaticLimitSpec) -> Result<StaticLimits, FieldError> {
+fn static_limits(
+    problem: &Problem,
+    s: &StaticLimitSpec,
+    load_cases: Option<&LoadCases>,
+) -> Result<StaticLimits, FieldError> {
     let sf = "optimize.objective.static";
     let len = problem.units.length_to_si();
     let max_deflection_m = s
@@ -311,10 +337,11 @@ fn static_limits(problem: &Problem, s: &StaticLimitSpec) -> Result<StaticLimits,
         .max_load_n
         .map(|d| positive(&format!("{sf}.max_load_n"), d))
         .transpose()?;
-    if max_deflection_m.is_none() && max_load_n.is_none() {
+    let load_cases = load_case_limits(s, load_cases)?;
+    if max_deflection_m.is_none() && max_load_n.is_none() && load_cases.is_none() {
         return Err(FieldError::new(
             sf,
-            "expected max_deflection and/or max_load_n",
+            "expected max_deflection and/or max_load_n (or load_cases = true, no_snubber)",
         ));
     }
     let g =
@@ -328,8 +355,103 @@ fn static_limits(problem: &Problem, s: &StaticLimitSpec) -> Result<StaticLimits,
         max_deflection_m,
         max_load_n,
         rho: positive(&format!("{sf}.rho"), s.rho.unwrap_or(10.0))?,
-        loads,
+        loads: if max_deflection_m.is_none() && max_load_n.is_none() {
+            Vec::new()
+        } else {
+            loads
+        },
+        load_cases,
     })
+}
+
+/// `load_cases` and `no_snubber` of `[optimize.objective.static]` against the problem's
+/// load cases.
+fn load_case_limits(
+    s: &StaticLimitSpec,
+    cases: Option<&LoadCases>,
+) -> Result<Option<LoadCaseLimits>, FieldError> {
+    let sf = "optimize.objective.static";
+    let limits = s.load_cases.unwrap_or(false);
+    if !limits && s.no_snubber.is_none() {
+        return Ok(None);
+    }
+    let key = if limits { "load_cases" } else { "no_snubber" };
+    let Some(cases) = cases else {
+        return Err(FieldError::new(
+            format!("{sf}.{key}"),
+            "the problem has no load cases (load_cases = \"standard\" or [[load_case]])",
+        ));
+    };
+    let mut no_snubber = vec![false; cases.cases.len()];
+    for (i, name) in s.no_snubber.iter().flatten().enumerate() {
+        let Some(j) = cases.cases.iter().position(|c| c.name == *name) else {
+            let names: Vec<&str> = cases.cases.iter().map(|c| c.name.as_str()).collect();
+            return Err(FieldError::new(
+                format!("{sf}.no_snubber[{i}]"),
+                format!(
+                    "unknown load case {name:?}; the cases are {}",
+                    names.join(", ")
+                ),
+            ));
+        };
+        no_snubber[j] = true;
+    }
+    Ok(Some(LoadCaseLimits {
+        cases: cases.clone(),
+        limits,
+        no_snubber,
+    }))
+}
+
+/// The load-case part of the static term (see the module docs). Allocation-free, but
+/// for a case without equilibrium.
+fn load_case_terms(
+    lc: &LoadCaseLimits,
+    rho: f64,
+    layout: &MountLayout,
+    cg: &nalgebra::Vector3<f64>,
+    t: &mut Terms,
+    v: &mut Violations,
+) {
+    let curves = &lc.cases.mounts;
+    let mut add = |ex: f64| {
+        t.statics += rho * ex * ex;
+        v.statics_relative = v.statics_relative.max(ex);
+    };
+    for (j, case) in lc.cases.cases.iter().enumerate() {
+        let Ok(e) = equilibrium(
+            layout,
+            curves,
+            cg,
+            &case.load,
+            &Vector6::zeros(),
+            &case.name,
+        ) else {
+            add(f64::INFINITY);
+            continue;
+        };
+        for (i, c) in curves.iter().enumerate() {
+            let (shapes, d) = mount_state(layout, c, i, cg, &e.q);
+            let k = layout.mounts[i].rate.static_rates();
+            for a in 0..3 {
+                if lc.limits {
+                    if let Some(l) = c.max_deflection_m[a] {
+                        add((d[a].abs() / l - 1.0).max(0.0));
+                    }
+                    if let Some(l) = c.max_force_n[a] {
+                        add(((k[a] * shapes[a].g).abs() / l - 1.0).max(0.0));
+                    }
+                }
+                let side = usize::from(d[a] >= 0.0);
+                if let (true, Some(tr)) = (lc.no_snubber[j], c.axes[a].free_travel_m(side)) {
+                    add(shapes[a].snubber_m / tr);
+                }
+            }
+        }
+    }
+    if !t.statics.is_finite() {
+        t.statics = NON_FINITE_COST;
+    }
 }
 
 /// Per frame (vehicle, principal, TRA): its axes `Q` and the mass `T M Tᵀ` in it.
@@ -353,11 +475,12 @@ fn frames(problem: &Problem) -> (Matrix6<f64>, FrameMasses) {
 }
 
 impl Objective {
-    /// Validate `[optimize.objective]` for `problem`.
+    /// Validate `[optimize.objective]` for `problem` (with its load cases, if any).
     pub fn new(
         problem: &Problem,
         spec: &ObjectiveSpec,
         ratio_limits: Vec<RatioLimit>,
+        load_cases: Option<&LoadCases>,
     ) -> Result<Objective, FieldError> {
         let f = "optimize.objective";
         let weights = spec.weights.unwrap_or([1.0; 6]);
@@ -392,7 +515,7 @@ impl Objective {
         let statics = spec
             .statics
             .as_ref()
-            .map(|s| static_limits(problem, s))
+            .map(|s| static_limits(problem, s, load_cases))
             .transpose()?;
         let (mass, frames) = frames(problem);
         Ok(Objective {
@@ -549,6 +672,9 @@ impl Objective {
             } else {
                 t.statics = NON_FINITE_COST;
                 v.statics_relative = f64::INFINITY;
+            }
+            if let Some(lc) = &s.load_cases {
+                load_case_terms(lc, s.rho, layout, cg, t, v);
             }
         }
         for r in &self.ratio_limits {

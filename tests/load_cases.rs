@@ -298,3 +298,95 @@ fn modes_about_the_curb_with_the_tangent_rates() {
         assert!(c.as_f64().unwrap().abs() < 1e-9, "{c}");
     }
 }
+
+/// `problems/load-cases.toml` with an `[optimize]` section whose static limits take the
+/// load cases (`static_keys`).
+fn with_optimize(static_keys: &str) -> String {
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/load-cases.toml"),
+    )
+    .unwrap();
+    format!(
+        "{text}\n[optimize.objective]\nframe = \"vehicle\"\nstatic = {{ {static_keys} }}\n\n[[optimize.mount]]\nname = \"front\"\nstiffness = {{ factor = [0.5, 2.0] }}\n"
+    )
+}
+
+/// The nominal design's static term and its largest relative violation.
+fn nominal_statics(text: &str) -> (f64, f64) {
+    let p = mountopt::problem::from_str(
+        text,
+        mountopt::problem::Format::Toml,
+        std::path::Path::new("p.toml"),
+    )
+    .unwrap();
+    let o = &p.optimize.as_ref().unwrap().objective;
+    let k = p.stiffness_matrix();
+    let m = mountopt::modal::solve(&p.mass_matrix(), &k).unwrap();
+    let f: [f64; 6] = m.frequencies_hz.into();
+    let (t, v) = o.evaluate(&f, &m.modes, &p.layout, &p.powertrain.cg, &k);
+    assert!(!v.feasible || v.statics_relative == 0.0);
+    (t.statics, v.statics_relative)
+}
+
+#[test]
+fn the_optimizer_sees_the_load_case_limits_and_snubber_contact() {
+    let (v, _) = analyze_json(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/load-cases.toml"),
+    );
+    // The largest excess over a max_force_n / max_deflection_mm in any case, from the
+    // analysis (every mount of the example has limits on all three directions but the
+    // left and right rear's forces).
+    let mut worst: f64 = 0.0;
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/load-cases.toml"),
+    )
+    .unwrap();
+    let p = mountopt::problem::from_str(
+        &text,
+        mountopt::problem::Format::Toml,
+        std::path::Path::new("p.toml"),
+    )
+    .unwrap();
+    let lc = p.load_cases.as_ref().unwrap();
+    for c in v["load_cases"]["cases"].as_array().unwrap() {
+        for (m, curves) in c["mounts"].as_array().unwrap().iter().zip(&lc.mounts) {
+            for a in 0..3 {
+                let d = m["deflection_local_m"][a].as_f64().unwrap().abs();
+                let f = m["reaction_local_n"][a].as_f64().unwrap().abs();
+                if let Some(l) = curves.max_deflection_m[a] {
+                    worst = worst.max(d / l - 1.0);
+                }
+                if let Some(l) = curves.max_force_n[a] {
+                    worst = worst.max(f / l - 1.0);
+                }
+            }
+        }
+    }
+    assert!(worst > 0.0, "the example exceeds a limit in full_throttle");
+    let (term, viol) = nominal_statics(&with_optimize("load_cases = true"));
+    assert!(term > 0.0);
+    assert!((viol - worst).abs() < 1e-8, "{viol} vs {worst}");
+    // Snubber contact forbidden in full throttle: the front w is 3.885 mm into its
+    // snubber past 5 mm of free travel (the analysis's numbers), the largest relative.
+    let ft = case(&v, "full_throttle");
+    let e = ft["mounts"][0]["snubber_engagement_m"][2].as_f64().unwrap();
+    let (_, viol) = nominal_statics(&with_optimize("no_snubber = [\"full_throttle\"]"));
+    assert!((viol - e / 0.005).abs() < 1e-8, "{viol} vs {}", e / 0.005);
+    // Curb has no snubber contact: no violation.
+    let (term, viol) = nominal_statics(&with_optimize("no_snubber = [\"curb\"]"));
+    assert_eq!((term, viol), (0.0, 0.0));
+}
+
+#[test]
+fn no_snubber_names_a_known_case() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(
+        dir.path(),
+        "p.toml",
+        &with_optimize("no_snubber = [\"curbb\"]"),
+    );
+    let out = mountopt(&["analyze".as_ref(), p.as_os_str()], None);
+    assert_eq!(out.code, Some(2), "{}", out.stderr);
+    assert_names_key(&out.stderr, "optimize.objective.static.no_snubber[0]");
+    assert_contains_all(&out.stderr, &["unknown load case", "\"curbb\""]);
+}

@@ -10,6 +10,7 @@
 
 use crate::design::DesignSpace;
 use crate::error::FieldError;
+use crate::load_case::LoadCases;
 use crate::model::Problem;
 use crate::objective::Objective;
 use crate::problem::raw_optimize::{
@@ -111,16 +112,23 @@ pub struct OptimizeSetup {
 impl OptimizeSetup {
     /// Validate `spec` for `problem`. `base_dir` resolves catalogue paths; `tolerances`
     /// and `vehicle` are the problem's validated `[tolerance]` and the frame variant of
-    /// its `[vehicle]`, which the robust and full-vehicle options need.
+    /// its `[vehicle]`, which the robust and full-vehicle options need; `load_cases` its
+    /// load cases, which the objective's load-case limits need.
     pub fn new(
         problem: &Problem,
         spec: &OptimizeSpec,
         base_dir: &Path,
         tolerances: Option<&Tolerances>,
         vehicle: Option<FrameVariant>,
+        load_cases: Option<&LoadCases>,
     ) -> Result<Self, FieldError> {
         let space = DesignSpace::new(problem, spec, base_dir)?;
-        let objective = Objective::new(problem, &spec.objective, space.ratio_limits.clone())?;
+        let objective = Objective::new(
+            problem,
+            &spec.objective,
+            space.ratio_limits.clone(),
+            load_cases,
+        )?;
         let robust = spec
             .robust
             .as_ref()

@@ -249,7 +249,7 @@ pub struct TargetSpec {
 }
 
 /// `[optimize.objective.static]`: limits under gravity (and torque reaction when given).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StaticLimitSpec {
     /// Largest mount deflection magnitude (length unit).
@@ -261,6 +261,14 @@ pub struct StaticLimitSpec {
     /// Penalty weight on squared relative excess (default 10).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rho: Option<f64>,
+    /// Include the load cases: every mount direction's deflection relative to its
+    /// `max_deflection_mm` and force relative to its `max_force_n`, in every case.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub load_cases: Option<bool>,
+    /// Load cases in which no snubber may be in contact (the engagement relative to the
+    /// free travel is the excess).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub no_snubber: Option<Vec<String>>,
 }
 
 /// `[optimize.solver]`: search settings (all optional).

@@ -1,9 +1,10 @@
 //! Validation of the optional sections, `[vehicle]`, `[tolerance]`, `[optimize]` and the
 //! load cases (`load_cases`, `[[load_case]]`, the mounts' curves), once
 //! the core (powertrain, mounts, criteria) is a validated [`Problem`]: each becomes its
-//! typed, SI part ([`VehicleModel`], [`ToleranceSetup`], [`OptimizeSetup`]). They are
-//! validated in that order, because the robust and full-vehicle options of `[optimize]`
-//! need the other two. Catalogue paths resolve against `base_dir` (the problem file's
+//! typed, SI part ([`LoadCases`], [`VehicleModel`], [`ToleranceSetup`], [`OptimizeSetup`]).
+//! They are validated in that order, because the objectives' load-case limits need the
+//! load cases, and the robust and full-vehicle options of `[optimize]` the vehicle and
+//! the tolerances. Catalogue paths resolve against `base_dir` (the problem file's
 //! directory).
 
 use super::raw::ProblemFile;
@@ -45,6 +46,7 @@ pub fn validate(
     file: &ProblemFile,
     base_dir: &Path,
 ) -> Result<Sections, SectionError> {
+    let load_cases = crate::load_case::setup::validate(problem, file)?;
     let vehicle = file
         .vehicle
         .as_ref()
@@ -54,7 +56,7 @@ pub fn validate(
     let tolerance = file
         .tolerance
         .as_ref()
-        .map(|t| ToleranceSetup::new(problem, t, objective))
+        .map(|t| ToleranceSetup::new(problem, t, objective, load_cases.as_ref()))
         .transpose()?;
     let optimize = file
         .optimize
@@ -66,10 +68,10 @@ pub fn validate(
                 base_dir,
                 tolerance.as_ref().map(|t| &t.tolerances),
                 vehicle.as_ref().map(|v| v.variant),
+                load_cases.as_ref(),
             )
         })
         .transpose()?;
-    let load_cases = crate::load_case::setup::validate(problem, file)?;
     Ok(Sections {
         load_cases,
         optimize,

@@ -8,6 +8,7 @@
 
 use super::Tolerances;
 use crate::error::FieldError;
+use crate::load_case::LoadCases;
 use crate::model::Problem;
 use crate::objective::Objective;
 use crate::problem::raw_optimize::ObjectiveSpec;
@@ -31,11 +32,12 @@ pub struct ToleranceSetup {
 
 impl ToleranceSetup {
     /// Validate `spec` for `problem`; `objective` is the problem's `[optimize.objective]`
-    /// if it has one.
+    /// if it has one, `load_cases` its load cases (for the objective's load-case limits).
     pub fn new(
         problem: &Problem,
         spec: &ToleranceSpec,
         objective: Option<&ObjectiveSpec>,
+        load_cases: Option<&LoadCases>,
     ) -> Result<Self, FieldError> {
         let tolerances = Tolerances::new(problem, spec)?;
         if spec.samples == Some(0) {
@@ -44,8 +46,12 @@ impl ToleranceSetup {
                 "expected at least 1 sample, found 0",
             ));
         }
-        let objective =
-            Objective::new(problem, &objective.cloned().unwrap_or_default(), Vec::new())?;
+        let objective = Objective::new(
+            problem,
+            &objective.cloned().unwrap_or_default(),
+            Vec::new(),
+            load_cases,
+        )?;
         Ok(Self {
             tolerances,
             objective,
