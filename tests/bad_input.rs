@@ -828,3 +828,30 @@ fn modes_at_an_unknown_case() {
     assert_names_key(&msg, "modes_at");
     assert_contains_all(&msg, &["unknown load case", "\"curb\"", "pothole"]);
 }
+
+#[test]
+fn a_forward_direction_that_is_not_horizontal() {
+    let msg = reject_edit("crank = \"+x\"", "crank = \"+x\"\nforward = [0, 1, 1]");
+    assert_names_key(&msg, "axes.forward");
+    assert_contains_all(&msg, &["horizontal"]);
+}
+
+#[test]
+fn a_gear_ratio_without_a_torque() {
+    let text = format!("{THESIS}\n[[load_case]]\nname = \"coast\"\ngear_ratio = 3.6\n");
+    let msg = reject("problem.toml", &text);
+    assert_names_key(&msg, "load_case[0].gear_ratio");
+    assert_contains_all(&msg, &["\"coast\"", "without a torque"]);
+}
+
+#[test]
+fn a_curve_in_a_direction_without_a_rate() {
+    // The thesis's front mount with a zero rate along u, and a curve there.
+    let o = "stiffness = [150, 700, 150]\norientation = { euler_zxz = [0, -20, 0] }";
+    let msg = reject_edit(
+        o,
+        "stiffness = [0, 700, 150]\norientation = { euler_zxz = [0, -20, 0] }\ncurve.u = { free_travel_mm = 3, snubber_rate = 900 }",
+    );
+    assert_names_key(&msg, "mount[0].curve.u");
+    assert_contains_all(&msg, &["no static rate"]);
+}
