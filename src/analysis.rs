@@ -296,12 +296,17 @@ fn dynamic_rate_warnings(problem: &Problem, d: &DynamicModes, warnings: &mut Vec
     }
 }
 
+/// A rotation of the powertrain above which a load case warns that the small-rotation
+/// kinematics lose accuracy, rad (3°).
+pub const LARGE_ROTATION_WARNING_RAD: f64 = 3.0 * std::f64::consts::PI / 180.0;
+
 /// A deflection above which a load case warns when the direction has no travel limit, m
 /// (the gravity case's 20 mm).
 pub const UNLIMITED_DEFLECTION_WARNING_M: f64 = 0.02;
 
 /// Add the load cases' equilibria (`load_solve`) to `analysis`, with a warning for each
-/// limit a case exceeds and for each deflection over 20 mm where no travel limit is set.
+/// limit a case exceeds, for each deflection over 20 mm where no travel limit is set, and
+/// for a rotation over [`LARGE_ROTATION_WARNING_RAD`].
 pub fn add_load_cases(
     analysis: &mut Analysis,
     problem: &Problem,
@@ -309,6 +314,14 @@ pub fn add_load_cases(
 ) -> Result<(), SolveError> {
     let results = solve_all(problem, cases)?;
     for c in &results.cases {
+        let rot = nalgebra::Vector3::from(c.rotation_rad).norm();
+        if rot > LARGE_ROTATION_WARNING_RAD {
+            analysis.warnings.push(format!(
+                "load case {:?} rotates the powertrain by {:.1} deg; the small-rotation kinematics lose accuracy beyond 3 deg",
+                c.name,
+                rot.to_degrees()
+            ));
+        }
         for r in &c.reasons {
             analysis
                 .warnings

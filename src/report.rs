@@ -2,7 +2,8 @@
 //!
 //! The text report shows frequencies in Hz, KED in %, deflections in mm and forces in N
 //! (stated in each header); the JSON form (serde) stays in SI. [`outputs`] gives the
-//! files of `mountopt analyze --out`: `analysis.json` and `modes.csv`.
+//! files of `mountopt analyze --out`: `analysis.json`, `modes.csv` and, with load cases,
+//! `load_cases.csv`.
 
 use crate::analysis::Analysis;
 use crate::frames::COORDINATE_NAMES;
@@ -426,11 +427,58 @@ pub fn modes_csv(a: &Analysis) -> Result<Vec<u8>, csv::Error> {
     w.into_inner().map_err(|e| e.into_error().into())
 }
 
+/// `load_cases.csv`: one row per load case and mount, SI: the local deflections,
+/// reactions, tangent rates and snubber engagements along u, v, w, the smallest margins
+/// to the end of travel and to the load limit (empty without one), the case's verdict.
+pub fn load_cases_csv(l: &LoadCaseResults) -> Result<Vec<u8>, csv::Error> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut head = vec!["case".to_string(), "mount".to_string()];
+    for q in [
+        "deflection_m",
+        "reaction_n",
+        "tangent_rate_n_per_m",
+        "snubber_m",
+    ] {
+        head.extend(["u", "v", "w"].map(|a| format!("{q}_{a}")));
+    }
+    head.extend(["travel_margin_m", "force_margin_n", "case_pass"].map(String::from));
+    w.write_record(&head)?;
+    let min = |v: &[Option<f64>; 3]| {
+        v.iter()
+            .flatten()
+            .copied()
+            .reduce(f64::min)
+            .map_or(String::new(), |x| format!("{x:.9e}"))
+    };
+    for c in &l.cases {
+        for m in &c.mounts {
+            let mut row = vec![c.name.clone(), m.name.clone()];
+            for v in [
+                m.deflection_local_m,
+                m.reaction_local_n,
+                m.tangent_rate_n_per_m,
+                m.snubber_engagement_m,
+            ] {
+                row.extend(v.iter().map(|x| format!("{x:.9e}")));
+            }
+            row.push(min(&m.travel_margin_m));
+            row.push(min(&m.force_margin_n));
+            row.push(c.pass.to_string());
+            w.write_record(&row)?;
+        }
+    }
+    w.into_inner().map_err(|e| e.into_error().into())
+}
+
 /// The files of `mountopt analyze --out DIR`: `analysis.json` (the JSON contract, SI)
-/// and `modes.csv`.
+/// and `modes.csv`; with load cases also `load_cases.csv`.
 pub fn outputs(a: &Analysis) -> Result<Vec<Output>, OutputError> {
-    Ok(vec![
+    let mut out = vec![
         Output::json("analysis.json", a)?,
         Output::new("modes.csv", modes_csv(a)?),
-    ])
+    ];
+    if let Some(l) = &a.load_cases {
+        out.push(Output::new("load_cases.csv", load_cases_csv(l)?));
+    }
+    Ok(out)
 }

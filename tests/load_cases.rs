@@ -390,3 +390,45 @@ fn no_snubber_names_a_known_case() {
     assert_names_key(&out.stderr, "optimize.objective.static.no_snubber[0]");
     assert_contains_all(&out.stderr, &["unknown load case", "\"curbb\""]);
 }
+
+#[test]
+fn analyze_out_writes_load_cases_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "problem.toml", &problem(""));
+    let out_dir = dir.path().join("out");
+    let out = mountopt(
+        &[
+            "analyze".as_ref(),
+            p.as_os_str(),
+            "--out".as_ref(),
+            out_dir.as_os_str(),
+        ],
+        None,
+    );
+    assert_eq!(out.code, Some(0), "{}", out.stderr);
+    assert_eq!(
+        entries(&out_dir),
+        ["analysis.json", "load_cases.csv", "modes.csv"]
+    );
+    let text = std::fs::read_to_string(out_dir.join("load_cases.csv")).unwrap();
+    let mut lines = text.lines();
+    assert!(lines
+        .next()
+        .unwrap()
+        .starts_with("case,mount,deflection_m_u,"));
+    // 8 standard cases x 4 mounts.
+    assert_eq!(lines.count(), 32);
+    // Without load cases: no such file (the thesis).
+    let bare = dir.path().join("bare");
+    let out = mountopt(
+        &[
+            "analyze".as_ref(),
+            thesis_path().as_os_str(),
+            "--out".as_ref(),
+            bare.as_os_str(),
+        ],
+        None,
+    );
+    assert_eq!(out.code, Some(0));
+    assert_eq!(entries(&bare), ["analysis.json", "modes.csv"]);
+}
