@@ -33,9 +33,14 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+/// One counted window at a time: the counter is global, so another test's counted
+/// allocations (its probe below) must not fall into this window.
+static WINDOW: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 /// Allocations made by `f` on this thread. Also checks that the counter sees a
 /// deliberate allocation, so a zero means something.
 fn allocations(f: impl FnOnce()) -> usize {
+    let _window = WINDOW.lock().unwrap_or_else(|e| e.into_inner());
     let before = ALLOCATIONS.load(Ordering::SeqCst);
     COUNTING.with(|c| c.set(true));
     f();
