@@ -432,3 +432,40 @@ fn analyze_out_writes_load_cases_csv() {
     assert_eq!(out.code, Some(0));
     assert_eq!(entries(&bare), ["analysis.json", "modes.csv"]);
 }
+
+#[test]
+fn the_html_report_lists_the_load_cases() {
+    let dir = tempfile::tempdir().unwrap();
+    let an = dir.path().join("an");
+    let example = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/load-cases.toml");
+    let out = mountopt(
+        &[
+            "analyze".as_ref(),
+            example.as_os_str(),
+            "--out".as_ref(),
+            an.as_os_str(),
+        ],
+        None,
+    );
+    assert_eq!(out.code, Some(0), "{}", out.stderr);
+    let page = dir.path().join("report.html");
+    let out = mountopt(
+        &[
+            "report".as_ref(),
+            an.as_os_str(),
+            "--out".as_ref(),
+            page.as_os_str(),
+        ],
+        None,
+    );
+    assert_eq!(out.code, Some(0), "{}", out.stderr);
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert_contains_all(
+        &html,
+        &[
+            "Load cases on the nonlinear mounts: load-cases",
+            "full_throttle",
+            "pothole",
+        ],
+    );
+}

@@ -9,7 +9,7 @@
 
 use super::page::{Block, Cell, Section};
 use super::plots::{self, Band, ModeSet};
-use super::read::{Analysis, KedTable, StaticCase};
+use super::read::{Analysis, KedTable, LoadCases, StaticCase};
 use super::HtmlError;
 
 /// The optimizer's default lower band limit, Hz (`[optimize.objective] f_lo`).
@@ -187,7 +187,67 @@ pub fn sections(a: &Analysis, label: &str) -> Result<Vec<Section>, HtmlError> {
         })
         .collect();
     s2.plots(heat?, 1);
-    Ok(vec![s1, s2, tra_section(a)?, statics_section(a)?])
+    let mut out = vec![s1, s2, tra_section(a)?, statics_section(a)?];
+    if let Some(l) = &a.load_cases {
+        out.push(load_cases_section(&a.name, l));
+    }
+    Ok(out)
+}
+
+/// The load cases on the nonlinear mounts: one row per case (largest local deflection
+/// and where, snubbers engaged, Newton iterations, pass/fail) and the limits exceeded.
+fn load_cases_section(name: &str, l: &LoadCases) -> Section {
+    let mut s = Section::new(format!("Load cases on the nonlinear mounts: {name}"));
+    s.text(
+        "Each case's equilibrium on the mounts' force–deflection curves: the largest \
+         deflection along a mount's local u, v or w, mm, the mounts with a snubber engaged, \
+         and the verdict against the mounts' travel and load limits.",
+    );
+    let rows = l
+        .cases
+        .iter()
+        .map(|c| {
+            let mut best = (0.0, String::from("-"));
+            for m in &c.mounts {
+                for (a, axis) in ["u", "v", "w"].iter().enumerate() {
+                    let d = m.deflection_local_m[a].abs();
+                    if d > best.0 {
+                        best = (d, format!("{} {axis}", m.name));
+                    }
+                }
+            }
+            vec![
+                Cell::text(c.name.clone()),
+                Cell::num(format!("{:.3}", best.0 * 1e3)),
+                Cell::text(best.1),
+                Cell::num(c.snubbers_engaged.to_string()),
+                Cell::num(c.iterations.to_string()),
+                verdict(c.pass),
+            ]
+        })
+        .collect();
+    s.push(Block::Table {
+        caption: "Load cases (deflections in mm)".to_string(),
+        header: [
+            "case",
+            "max deflection (mm)",
+            "at",
+            "snubbers",
+            "iterations",
+            "verdict",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows,
+    });
+    for c in &l.cases {
+        for r in &c.reasons {
+            s.push(Block::Note {
+                text: format!("load case {:?} fails: {r}", c.name),
+            });
+        }
+    }
+    s
 }
 
 fn verdict(ok: bool) -> Cell {

@@ -234,6 +234,45 @@ pub struct Statics {
     pub torque_reaction: Option<StaticCase>,
 }
 
+/// One mount in one load case on the nonlinear mounts (`load_cases`).
+#[derive(Debug, Clone, Deserialize)]
+pub struct LoadCaseMount {
+    /// Mount name.
+    pub name: String,
+    /// Deflection along local u, v, w, m.
+    pub deflection_local_m: [f64; 3],
+    /// Snubber engagement along u, v, w, m.
+    #[serde(default)]
+    pub snubber_engagement_m: [f64; 3],
+}
+
+/// One load case on the nonlinear mounts.
+#[derive(Debug, Clone, Deserialize)]
+pub struct LoadCase {
+    /// Case name.
+    pub name: String,
+    /// Newton iterations.
+    #[serde(default)]
+    pub iterations: u32,
+    /// Mounts with a snubber engaged.
+    #[serde(default)]
+    pub snubbers_engaged: usize,
+    /// No limit exceeded.
+    pub pass: bool,
+    /// The limits exceeded.
+    #[serde(default)]
+    pub reasons: Vec<String>,
+    /// Per mount.
+    pub mounts: Vec<LoadCaseMount>,
+}
+
+/// The load cases on the nonlinear mounts (absent without any).
+#[derive(Debug, Clone, Deserialize)]
+pub struct LoadCases {
+    /// In the problem's order.
+    pub cases: Vec<LoadCase>,
+}
+
 /// The verdicts.
 #[derive(Debug, Clone, Deserialize)]
 pub struct Verdicts {
@@ -295,6 +334,9 @@ pub struct Analysis {
     pub tra: Tra,
     /// Statics.
     pub statics: Statics,
+    /// The load cases on the nonlinear mounts, if the problem has any.
+    #[serde(default)]
+    pub load_cases: Option<LoadCases>,
     /// Verdicts.
     pub verdicts: Verdicts,
     /// Warnings.
