@@ -316,6 +316,10 @@ pub struct CaseResult {
     pub mounts: Vec<MountLoad>,
     /// Mounts with a snubber engaged.
     pub snubbers_engaged: usize,
+    /// The largest local deflection of any mount direction, m (in magnitude).
+    pub largest_deflection_m: f64,
+    /// Where: `"<mount> <axis>"` (`"-"` when nothing deflects).
+    pub largest_deflection_at: String,
     /// No travel or load limit exceeded.
     pub pass: bool,
     /// The limits exceeded, with the amounts (empty when the case passes).
@@ -411,6 +415,20 @@ fn runs_out(
     Ok(())
 }
 
+/// The largest local deflection of `mounts`, m, and where (`"<mount> <axis>"`).
+fn largest_deflection(mounts: &[MountLoad]) -> (f64, String) {
+    let mut best = (0.0, String::from("-"));
+    for m in mounts {
+        for (a, axis) in AXES.iter().enumerate() {
+            let d = m.deflection_local_m[a].abs();
+            if d > best.0 {
+                best = (d, format!("{} {axis}", m.name));
+            }
+        }
+    }
+    best
+}
+
 /// Solve case `j` of `cases` from `start` and report it.
 pub fn solve_case(
     problem: &Problem,
@@ -437,6 +455,7 @@ pub fn solve_case(
         .map(|(i, c)| mount_load(problem, c, i, &e.q, &mut reasons))
         .collect();
     let l = case.load;
+    let (largest_deflection_m, largest_deflection_at) = largest_deflection(&mounts);
     let result = CaseResult {
         name: case.name.clone(),
         applied: [l[0], l[1], l[2], l[3], l[4], l[5]],
@@ -449,6 +468,8 @@ pub fn solve_case(
             .iter()
             .filter(|m| m.snubber_engagement_m.iter().any(|s| *s > 0.0))
             .count(),
+        largest_deflection_m,
+        largest_deflection_at,
         mounts,
         pass: reasons.is_empty(),
         reasons,

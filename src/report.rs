@@ -260,13 +260,12 @@ fn load_cases(out: &mut String, l: &LoadCaseResults) {
         "case", "max defl (mm)", "at", "snubbers", "iter"
     );
     for c in &l.cases {
-        let (d, at) = largest_deflection(c);
         let _ = writeln!(
             out,
             "  {:<18}{:>14.3}  {:<20}{:>9}{:>7}  {}",
             c.name,
-            d * 1e3,
-            at,
+            c.largest_deflection_m * 1e3,
+            c.largest_deflection_at,
             c.snubbers_engaged,
             c.iterations,
             if c.pass { "pass" } else { "FAIL" }
@@ -297,20 +296,6 @@ fn load_cases(out: &mut String, l: &LoadCaseResults) {
     for c in &l.cases {
         load_case(out, c);
     }
-}
-
-/// The largest local deflection of a case, m, and where (`mount axis`).
-fn largest_deflection(c: &CaseResult) -> (f64, String) {
-    let mut best = (0.0, String::from("-"));
-    for m in &c.mounts {
-        for (a, axis) in ["u", "v", "w"].iter().enumerate() {
-            let d = m.deflection_local_m[a].abs();
-            if d > best.0 {
-                best = (d, format!("{} {axis}", m.name));
-            }
-        }
-    }
-    best
 }
 
 fn load_case(out: &mut String, c: &CaseResult) {

@@ -207,19 +207,10 @@ fn load_cases_section(name: &str, l: &LoadCases) -> Section {
         .cases
         .iter()
         .map(|c| {
-            let mut best = (0.0, String::from("-"));
-            for m in &c.mounts {
-                for (a, axis) in ["u", "v", "w"].iter().enumerate() {
-                    let d = m.deflection_local_m[a].abs();
-                    if d > best.0 {
-                        best = (d, format!("{} {axis}", m.name));
-                    }
-                }
-            }
             vec![
                 Cell::text(c.name.clone()),
-                Cell::num(format!("{:.3}", best.0 * 1e3)),
-                Cell::text(best.1),
+                Cell::num(format!("{:.3}", c.largest_deflection_m * 1e3)),
+                Cell::text(c.largest_deflection_at.clone()),
                 Cell::num(c.snubbers_engaged.to_string()),
                 Cell::num(c.iterations.to_string()),
                 verdict(c.pass),

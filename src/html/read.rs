@@ -234,18 +234,6 @@ pub struct Statics {
     pub torque_reaction: Option<StaticCase>,
 }
 
-/// One mount in one load case on the nonlinear mounts (`load_cases`).
-#[derive(Debug, Clone, Deserialize)]
-pub struct LoadCaseMount {
-    /// Mount name.
-    pub name: String,
-    /// Deflection along local u, v, w, m.
-    pub deflection_local_m: [f64; 3],
-    /// Snubber engagement along u, v, w, m.
-    #[serde(default)]
-    pub snubber_engagement_m: [f64; 3],
-}
-
 /// One load case on the nonlinear mounts.
 #[derive(Debug, Clone, Deserialize)]
 pub struct LoadCase {
@@ -257,13 +245,17 @@ pub struct LoadCase {
     /// Mounts with a snubber engaged.
     #[serde(default)]
     pub snubbers_engaged: usize,
+    /// The largest local deflection, m.
+    #[serde(default)]
+    pub largest_deflection_m: f64,
+    /// Where (`"<mount> <axis>"`).
+    #[serde(default)]
+    pub largest_deflection_at: String,
     /// No limit exceeded.
     pub pass: bool,
     /// The limits exceeded.
     #[serde(default)]
     pub reasons: Vec<String>,
-    /// Per mount.
-    pub mounts: Vec<LoadCaseMount>,
 }
 
 /// The load cases on the nonlinear mounts (absent without any).
