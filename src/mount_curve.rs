@@ -23,8 +23,8 @@
 //!   iterates stay defined, and an equilibrium there is an error.
 //!
 //! Each curve also gives its strain energy `k e(d)`, `e(d) = ∫₀ᵈ g`, convex since `g` is
-//! increasing, and its tangent rate `k g′(d)` (at a table's or snubber's corner: the
-//! slope of the segment farther from zero on the positive side, nearer on the negative).
+//! increasing, and its tangent rate `k g′(d)` (exactly at a corner: a table's segment to
+//! the right of the point, a progressive curve's free part).
 //!
 //! Units: m, N, N/m. Evaluation is allocation-free.
 
@@ -212,11 +212,6 @@ pub struct MountCurves {
 }
 
 impl MountCurves {
-    /// Whether every direction is linear and no limit is set.
-    pub fn is_linear(&self) -> bool {
-        self.axes.iter().all(|a| *a == AxisCurve::Linear)
-    }
-
     /// The end of travel of direction `axis` on `side`, m: the nearer of the table's end
     /// and the travel limit, if either is given.
     pub fn end_of_travel_m(&self, axis: usize, side: usize) -> Option<f64> {
