@@ -469,3 +469,39 @@ fn the_html_report_lists_the_load_cases() {
         ],
     );
 }
+
+/// Through the file: a curb case and a drive case without gravity (at the engine's
+/// gear ratio) on linear mounts are the linear statics' gravity and torque-reaction cases.
+#[test]
+fn file_cases_on_linear_mounts_are_the_linear_statics() {
+    let text = format!(
+        "{}\n[[load_case]]\nname = \"rest\"\n\n[[load_case]]\nname = \"tq\"\ntorque = \"drive\"\ngravity = false\n",
+        replace_once(THESIS, "idle_rpm = 1000", "idle_rpm = 1000\nmax_torque = 200\ngear_ratio = 14.4")
+    );
+    let (v, _) = run(&text);
+    for (name, st) in [("rest", "gravity"), ("tq", "torque_reaction")] {
+        let c = case(&v, name);
+        let s = &v["statics"][st];
+        assert_close(&c["applied"], &s["applied"], 1e-15, name);
+        assert_close(
+            &c["cg_displacement_m"],
+            &s["cg_displacement_m"],
+            1e-12,
+            name,
+        );
+        assert_close(&c["rotation_rad"], &s["rotation_rad"], 1e-12, name);
+        for (m, sm) in c["mounts"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .zip(s["mounts"].as_array().unwrap())
+        {
+            assert_close(
+                &m["deflection_local_m"],
+                &sm["deflection_local_m"],
+                1e-11,
+                name,
+            );
+        }
+    }
+}
