@@ -15,6 +15,8 @@ use crate::error::SolveError;
 use crate::frames::{Frame, COORDINATE_NAMES};
 use crate::ked::{KedTable, KineticEnergy};
 use crate::limits::FrequencyLimits;
+use crate::load_case::LoadCases;
+use crate::load_solve::{solve_all, LoadCaseResults};
 use crate::modal::{ModalResult, ModalSolver};
 use crate::modal_rates::{self, DynamicModes};
 use crate::model::{ModalRates, MountLayout, Problem};
@@ -202,6 +204,9 @@ pub struct Analysis {
     pub elastic_centre: Option<ElasticCentre>,
     /// Static load cases.
     pub statics: Statics,
+    /// The load cases on the nonlinear mounts (`[[load_case]]`; absent without any).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub load_cases: Option<LoadCaseResults>,
     /// Verdicts.
     pub verdicts: Verdicts,
     /// Suspicious input and results.
@@ -290,6 +295,55 @@ fn dynamic_rate_warnings(problem: &Problem, d: &DynamicModes, warnings: &mut Vec
             }
         }
     }
+}
+
+/// A rotation of the powertrain above which a load case warns that the small-rotation
+/// kinematics lose accuracy, rad (3°).
+pub const LARGE_ROTATION_WARNING_RAD: f64 = 3.0 * std::f64::consts::PI / 180.0;
+
+/// A deflection above which a load case warns when the direction has no travel limit, m
+/// (the gravity case's 20 mm).
+pub const UNLIMITED_DEFLECTION_WARNING_M: f64 = 0.02;
+
+/// Add the load cases' equilibria (`load_solve`) to `analysis`, with a warning for each
+/// limit a case exceeds, for each deflection over 20 mm where no travel limit is set, and
+/// for a rotation over [`LARGE_ROTATION_WARNING_RAD`].
+pub fn add_load_cases(
+    analysis: &mut Analysis,
+    problem: &Problem,
+    cases: &LoadCases,
+) -> Result<(), SolveError> {
+    let results = solve_all(problem, cases)?;
+    for c in &results.cases {
+        let rot = nalgebra::Vector3::from(c.rotation_rad).norm();
+        if rot > LARGE_ROTATION_WARNING_RAD {
+            analysis.warnings.push(format!(
+                "load case {:?} rotates the powertrain by {:.1} deg; the small-rotation kinematics lose accuracy beyond 3 deg",
+                c.name,
+                rot.to_degrees()
+            ));
+        }
+        for r in &c.reasons {
+            analysis
+                .warnings
+                .push(format!("load case {:?} fails: {r}", c.name));
+        }
+        for (m, curves) in c.mounts.iter().zip(&cases.mounts) {
+            for (a, axis) in ["u", "v", "w"].iter().enumerate() {
+                let d = m.deflection_local_m[a].abs();
+                if curves.max_deflection_m[a].is_none() && d > UNLIMITED_DEFLECTION_WARNING_M {
+                    analysis.warnings.push(format!(
+                        "load case {:?}: mount {:?} deflects {:.1} mm along {axis} (> 20 mm; no max_deflection_mm set)",
+                        c.name,
+                        m.name,
+                        d * 1e3
+                    ));
+                }
+            }
+        }
+    }
+    analysis.load_cases = Some(results);
+    Ok(())
 }
 
 /// Analyse a validated problem against its `[criteria]` limits.
@@ -405,6 +459,7 @@ pub fn analyze_with_limits(
         },
         elastic_centre: elastic_centre(&k, &problem.powertrain.cg),
         statics,
+        load_cases: None,
         verdicts: verdicts(limits, &f),
         warnings,
     })

@@ -2,12 +2,14 @@
 //!
 //! The text report shows frequencies in Hz, KED in %, deflections in mm and forces in N
 //! (stated in each header); the JSON form (serde) stays in SI. [`outputs`] gives the
-//! files of `mountopt analyze --out`: `analysis.json` and `modes.csv`.
+//! files of `mountopt analyze --out`: `analysis.json`, `modes.csv` and, with load cases,
+//! `load_cases.csv`.
 
 use crate::analysis::Analysis;
 use crate::frames::COORDINATE_NAMES;
 use crate::io::{Output, OutputError};
 use crate::ked::KedTable;
+use crate::load_solve::{CaseResult, LoadCaseResults};
 use crate::statics::StaticCase;
 use std::fmt::Write;
 
@@ -27,10 +29,8 @@ fn ked_table(out: &mut String, title: &str, t: &KedTable) {
     }
 }
 
-fn static_case(out: &mut String, title: &str, c: &StaticCase) {
-    let _ = writeln!(out, "\n{title}");
-    let d = c.cg_displacement_m;
-    let r = c.rotation_rad;
+/// The line of a CG translation `d` (m, printed in mm) and rotation `r` (rad, in mrad).
+fn cg_motion(out: &mut String, d: [f64; 3], r: [f64; 3]) {
     let _ = writeln!(
         out,
         "  CG translation (mm): {:>8.3} {:>8.3} {:>8.3}    rotation (mrad): {:>8.3} {:>8.3} {:>8.3}",
@@ -41,6 +41,11 @@ fn static_case(out: &mut String, title: &str, c: &StaticCase) {
         r[1] * 1e3,
         r[2] * 1e3
     );
+}
+
+fn static_case(out: &mut String, title: &str, c: &StaticCase) {
+    let _ = writeln!(out, "\n{title}");
+    cg_motion(out, c.cg_displacement_m, c.rotation_rad);
     let _ = writeln!(
         out,
         "  {:<12} {:>27}   {:>30}",
@@ -73,6 +78,9 @@ pub fn text(a: &Analysis) -> String {
     ked_tables(&mut out, a);
     axes_and_centre(&mut out, a);
     static_cases(&mut out, a);
+    if let Some(l) = &a.load_cases {
+        load_cases(&mut out, l);
+    }
     verdicts(&mut out, a);
     for w in &a.warnings {
         let _ = writeln!(out, "warning: {w}");
@@ -238,6 +246,90 @@ fn static_cases(out: &mut String, a: &Analysis) {
     }
 }
 
+/// The load cases: one summary line per case (largest deflection, snubbers engaged,
+/// iterations, pass/fail), the modes about the `modes_at` case, then each case's mounts.
+fn load_cases(out: &mut String, l: &LoadCaseResults) {
+    let _ = writeln!(
+        out,
+        "\nLoad cases on the nonlinear mounts ({})",
+        if l.pass { "all pass" } else { "FAIL" }
+    );
+    let _ = writeln!(
+        out,
+        "  {:<18}{:>14}  {:<20}{:>9}{:>7}  verdict",
+        "case", "max defl (mm)", "at", "snubbers", "iter"
+    );
+    for c in &l.cases {
+        let _ = writeln!(
+            out,
+            "  {:<18}{:>14.3}  {:<20}{:>9}{:>7}  {}",
+            c.name,
+            c.largest_deflection_m * 1e3,
+            c.largest_deflection_at,
+            c.snubbers_engaged,
+            c.iterations,
+            if c.pass { "pass" } else { "FAIL" }
+        );
+    }
+    if let Some(m) = &l.modes_at {
+        let _ = writeln!(
+            out,
+            "\nModes about the {} equilibrium with the tangent rates",
+            m.case
+        );
+        let _ = writeln!(
+            out,
+            "  {:<5}{:>14}{:>15}{:>10}",
+            "mode", "static (Hz)", "tangent (Hz)", "change"
+        );
+        for j in 0..6 {
+            let _ = writeln!(
+                out,
+                "  {:<5}{:>14.3}{:>15.3}{:>9.2}%",
+                j + 1,
+                m.static_frequencies_hz[j],
+                m.frequencies_hz[j],
+                m.change_percent[j]
+            );
+        }
+    }
+    for c in &l.cases {
+        load_case(out, c);
+    }
+}
+
+fn load_case(out: &mut String, c: &CaseResult) {
+    let _ = writeln!(out, "\nLoad case {}", c.name);
+    cg_motion(out, c.cg_displacement_m, c.rotation_rad);
+    let _ = writeln!(
+        out,
+        "  {:<12} {:>27}   {:>30}   {:>24}",
+        "mount", "deflection u, v, w (mm)", "reaction u, v, w (N)", "snubber u, v, w (mm)"
+    );
+    for m in &c.mounts {
+        let dl = m.deflection_local_m;
+        let fl = m.reaction_local_n;
+        let s = m.snubber_engagement_m;
+        let _ = writeln!(
+            out,
+            "  {:<12} {:>9.3}{:>9.3}{:>9.3}   {:>10.1}{:>10.1}{:>10.1}   {:>8.3}{:>8.3}{:>8.3}",
+            m.name,
+            dl[0] * 1e3,
+            dl[1] * 1e3,
+            dl[2] * 1e3,
+            fl[0],
+            fl[1],
+            fl[2],
+            s[0] * 1e3,
+            s[1] * 1e3,
+            s[2] * 1e3
+        );
+    }
+    for r in &c.reasons {
+        let _ = writeln!(out, "  fails: {r}");
+    }
+}
+
 /// Pass/fail of the frequency limits and the mode separation: the limits and where they
 /// come from, one line per verdict, then why a failing layout fails, with the amounts.
 fn verdicts(out: &mut String, a: &Analysis) {
@@ -320,11 +412,58 @@ pub fn modes_csv(a: &Analysis) -> Result<Vec<u8>, csv::Error> {
     w.into_inner().map_err(|e| e.into_error().into())
 }
 
+/// `load_cases.csv`: one row per load case and mount, SI: the local deflections,
+/// reactions, tangent rates and snubber engagements along u, v, w, the smallest margins
+/// to the end of travel and to the load limit (empty without one), the case's verdict.
+pub fn load_cases_csv(l: &LoadCaseResults) -> Result<Vec<u8>, csv::Error> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut head = vec!["case".to_string(), "mount".to_string()];
+    for q in [
+        "deflection_m",
+        "reaction_n",
+        "tangent_rate_n_per_m",
+        "snubber_m",
+    ] {
+        head.extend(["u", "v", "w"].map(|a| format!("{q}_{a}")));
+    }
+    head.extend(["travel_margin_m", "force_margin_n", "case_pass"].map(String::from));
+    w.write_record(&head)?;
+    let min = |v: &[Option<f64>; 3]| {
+        v.iter()
+            .flatten()
+            .copied()
+            .reduce(f64::min)
+            .map_or(String::new(), |x| format!("{x:.9e}"))
+    };
+    for c in &l.cases {
+        for m in &c.mounts {
+            let mut row = vec![c.name.clone(), m.name.clone()];
+            for v in [
+                m.deflection_local_m,
+                m.reaction_local_n,
+                m.tangent_rate_n_per_m,
+                m.snubber_engagement_m,
+            ] {
+                row.extend(v.iter().map(|x| format!("{x:.9e}")));
+            }
+            row.push(min(&m.travel_margin_m));
+            row.push(min(&m.force_margin_n));
+            row.push(c.pass.to_string());
+            w.write_record(&row)?;
+        }
+    }
+    w.into_inner().map_err(|e| e.into_error().into())
+}
+
 /// The files of `mountopt analyze --out DIR`: `analysis.json` (the JSON contract, SI)
-/// and `modes.csv`.
+/// and `modes.csv`; with load cases also `load_cases.csv`.
 pub fn outputs(a: &Analysis) -> Result<Vec<Output>, OutputError> {
-    Ok(vec![
+    let mut out = vec![
         Output::json("analysis.json", a)?,
         Output::new("modes.csv", modes_csv(a)?),
-    ])
+    ];
+    if let Some(l) = &a.load_cases {
+        out.push(Output::new("load_cases.csv", load_cases_csv(l)?));
+    }
+    Ok(out)
 }

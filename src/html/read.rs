@@ -234,6 +234,37 @@ pub struct Statics {
     pub torque_reaction: Option<StaticCase>,
 }
 
+/// One load case on the nonlinear mounts.
+#[derive(Debug, Clone, Deserialize)]
+pub struct LoadCase {
+    /// Case name.
+    pub name: String,
+    /// Newton iterations.
+    #[serde(default)]
+    pub iterations: u32,
+    /// Mounts with a snubber engaged.
+    #[serde(default)]
+    pub snubbers_engaged: usize,
+    /// The largest local deflection, m.
+    #[serde(default)]
+    pub largest_deflection_m: f64,
+    /// Where (`"<mount> <axis>"`).
+    #[serde(default)]
+    pub largest_deflection_at: String,
+    /// No limit exceeded.
+    pub pass: bool,
+    /// The limits exceeded.
+    #[serde(default)]
+    pub reasons: Vec<String>,
+}
+
+/// The load cases on the nonlinear mounts (absent without any).
+#[derive(Debug, Clone, Deserialize)]
+pub struct LoadCases {
+    /// In the problem's order.
+    pub cases: Vec<LoadCase>,
+}
+
 /// The verdicts.
 #[derive(Debug, Clone, Deserialize)]
 pub struct Verdicts {
@@ -295,6 +326,9 @@ pub struct Analysis {
     pub tra: Tra,
     /// Statics.
     pub statics: Statics,
+    /// The load cases on the nonlinear mounts, if the problem has any.
+    #[serde(default)]
+    pub load_cases: Option<LoadCases>,
     /// Verdicts.
     pub verdicts: Verdicts,
     /// Warnings.
