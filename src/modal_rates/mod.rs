@@ -548,7 +548,7 @@ mod tests {
     }
 
     #[test]
-    fn the_fast_path_refuses_a_wrong_rank_and_close_modes() {
+    fn the_fast_path_finds_its_mode_from_afar_and_checks_rank_and_close_modes() {
         let pt = powertrain();
         let s = solver(&pt);
         let lay = &dynamic_layouts()[0];
@@ -585,7 +585,10 @@ mod tests {
         let d = [1.0, 1.0, 3.0, 4.0, 5.0, 6.0];
         let m: [[f64; 6]; 6] =
             std::array::from_fn(|i| std::array::from_fn(|k| if i == k { d[i] } else { 0.0 }));
-        assert!(rayleigh::factor_declines(&m, 1.0, 0));
-        assert!(!rayleigh::factor_declines(&m, 3.0, 2));
+        assert_eq!(rayleigh::rank(&m, 1.0, 0), None);
+        assert_eq!(rayleigh::rank(&m, 3.0, 2), Some(2));
+        // Asked for mode 4 (value 5) with σ = 3.5: the other pivots 1, 1, 3, 4, 6 − σ
+        // have three negative, not four, so `mode` hands over to the general iteration.
+        assert_eq!(rayleigh::rank(&m, 3.5, 4), Some(3));
     }
 }

@@ -65,6 +65,14 @@ const MAX_GROUPS: usize = 4;
 /// the fast path; a layout with more takes the general iteration.
 pub const MAX_SPRINGS: usize = 24;
 
+/// Packed index of `(i, k)`, `i ≤ k`, row by row of the upper triangle: the layout of
+/// `eigen6::lanes::packed_index` without its symmetric swap (every call here has
+/// `i ≤ k`; measured together with the point matrix above, the shared forms were slower).
+#[inline]
+fn packed(i: usize, k: usize) -> usize {
+    i * (11 - i) / 2 + k
+}
+
 /// Springs whose storage rises as `c ω^α`, summed: `P = Σ c_s p_s p_sᵀ` (packed upper).
 #[derive(Clone, Copy)]
 struct Group {
@@ -90,12 +98,6 @@ pub struct Springs<'a> {
     groups: [Group; MAX_GROUPS],
     n: usize,
     springs: [Option<Spring<'a>>; MAX_SPRINGS],
-}
-
-/// Packed index of `(i, k)`, `i ≤ k`, row by row of the upper triangle.
-#[inline]
-fn packed(i: usize, k: usize) -> usize {
-    i * (11 - i) / 2 + k
 }
 
 impl<'a> Springs<'a> {
@@ -127,6 +129,9 @@ impl<'a> Springs<'a> {
                 if law.has_constant_storage() {
                     continue;
                 }
+                // h = Bᵀ r = [r; d × r] (`MountLayout::point_matrix`'s transpose, written
+                // out: building B and multiplying was slower in five of six interleaved
+                // bench rounds), p = Wᵀ h.
                 let r = m.axes.column(a).into_owned();
                 let dr = d.cross(&r);
                 let h = [r[0], r[1], r[2], dr[0], dr[1], dr[2]];
@@ -173,9 +178,13 @@ impl<'a> Springs<'a> {
     #[inline]
     fn powers(&self, f_hz: f64) -> [f64; MAX_GROUPS] {
         let w = 2.0 * PI * f_hz;
-        std::array::from_fn(|g| match self.groups.get(g) {
-            Some(gr) if g < self.ng && gr.alpha != 0.0 => w.powf(gr.alpha),
-            _ => 1.0,
+        std::array::from_fn(|g| {
+            let alpha = self.groups[g].alpha;
+            if g < self.ng && alpha != 0.0 {
+                w.powf(alpha)
+            } else {
+                1.0
+            }
         })
     }
 
@@ -272,8 +281,7 @@ impl<'a> Springs<'a> {
                 .map(|i| (ay[i] - sigma * y[i]).powi(2))
                 .sum::<f64>()
                 .sqrt();
-            let ldl = Shifted::factor(&a, sigma, j);
-            let ldl = ldl?;
+            let ldl = Shifted::factor(&a, sigma, j)?;
             if ldl.negatives_before_last() != j {
                 return None;
             }
@@ -377,9 +385,10 @@ impl Shifted {
     }
 }
 
-/// Whether the shifted factorisation declines `a − σI` for mode `j` (a small pivot among
-/// the other five coordinates). For the tests of [`super`].
+/// The rank the shifted factorisation of `a − σI` gives mode `j` (its negative pivots
+/// among the other five coordinates), `None` when it declines (a small pivot). For the
+/// tests of [`super`].
 #[cfg(test)]
-pub(super) fn factor_declines(a: &[[f64; 6]; 6], sigma: f64, j: usize) -> bool {
-    Shifted::factor(a, sigma, j).is_none()
+pub(super) fn rank(a: &[[f64; 6]; 6], sigma: f64, j: usize) -> Option<usize> {
+    Shifted::factor(a, sigma, j).map(|l| l.negatives_before_last())
 }
