@@ -1,31 +1,60 @@
-//! The forced response at one frequency (`mountopt::response`, issue 13's building block),
-//! swept as the issue's target will be: 1000 engine speeds from idle to 6000 rpm × 3 orders
-//! (1, 2, 4), each a complex 6×6 solve plus every mount's force on the body. On the thesis
-//! layout with fractional rubber, and on `problems/dynamic-mounts.toml` (hydraulic,
-//! fractional, a rod). Target of issue 13 for the whole sweep: ≤ 1 ms.
+//! The forced-response sweep of issue 13: 1000 engine speeds × 3 orders, each a complex
+//! 6×6 solve plus every mount's force on the body and deflection, into the sweep's
+//! amplitudes (`mountopt::response::sweep::sweep_into`, the prepared `HarmonicSolver`).
+//! On the thesis layout with fractional rubber (orders 1, 2, 4 of a constant load), on
+//! `problems/dynamic-mounts.toml` (hydraulic, fractional, a rod; same loads) and on the
+//! shipped `problems/i3-transverse.toml` with its own excitation (orders 1, 1.5, 2) at 1000
+//! speeds. Beside them, `reference_*`: the same thesis sweep through the one-frequency
+//! reference functions (`response::solve`, `mount_response`: assembly of K′ and K″ apart,
+//! a pivoted LU, the mount's K* read again). Target of issue 13: ≤ 1 ms per sweep.
 //! Run: `cargo bench --bench response`.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use mountopt::excitation::{Component, Excitation, Frequency, SpeedLaw, Term};
 use mountopt::model::Problem;
 use mountopt::mount_rate::{AxisRate, RateModel};
-use mountopt::response::{mount_response, solve, Phasor6};
+use mountopt::response::sweep::{sweep_into, ResponseSweep};
+use mountopt::response::{mount_response, solve, HarmonicSolver, Phasor6};
 use nalgebra::Complex;
-use std::f64::consts::PI;
 use std::hint::black_box;
 use std::path::Path;
 
-fn load(name: &str) -> Problem {
+fn load(name: &str) -> mountopt::problem::LoadedProblem {
     mountopt::problem::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(name))
         .expect("shipped problem")
-        .problem
 }
 
-/// Σ over speeds and orders of the largest mount force magnitude (keeps the work live).
-fn sweep(p: &Problem) -> f64 {
+fn constant_load() -> Phasor6 {
+    let c = |x: f64| Complex::new(x, 0.0);
+    Phasor6::new(c(0.0), c(0.0), c(100.0), c(10.0), c(0.0), c(0.0))
+}
+
+/// 1000 speeds from 800 to 6000 rpm, orders 1, 2 and 4 of [`constant_load`].
+fn three_orders() -> Excitation {
+    Excitation {
+        rpm: (0..1000)
+            .map(|i| 800.0 + 5200.0 * i as f64 / 999.0)
+            .collect(),
+        idle_rpm: 800.0,
+        damping_ratio: 0.0,
+        components: [1.0, 2.0, 4.0]
+            .map(|q| Component {
+                frequency: Frequency::Order(q),
+                terms: vec![Term {
+                    source: "bench".into(),
+                    load: constant_load(),
+                    law: SpeedLaw::Constant,
+                }],
+            })
+            .to_vec(),
+    }
+}
+
+/// The reference path: Σ over speeds and orders of the mounts' vertical force.
+fn reference_sweep(p: &Problem) -> f64 {
     let m = p.mass_matrix();
     let cg = p.powertrain.cg;
-    let c = |x: f64| Complex::new(x, 0.0);
-    let load = Phasor6::new(c(0.0), c(0.0), c(100.0), c(10.0), c(0.0), c(0.0));
+    let load = constant_load();
     let mut acc = 0.0;
     for i in 0..1000 {
         let rpm = 800.0 + 5200.0 * i as f64 / 999.0;
@@ -37,24 +66,55 @@ fn sweep(p: &Problem) -> f64 {
             }
         }
     }
-    acc / (2.0 * PI)
+    acc
 }
 
 fn bench(c: &mut Criterion) {
-    let mut thesis = load("problems/thesis.toml");
+    let mut thesis = load("problems/thesis.toml").problem;
     for m in &mut thesis.layout.mounts {
         let k = m.rate.static_rates();
         m.rate =
             RateModel::from_laws([0, 1, 2].map(|a| AxisRate::fractional(k[a], 0.127 * k[a], 0.2)));
     }
-    let dynamic = load("problems/dynamic-mounts.toml");
+    let dynamic = load("problems/dynamic-mounts.toml").problem;
+    let i3 = load("problems/i3-transverse.toml");
+    let mut i3_excitation = i3.excitation.clone().expect("[excitation]");
+    let (lo, hi) = (i3_excitation.rpm[0], *i3_excitation.rpm.last().unwrap());
+    i3_excitation.rpm = (0..1000)
+        .map(|i| lo + (hi - lo) * i as f64 / 999.0)
+        .collect();
     let mut g = c.benchmark_group("response");
     g.throughput(Throughput::Elements(3000));
-    g.bench_function("sweep_1000_speeds_3_orders_thesis_fractional", |b| {
-        b.iter(|| sweep(black_box(&thesis)))
-    });
-    g.bench_function("sweep_1000_speeds_3_orders_dynamic_mounts", |b| {
-        b.iter(|| sweep(black_box(&dynamic)))
+    for (name, p, e) in [
+        (
+            "sweep_1000_speeds_3_orders_thesis_fractional",
+            &thesis,
+            three_orders(),
+        ),
+        (
+            "sweep_1000_speeds_3_orders_dynamic_mounts",
+            &dynamic,
+            three_orders(),
+        ),
+        (
+            "sweep_1000_speeds_i3_transverse_own_excitation",
+            &i3.problem,
+            i3_excitation,
+        ),
+    ] {
+        let solver =
+            HarmonicSolver::new(&p.layout, &p.powertrain, e.damping_ratio).expect("prepared");
+        let mut buf = solver.point();
+        let mut out = ResponseSweep::new(&e, solver.mount_count());
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                sweep_into(&solver, black_box(&e), &mut buf, &mut out).expect("damped: regular");
+                out.points[0].mounts[0].force_peak_n
+            })
+        });
+    }
+    g.bench_function("reference_1000_speeds_3_orders_thesis_fractional", |b| {
+        b.iter(|| reference_sweep(black_box(&thesis)))
     });
     g.finish();
 }

@@ -55,6 +55,7 @@ impl Command {
             | Command::Optimize { file, .. }
             | Command::Robust { file, .. }
             | Command::Vehicle { file, .. }
+            | Command::Response { file, .. }
             | Command::Export { file, .. }
             | Command::Spec { file, .. } => quote(file),
             Command::Merge { dirs, .. } | Command::Report { dirs, .. } => {
@@ -180,6 +181,18 @@ enum Command {
         #[arg(long, requires = "out")]
         report: bool,
     },
+    /// Forced response to the engine's own excitation ([excitation]) over the speed
+    /// range: transmitted forces per mount, order by order; the idle table.
+    Response {
+        /// Problem file with an [excitation] section.
+        file: PathBuf,
+        /// Print response.json on stdout instead of the idle table.
+        #[arg(long)]
+        json: bool,
+        /// Write response.json, response.csv and response-force.svg into this directory.
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
     /// One self-contained HTML page of the outputs of any command (analyze --out,
     /// optimize, robust or merge, vehicle --out).
     Report {
@@ -298,6 +311,9 @@ fn run(cli: &Cli) -> ExitCode {
             report,
         } => cmd::vehicle::vehicle(file, *stages, *json, out.as_deref())
             .and_then(|()| with_report(*report, out.as_deref(), false)),
+        Command::Response { file, json, out } => {
+            cmd::response::response(file, *json, out.as_deref()).map(|()| false)
+        }
         Command::Report { dirs, out, pdf } => {
             cmd::report::report(dirs, out.as_deref(), *pdf).map(|()| false)
         }

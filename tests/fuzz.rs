@@ -592,6 +592,7 @@ fn second_command(tables: &[String], i: u64) -> Option<&'static str> {
         ("optimize", "optimize"),
         ("tolerance", "robust"),
         ("vehicle", "vehicle"),
+        ("excitation", "response"),
     ] {
         if tables.iter().any(|t| t == section) {
             cmds.push(cmd);
@@ -607,6 +608,7 @@ fn args_of(cmd: &str, file: &Path, out: &Path) -> Vec<std::ffi::OsString> {
         "optimize" => a.extend(["--budget", "200", "--seed", "1", "--quiet"].map(Into::into)),
         "robust" => a.extend(["--samples", "64", "--quiet"].map(Into::into)),
         "vehicle" => a.push("--stages".into()),
+        "response" => {}
         "export-nastran"
         | "export-calculix"
         | "export-nastran-vehicle"

@@ -1,7 +1,7 @@
 //! The evaluation hot paths allocate nothing, checked with a counting global allocator
 //! around repeated evaluations: one design (assemble K, modal solve, KED), a block of a
-//! tolerance sweep, one layout on the reduced full-vehicle model, and the load cases' Newton
-//! solve.
+//! tolerance sweep, one layout on the reduced full-vehicle model, the load cases' Newton
+//! solve, and the forced-response sweep over speed and orders.
 
 use mountopt::analysis::evaluate;
 use mountopt::modal::ModalSolver;
@@ -210,4 +210,28 @@ fn load_case_equilibrium_does_not_allocate() {
     });
     assert!(acc.is_finite());
     assert_eq!(n, 0, "the load-case solve allocated {n} times");
+}
+
+#[test]
+fn forced_response_sweep_does_not_allocate() {
+    use mountopt::response::sweep::{sweep_into, ResponseSweep};
+    use mountopt::response::HarmonicSolver;
+    // The shipped i3 example: fractional, hydraulic and hysteretic laws; a firing table
+    // and the crank train; and the same with modal damping.
+    let p = load("i3-transverse.toml");
+    let mut e = p.excitation.clone().expect("[excitation]");
+    for zeta in [0.0, 0.05] {
+        e.damping_ratio = zeta;
+        let solver = HarmonicSolver::new(&p.layout, &p.powertrain, zeta).expect("prepared");
+        let mut buf = solver.point();
+        let mut out = ResponseSweep::new(&e, solver.mount_count());
+        let n = allocations(|| {
+            sweep_into(&solver, &e, &mut buf, &mut out).expect("regular");
+        });
+        assert!(out.points[10].mounts[0].force_peak_n > 0.0);
+        assert_eq!(
+            n, 0,
+            "the forced-response sweep allocated {n} times (zeta {zeta})"
+        );
+    }
 }

@@ -6,6 +6,7 @@ pub mod analyze;
 pub mod export;
 pub mod optimize;
 pub mod report;
+pub mod response;
 pub mod robust;
 pub mod spec;
 pub mod vehicle;

@@ -187,7 +187,7 @@ impl OrderLoad {
 }
 
 /// `max_τ |Re(v e^{iτ})|` of a complex 3-vector: the semi-major axis of its ellipse.
-fn peak(v: &[Complex<f64>; 3]) -> f64 {
+pub fn peak(v: &[Complex<f64>; 3]) -> f64 {
     // Re(v e^{iτ}) = a cos τ − b sin τ; |·|² = A cos² + B sin² − 2C sin cos, max =
     // (A + B)/2 + √(((A − B)/2)² + C²).
     let a: Vector3<f64> = Vector3::new(v[0].re, v[1].re, v[2].re);

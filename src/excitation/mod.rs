@@ -10,5 +10,8 @@
 
 pub mod crank;
 pub mod firing;
+pub mod harmonic;
+pub mod setup;
 
 pub use crank::{CrankTrain, Cylinder, CylinderLayout, OrderLoad};
+pub use harmonic::{Component, Excitation, Frequency, SpeedLaw, Term};

@@ -17,6 +17,7 @@ pub mod exact;
 pub mod input;
 pub mod rate_spec;
 pub mod raw;
+pub mod raw_excitation;
 pub mod raw_load;
 pub mod raw_optimize;
 pub mod raw_rate;
@@ -95,6 +96,8 @@ pub struct LoadedProblem {
     pub vehicle: Option<VehicleModel>,
     /// The validated load cases and mount curves (`None` without a load case).
     pub load_cases: Option<crate::load_case::LoadCases>,
+    /// The validated `[excitation]` section.
+    pub excitation: Option<crate::excitation::Excitation>,
     /// The file as parsed (for writers and the run identity only).
     pub source: ProblemSource,
 }
@@ -278,6 +281,7 @@ pub fn from_str(text: &str, format: Format, path: &Path) -> Result<LoadedProblem
         tolerance: s.tolerance,
         vehicle: s.vehicle,
         load_cases: s.load_cases,
+        excitation: s.excitation,
         source: match format {
             Format::Toml => ProblemSource::with_toml_text(file, text.to_string()),
             Format::Json => ProblemSource::new(file),

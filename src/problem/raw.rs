@@ -53,6 +53,9 @@ pub struct ProblemFile {
     /// Load cases for the nonlinear statics, as an array of tables `[[load_case]]`.
     #[serde(default, rename = "load_case", skip_serializing_if = "Option::is_none")]
     pub load_case: Option<Vec<LoadCaseSpec>>,
+    /// The engine's excitation for `mountopt response`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub excitation: Option<super::raw_excitation::ExcitationSpec>,
 }
 
 /// `[axes]`.

@@ -1,5 +1,5 @@
-//! Validation of the optional sections, `[vehicle]`, `[tolerance]`, `[optimize]` and the
-//! load cases (`load_cases`, `[[load_case]]`, the mounts' curves), once
+//! Validation of the optional sections, `[vehicle]`, `[tolerance]`, `[optimize]`,
+//! `[excitation]` and the load cases (`load_cases`, `[[load_case]]`, the mounts' curves), once
 //! the core (powertrain, mounts, criteria) is a validated [`Problem`]: each becomes its
 //! typed, SI part ([`LoadCases`], [`VehicleModel`], [`ToleranceSetup`], [`OptimizeSetup`]).
 //! They are validated in that order, because the objectives' load-case limits need the
@@ -9,6 +9,7 @@
 
 use super::raw::ProblemFile;
 use crate::error::FieldError;
+use crate::excitation::Excitation;
 use crate::load_case::LoadCases;
 use crate::model::Problem;
 use crate::optimize::setup::OptimizeSetup;
@@ -27,6 +28,8 @@ pub struct Sections {
     pub vehicle: Option<VehicleModel>,
     /// `load_cases`, `[[load_case]]` with the mounts' curves.
     pub load_cases: Option<LoadCases>,
+    /// `[excitation]`.
+    pub excitation: Option<Excitation>,
 }
 
 /// What is wrong with an optional section.
@@ -72,8 +75,14 @@ pub fn validate(
             )
         })
         .transpose()?;
+    let excitation = file
+        .excitation
+        .as_ref()
+        .map(|e| crate::excitation::setup::validate(problem, e))
+        .transpose()?;
     Ok(Sections {
         load_cases,
+        excitation,
         optimize,
         tolerance,
         vehicle,

@@ -69,7 +69,7 @@ pub fn in_range(
     ))
 }
 
-fn finite(field: &str, values: &[f64]) -> Result<(), FieldError> {
+pub(crate) fn finite(field: &str, values: &[f64]) -> Result<(), FieldError> {
     match values.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
         Some(i) if values.len() == 1 => Err(FieldError::new(

@@ -30,6 +30,14 @@ use crate::model::MountLayout;
 use nalgebra::{Complex, Matrix3, Matrix6, Vector3, Vector6};
 use std::f64::consts::PI;
 
+pub mod output;
+pub mod plot;
+pub mod solver;
+pub mod sweep;
+
+pub use solver::{HarmonicPoint, HarmonicSolver};
+pub use sweep::{ResponseSweep, SweepPoint};
+
 /// Complex 6-vector (phasor).
 pub type Phasor6 = Vector6<Complex<f64>>;
 
@@ -130,7 +138,7 @@ pub fn dissipated_power(layout: &MountLayout, cg: &Vector3<f64>, f_hz: f64, x: &
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::geometry::EulerSequence;
     use crate::model::{Mount, OrientationSource, Powertrain};
@@ -156,7 +164,7 @@ mod tests {
         }
     }
 
-    fn powertrain() -> Powertrain {
+    pub(crate) fn powertrain() -> Powertrain {
         Powertrain {
             mass: 150.0,
             cg: Vector3::new(0.1, -0.05, 0.4),
@@ -175,7 +183,7 @@ mod tests {
         }
     }
 
-    fn skewed(law: impl Fn(f64) -> AxisRate + Copy) -> MountLayout {
+    pub(crate) fn skewed(law: impl Fn(f64) -> AxisRate + Copy) -> MountLayout {
         MountLayout {
             mounts: vec![
                 mount(
