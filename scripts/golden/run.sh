@@ -45,6 +45,7 @@ run robust-lhs robust problems/thesis-robust.toml --samples 4096 --method lhs --
 run robust-shard robust problems/thesis-robust.toml --samples 20000 --seed 3 --shard 1/3 --quiet
 run vehicle vehicle problems/vehicle.toml --stages
 run vehicle-optimize vehicle problems/thesis-vehicle-optimize.toml
+run response-i3 response problems/i3-transverse.toml
 
 # What is not a result: the wall time, the checkpoint's and run's own bookkeeping.
 find "$OUT" -name summary.json | while read -r f; do

@@ -1,7 +1,8 @@
-//! The engine's own excitation (issue 13, first part): the crank train's unbalanced
-//! inertia forces and couples order by order ([`crank`]), and the firing order and mean
-//! torque ([`firing`]). The forced response (the sweep over speed, transmitted forces,
-//! the full vehicle and the objective terms) builds on these and is not here yet.
+//! The engine's own excitation: the crank train's unbalanced inertia forces and couples
+//! order by order ([`crank`]), the firing order and mean torque ([`firing`]), and the
+//! validated `[excitation]` of a problem ([`setup`] into [`harmonic::Excitation`]): the
+//! harmonic loads at the CG per order or fixed frequency, as functions of engine speed.
+//! The forced response to them is [`crate::response`].
 //!
 //! Conventions: engine axes `(e_a, e_b, e_c)` along the crank, across, and along the
 //! reference cylinder axis ([`crank::engine_axes`] from the `[axes]` crank and a cylinder

@@ -1,5 +1,7 @@
-//! Forced harmonic response of the 6-DOF powertrain on its mounts (issue 13, the solve
-//! at one frequency; the sweep over engine speed and orders builds on it).
+//! Forced harmonic response of the 6-DOF powertrain on its mounts: the reference solve
+//! at one frequency (here), the prepared solver for many frequencies ([`solver`]), the
+//! sweep over engine speed and the excitation's components ([`sweep`]), and its files,
+//! plot and idle table ([`output`], [`plot`]).
 //!
 //! At frequency `f` (Hz, `ω = 2πf`) a harmonic generalised load `F(t) = Re(F̂ e^{iωt})`
 //! at the CG (`[F; M]`, N and N·m, vehicle axes, the order of `shared/pms-model.md`)
