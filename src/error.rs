@@ -129,6 +129,14 @@ pub enum ResponseError {
         /// The frequency, Hz.
         f_hz: f64,
     },
+    /// The layout has more springs than the forced response's fixed-size split holds.
+    #[error(
+        "forced response: the layout has more than {max} mount springs (16 three-spring mounts)"
+    )]
+    TooManySprings {
+        /// The most springs.
+        max: usize,
+    },
 }
 
 /// A load case without a (found) equilibrium (`crate::load_solve`); each names the case.

@@ -26,6 +26,7 @@
 
 use crate::design::RatioLimit;
 use crate::error::FieldError;
+use crate::excitation::Excitation;
 use crate::frames::{Frame, FrameKind, COORDINATE_NAMES};
 use crate::ked::ked_fractions;
 use crate::limits::{FrequencyLimits, LimitsSource};
@@ -35,6 +36,7 @@ use crate::model::{MountLayout, Problem};
 use crate::problem::raw_optimize::{
     DecouplingForm, FrameName, ObjectiveSpec, StaticLimitSpec, TargetSpec,
 };
+use crate::response::objective::ResponseLimits;
 use crate::tra::tra_direction;
 use nalgebra::{Matrix3, Matrix6, Vector6};
 use serde::Serialize;
@@ -118,6 +120,8 @@ pub struct Objective {
     pub ratio_limits: Vec<RatioLimit>,
     /// Ratio weight.
     pub rho_ratio: f64,
+    /// Forced-response terms (`[optimize.objective.response]`).
+    pub response: Option<ResponseLimits>,
     /// Mass matrix in vehicle axes.
     mass: Matrix6<f64>,
     /// Per frame (vehicle, principal, tra): axes `Q`, and `M' = T M Tᵀ`.
@@ -140,6 +144,10 @@ pub struct Terms {
     pub statics: f64,
     /// Rate-ratio term.
     pub ratio: f64,
+    /// Forced-response term (written only when non-zero: problems without
+    /// `[optimize.objective.response]` keep their outputs).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub response: f64,
     /// Sum (the cost), finite.
     pub total: f64,
 }
@@ -162,17 +170,20 @@ pub enum Term {
     Statics,
     /// Rate-ratio limits.
     Ratio,
+    /// Forces transmitted under the engine's excitation.
+    Response,
 }
 
 impl Term {
     /// Every term, in summation and table order.
-    pub const ALL: [Term; 6] = [
+    pub const ALL: [Term; 7] = [
         Term::Decoupling,
         Term::Targets,
         Term::Band,
         Term::Separation,
         Term::Statics,
         Term::Ratio,
+        Term::Response,
     ];
 
     /// The term's name in every output (the field name of [`Terms`] in JSON).
@@ -184,6 +195,7 @@ impl Term {
             Term::Separation => "separation",
             Term::Statics => "statics",
             Term::Ratio => "ratio",
+            Term::Response => "response",
         }
     }
 
@@ -204,6 +216,7 @@ impl Terms {
             Term::Separation => self.separation,
             Term::Statics => self.statics,
             Term::Ratio => self.ratio,
+            Term::Response => self.response,
         }
     }
 
@@ -215,6 +228,11 @@ impl Terms {
         rest.iter()
             .fold(self.get(*first), |acc, &t| acc + self.get(t))
     }
+}
+
+/// Whether a term or violation is exactly zero (then it is not written).
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// How far a design is from each constraint (0 = satisfied).
@@ -230,6 +248,10 @@ pub struct Violations {
     pub statics_relative: f64,
     /// Largest relative violation of a rate-ratio limit.
     pub ratio_relative: f64,
+    /// Largest relative excess of a transmitted force over its limit (written only when
+    /// non-zero).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub response_relative: f64,
     /// All constraints satisfied.
     pub feasible: bool,
 }
@@ -481,6 +503,7 @@ impl Objective {
         spec: &ObjectiveSpec,
         ratio_limits: Vec<RatioLimit>,
         load_cases: Option<&LoadCases>,
+        excitation: Option<&Excitation>,
     ) -> Result<Objective, FieldError> {
         let f = "optimize.objective";
         let weights = spec.weights.unwrap_or([1.0; 6]);
@@ -517,8 +540,14 @@ impl Objective {
             .as_ref()
             .map(|s| static_limits(problem, s, load_cases))
             .transpose()?;
+        let response = spec
+            .response
+            .as_ref()
+            .map(|r| ResponseLimits::new(r, excitation, problem.layout.mounts.len()))
+            .transpose()?;
         let (mass, frames) = frames(problem);
         Ok(Objective {
+            response,
             frame: frame_kind(spec.frame),
             weights,
             form: spec.decoupling.unwrap_or(DecouplingForm::Max),
@@ -588,7 +617,8 @@ impl Objective {
             && v.separation_hz == 0.0
             && v.target_percent == 0.0
             && v.statics_relative == 0.0
-            && v.ratio_relative == 0.0;
+            && v.ratio_relative == 0.0
+            && v.response_relative == 0.0;
     }
 
     /// Terms that depend on the modes: decoupling, targets, band, separation.
@@ -677,6 +707,18 @@ impl Objective {
                 load_case_terms(lc, s.rho, layout, cg, t, v);
             }
         }
+        if let Some(r) = &self.response {
+            match r.evaluate(layout, cg, &self.mass) {
+                Some((j, ex)) => {
+                    t.response = j;
+                    v.response_relative = ex;
+                }
+                None => {
+                    t.response = NON_FINITE_COST;
+                    v.response_relative = f64::INFINITY;
+                }
+            }
+        }
         for r in &self.ratio_limits {
             let m = &layout.mounts[r.mount];
             let ratio = m.rate.static_rate(r.a) / m.rate.static_rate(r.b);
@@ -763,6 +805,12 @@ impl Objective {
                 v.ratio_relative * 100.0
             ));
         }
+        if v.response_relative > 0.0 {
+            out.push(format!(
+                "a mount transmits {:.1} % more than its max_force_n under the excitation",
+                v.response_relative * 100.0
+            ));
+        }
         out
     }
 
@@ -791,6 +839,7 @@ mod tests {
             separation: 4.0,
             statics: 5.0,
             ratio: 6.0,
+            response: 7.0,
             total: 0.0,
         };
         let v = serde_json::to_value(t).unwrap();

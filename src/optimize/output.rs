@@ -137,8 +137,10 @@ pub fn before_after(ev: &DesignEvaluator, before: &Assessment, after: &Assessmen
     for j in 0..6 {
         let _ = writeln!(out, "{:<6}{:>26}   {:>26}", j + 1, b[j], a[j]);
     }
+    // The response term only where the objective has one (the table stays as it was).
     let rows = Term::ALL
         .iter()
+        .filter(|&&t| t != Term::Response || ev.objective.response.is_some())
         .map(|&t| (t.name(), before.terms.get(t), after.terms.get(t)))
         .chain([("objective J", before.terms.total, after.terms.total)]);
     for (name, x, y) in rows {

@@ -10,6 +10,7 @@
 
 use crate::design::DesignSpace;
 use crate::error::FieldError;
+use crate::excitation::Excitation;
 use crate::load_case::LoadCases;
 use crate::model::Problem;
 use crate::objective::Objective;
@@ -113,7 +114,8 @@ impl OptimizeSetup {
     /// Validate `spec` for `problem`. `base_dir` resolves catalogue paths; `tolerances`
     /// and `vehicle` are the problem's validated `[tolerance]` and the frame variant of
     /// its `[vehicle]`, which the robust and full-vehicle options need; `load_cases` its
-    /// load cases, which the objective's load-case limits need.
+    /// load cases, which the objective's load-case limits need, and `excitation` its
+    /// `[excitation]`, which the response terms need.
     pub fn new(
         problem: &Problem,
         spec: &OptimizeSpec,
@@ -121,6 +123,7 @@ impl OptimizeSetup {
         tolerances: Option<&Tolerances>,
         vehicle: Option<FrameVariant>,
         load_cases: Option<&LoadCases>,
+        excitation: Option<&Excitation>,
     ) -> Result<Self, FieldError> {
         let space = DesignSpace::new(problem, spec, base_dir)?;
         let objective = Objective::new(
@@ -128,6 +131,7 @@ impl OptimizeSetup {
             &spec.objective,
             space.ratio_limits.clone(),
             load_cases,
+            excitation,
         )?;
         let robust = spec
             .robust

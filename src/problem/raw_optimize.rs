@@ -201,6 +201,47 @@ pub struct ObjectiveSpec {
     /// Weight of the rate-ratio penalty (default 100).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rho_ratio: Option<f64>,
+    /// Terms on the forced response to `[excitation]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub response: Option<ResponseObjectiveSpec>,
+}
+
+/// `[optimize.objective.response]`: the forces the mounts transmit to the body under the
+/// problem's `[excitation]` (per mount, the resultant RMS over the excitation's
+/// components).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct ResponseObjectiveSpec {
+    /// The force that scales the terms, N (default 100).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference_force_n: Option<f64>,
+    /// Weight of the largest mount force at idle / reference (default 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub idle_weight: Option<f64>,
+    /// Weight of the RMS over the speed range of the largest mount force / reference
+    /// (default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub range_weight: Option<f64>,
+    /// Speeds of the range in the optimizer, evenly over `[excitation]`'s (default 12).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rpm_points: Option<usize>,
+    /// A limit on every mount's force at idle and over the range, N: one number, or one per
+    /// mount in file order.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_force_n: Option<ForceLimitSpec>,
+    /// Penalty weight on the squared relative excess over `max_force_n` (default 100).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rho: Option<f64>,
+}
+
+/// One force limit for every mount, or one per mount.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum ForceLimitSpec {
+    /// The same limit on every mount, N.
+    All(f64),
+    /// One limit per mount in file order, N.
+    PerMount(Vec<f64>),
 }
 
 /// KED frame names.

@@ -50,6 +50,11 @@ pub fn validate(
     base_dir: &Path,
 ) -> Result<Sections, SectionError> {
     let load_cases = crate::load_case::setup::validate(problem, file)?;
+    let excitation = file
+        .excitation
+        .as_ref()
+        .map(|e| crate::excitation::setup::validate(problem, e))
+        .transpose()?;
     let vehicle = file
         .vehicle
         .as_ref()
@@ -59,7 +64,15 @@ pub fn validate(
     let tolerance = file
         .tolerance
         .as_ref()
-        .map(|t| ToleranceSetup::new(problem, t, objective, load_cases.as_ref()))
+        .map(|t| {
+            ToleranceSetup::new(
+                problem,
+                t,
+                objective,
+                load_cases.as_ref(),
+                excitation.as_ref(),
+            )
+        })
         .transpose()?;
     let optimize = file
         .optimize
@@ -72,13 +85,9 @@ pub fn validate(
                 tolerance.as_ref().map(|t| &t.tolerances),
                 vehicle.as_ref().map(|v| v.variant),
                 load_cases.as_ref(),
+                excitation.as_ref(),
             )
         })
-        .transpose()?;
-    let excitation = file
-        .excitation
-        .as_ref()
-        .map(|e| crate::excitation::setup::validate(problem, e))
         .transpose()?;
     Ok(Sections {
         load_cases,

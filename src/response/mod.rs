@@ -32,9 +32,11 @@ use crate::model::MountLayout;
 use nalgebra::{Complex, Matrix3, Matrix6, Vector3, Vector6};
 use std::f64::consts::PI;
 
+pub mod objective;
 pub mod output;
 pub mod plot;
 pub mod solver;
+pub mod split;
 pub mod sweep;
 
 pub use solver::{HarmonicPoint, HarmonicSolver};
@@ -322,6 +324,7 @@ pub(crate) mod tests {
         let load = Phasor6::new(c(0.0), c(0.0), c(1.0), c(0.0), c(0.0), c(0.0));
         match solve(&lay, &m, &pt.cg, fn_hz, &load) {
             Err(ResponseError::Singular { .. }) => {}
+            Err(e) => panic!("{e}"),
             Ok(x) => assert!(x.norm() > 1e6, "near-singular: {}", x.norm()),
         }
     }

@@ -8,6 +8,7 @@
 
 use super::Tolerances;
 use crate::error::FieldError;
+use crate::excitation::Excitation;
 use crate::load_case::LoadCases;
 use crate::model::Problem;
 use crate::objective::Objective;
@@ -32,12 +33,14 @@ pub struct ToleranceSetup {
 
 impl ToleranceSetup {
     /// Validate `spec` for `problem`; `objective` is the problem's `[optimize.objective]`
-    /// if it has one, `load_cases` its load cases (for the objective's load-case limits).
+    /// if it has one, `load_cases` its load cases and `excitation` its `[excitation]` (for
+    /// the objective's load-case limits and response terms).
     pub fn new(
         problem: &Problem,
         spec: &ToleranceSpec,
         objective: Option<&ObjectiveSpec>,
         load_cases: Option<&LoadCases>,
+        excitation: Option<&Excitation>,
     ) -> Result<Self, FieldError> {
         let tolerances = Tolerances::new(problem, spec)?;
         if spec.samples == Some(0) {
@@ -51,6 +54,7 @@ impl ToleranceSetup {
             &objective.cloned().unwrap_or_default(),
             Vec::new(),
             load_cases,
+            excitation,
         )?;
         Ok(Self {
             tolerances,
