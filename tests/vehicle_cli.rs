@@ -126,6 +126,24 @@ fn bad_input_exits_2_with_a_clear_message() {
             "kind = \"explicit\"\narea = 1136\niy = 4.4e5\niz = 1.49e6\nj = 1.1e6\n",
         );
     bad(&explicit, "shear_area_y");
+    // [[vehicle.mass]] and [[vehicle.response_point]]: unknown nodes, bad values, by key path
+    let mass = |body: &str| format!("{t}\n[[vehicle.mass]]\nname = \"body\"\n{body}\n");
+    bad(
+        &mass("node = \"L_z-9\"\nmass = 300"),
+        "vehicle.mass[0] (\"body\") refers to unknown frame node \"L_z-9\"",
+    );
+    bad(
+        &mass("node = \"L_z-1.20\"\nmass = -3"),
+        "vehicle.mass[0].mass",
+    );
+    bad(
+        &mass("node = \"L_z-1.20\"\nmass = 3\ninertia = { xx = -1, yy = 1, zz = 1 }"),
+        "vehicle.mass[0].inertia.xx",
+    );
+    bad(
+        &format!("{t}\n[[vehicle.response_point]]\nname = \"seat\"\nnode = \"seat_rail\"\n"),
+        "vehicle.response_point[0] (\"seat\") refers to unknown frame node \"seat_rail\"",
+    );
 }
 
 /// `beam_theory = "timoshenko"` end to end: shear flexibility and rotary inertia lower

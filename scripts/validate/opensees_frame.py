@@ -56,8 +56,11 @@ def build_frame(mesh):
 def opensees_frequencies(mesh, n_modes):
     build_frame(mesh)
     n_nodes = len(mesh["nodes"])
-    for node_index, mass, rotary in mesh.get("point_masses", []):
-        ops.mass(node_index + 1, mass, mass, mass, *rotary)
+    for pm in mesh.get("point_masses", []):
+        j = pm["inertia"]
+        if any(pm["offset"]) or any(j[a][b] for a in range(3) for b in range(3) if a != b):
+            raise SystemExit("opensees_frame: an offset point mass or products of inertia are not modelled here")
+        ops.mass(pm["node"] + 1, pm["mass"], pm["mass"], pm["mass"], j[0][0], j[1][1], j[2][2])
     mat_tag = 1
     ele_tag = len(mesh["elements"]) + 1
     extra = n_nodes + 1

@@ -338,13 +338,19 @@ fn corners(out: &mut String, ids: &mut Ids, frame: &FeFrame) -> Result<(), Expor
             .collect();
         let _ = writeln!(out, "*BOUNDARY\n{}", others.join("\n"));
     }
-    for (k, &(g, m, rot)) in frame.point_masses.iter().enumerate() {
-        if rot.iter().any(|&j| j != 0.0) {
+    for (k, p) in frame.point_masses.iter().enumerate() {
+        let g = p.node;
+        if p.inertia.iter().any(|&j| j != 0.0) {
             return Err(ExportError::Unsupported(format!(
-                "a point mass with rotary inertia at node {g} (CalculiX has no rotary-inertia element)"
+                "a point mass with rotary inertia at node {g} (CalculiX has no rotary-inertia element; the Nastran deck carries it as a CONM2)"
             )));
         }
-        mass_element(out, ids, g, &format!("POINTMASS{}", k + 1), m);
+        if p.offset.iter().any(|&d| d != 0.0) {
+            return Err(ExportError::Unsupported(format!(
+                "a point mass offset from its node {g} (a CalculiX MASS element sits on its node; the Nastran deck carries the offset in its CONM2)"
+            )));
+        }
+        mass_element(out, ids, g, &format!("POINTMASS{}", k + 1), p.mass);
     }
     for (k, &(g, dof, stiffness, _)) in frame.ground_springs.iter().enumerate() {
         if dof_number(dof) > 3 {

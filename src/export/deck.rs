@@ -128,6 +128,20 @@ pub struct FeCorner {
     pub ground_node: usize,
 }
 
+/// A lumped mass on a frame node: a rigid body whose centre is `offset` from the node.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FePointMass {
+    /// Node id.
+    pub node: usize,
+    /// Mass, kg.
+    pub mass: f64,
+    /// Inertia tensor about the mass's centre, kg·m², vehicle axes (the tensor's
+    /// entries: off-diagonals `−∫xy dm` …).
+    pub inertia: Matrix3<f64>,
+    /// The mass's centre from the node, m.
+    pub offset: Vector3<f64>,
+}
+
 /// The frame part of a complete-vehicle deck.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FeFrame {
@@ -141,8 +155,8 @@ pub struct FeFrame {
     pub corners: Vec<FeCorner>,
     /// Held DOFs of frame nodes `(node id, dofs)`.
     pub held: Vec<(usize, Vec<Dof>)>,
-    /// Point masses `(node id, mass kg, rotary inertia about x, y, z kg·m²)`.
-    pub point_masses: Vec<(usize, f64, [f64; 3])>,
+    /// Point masses (`[[vehicle.mass]]` and any frame point mass).
+    pub point_masses: Vec<FePointMass>,
     /// Springs to ground `(node id, dof, stiffness, ground node id)`.
     pub ground_springs: Vec<(usize, Dof, f64, usize)>,
 }
@@ -298,7 +312,12 @@ impl FeDeck {
             point_masses: export
                 .point_masses
                 .iter()
-                .map(|&(n, m, r)| (id_of(n), m, r))
+                .map(|p| FePointMass {
+                    node: id_of(p.node),
+                    mass: p.mass,
+                    inertia: Matrix3::from(p.inertia),
+                    offset: Vector3::from(p.offset),
+                })
                 .collect(),
             ground_springs,
         });

@@ -172,6 +172,18 @@ pub fn cord2r_points(p: &Vector3<f64>, r: &Matrix3<f64>) -> [Vector3<f64>; 3] {
 }
 
 fn conm2(out: &mut String, ids: &mut Ids, grid: usize, mass: f64, j: &Matrix3<f64>) {
+    conm2_offset(out, ids, grid, mass, &Vector3::zeros(), j);
+}
+
+/// `CONM2` with its centre `x` (m, basic axes) from the grid and `j` about that centre.
+fn conm2_offset(
+    out: &mut String,
+    ids: &mut Ids,
+    grid: usize,
+    mass: f64,
+    x: &Vector3<f64>,
+    j: &Matrix3<f64>,
+) {
     let i = conm2_inertia(j);
     use Field::*;
     card(
@@ -182,9 +194,9 @@ fn conm2(out: &mut String, ids: &mut Ids, grid: usize, mass: f64, j: &Matrix3<f6
             Int(grid),
             Int(0),
             Real(mass),
-            Real(0.0),
-            Real(0.0),
-            Real(0.0),
+            Real(x[0]),
+            Real(x[1]),
+            Real(x[2]),
             Blank,
             Real(i[0]),
             Real(i[1]),
@@ -396,8 +408,8 @@ fn frame_cards(out: &mut String, ids: &mut Ids, deck: &FeDeck, frame: &FeFrame) 
             conm2(out, ids, g, 0.0, j);
         }
     }
-    for &(g, m, r) in &frame.point_masses {
-        conm2(out, ids, g, m, &Matrix3::from_diagonal(&Vector3::from(r)));
+    for p in &frame.point_masses {
+        conm2_offset(out, ids, p.node, p.mass, &p.offset, &p.inertia);
     }
     for &(g, d, k, ground) in &frame.ground_springs {
         let c = dof_number(d);

@@ -17,6 +17,7 @@ pub mod exact;
 pub mod input;
 pub mod rate_spec;
 pub mod raw;
+pub mod raw_inertia;
 pub mod raw_load;
 pub mod raw_optimize;
 pub mod raw_rate;

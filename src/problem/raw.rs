@@ -3,6 +3,8 @@
 //! Every table denies unknown keys so a typo never passes silently. [`super::validate`]
 //! turns this into the typed, SI-unit [`crate::model::Problem`].
 
+use super::raw_inertia::inertia_table;
+pub use super::raw_inertia::InertiaSpec;
 pub use super::raw_load::{
     AxisCurveSpec, LoadCaseSet, LoadCaseSpec, MountCurveSpec, PointLoadSpec, Sides, TorqueSense,
 };
@@ -76,36 +78,6 @@ pub enum ProductsOfInertia {
     Integral,
     /// The numbers are the tensor's off-diagonal entries themselves.
     Tensor,
-}
-
-/// Moments and products of inertia about the CG, in the file's inertia unit.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct InertiaSpec {
-    /// Ixx.
-    pub xx: f64,
-    /// Iyy.
-    pub yy: f64,
-    /// Izz.
-    pub zz: f64,
-    /// Ixy (meaning set by `products_of_inertia`).
-    #[serde(default)]
-    pub xy: f64,
-    /// Ixz.
-    #[serde(default)]
-    pub xz: f64,
-    /// Iyz.
-    #[serde(default)]
-    pub yz: f64,
-}
-
-/// `inertia` as a table `{ xx, yy, zz, xy, xz, yz }` only (serde would also take the six
-/// numbers positionally, and TOML would drop anything after them).
-fn inertia_table<'de, D: serde::Deserializer<'de>>(d: D) -> Result<InertiaSpec, D::Error> {
-    super::exact::table(
-        d,
-        "a table { xx, yy, zz } with optional xy, xz, yz (e.g. inertia = { xx = 4.0e7, yy = 1.3e7, zz = 8.0e6 })",
-    )
 }
 
 /// `[powertrain]`.

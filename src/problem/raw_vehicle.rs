@@ -172,6 +172,53 @@ pub struct AttachmentSpec {
     pub node: String,
 }
 
+/// `[[vehicle.mass]]`: a lumped mass (a body, a battery, a seat with its occupant)
+/// rigidly carried by a frame node.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MassSpec {
+    /// Unique name.
+    pub name: String,
+    /// Frame node carrying it (as in `[[vehicle.node]]`).
+    pub node: String,
+    /// Mass, `units.mass`.
+    pub mass: f64,
+    /// Inertia about the mass's own centre, vehicle axes, `units.inertia`, products in
+    /// the convention of `[powertrain] products_of_inertia` (default none: a point mass).
+    #[serde(
+        default,
+        deserialize_with = "super::raw_inertia::opt_inertia_table",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub inertia: Option<super::raw_inertia::InertiaSpec>,
+    /// The mass's centre from the node, vehicle axes, `units.length` (default at the node).
+    #[serde(
+        default,
+        deserialize_with = "super::exact::opt_array",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub offset: Option<[f64; 3]>,
+}
+
+/// `[[vehicle.response_point]]`: a point on the frame at which the full-vehicle forced
+/// response reports the acceleration (a seat rail, a steering-column mount).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ResponsePointSpec {
+    /// Unique name.
+    pub name: String,
+    /// Frame node (as in `[[vehicle.node]]`).
+    pub node: String,
+    /// The point's offset from the node (a rigid link), vehicle axes, `units.length`
+    /// (default the node itself).
+    #[serde(
+        default,
+        deserialize_with = "super::exact::opt_array",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub offset: Option<[f64; 3]>,
+}
+
 /// `[[vehicle.corner]]`: one suspension corner.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -273,6 +320,16 @@ pub struct VehicleSpec {
     /// Suspension corners.
     #[serde(rename = "corner", default)]
     pub corners: Vec<CornerSpec>,
+    /// Lumped masses at frame nodes.
+    #[serde(rename = "mass", default, skip_serializing_if = "Vec::is_empty")]
+    pub masses: Vec<MassSpec>,
+    /// Response points of the forced response.
+    #[serde(
+        rename = "response_point",
+        default,
+        skip_serializing_if = "Vec::is_empty"
+    )]
+    pub response_points: Vec<ResponsePointSpec>,
     /// Harmonic-response settings.
     #[serde(default)]
     pub transmissibility: TransmissibilitySpec,

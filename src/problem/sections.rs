@@ -50,7 +50,7 @@ pub fn validate(
     let vehicle = file
         .vehicle
         .as_ref()
-        .map(|v| VehicleModel::from_spec(v, problem))
+        .map(|v| VehicleModel::from_spec(v, problem, file.powertrain.products_of_inertia))
         .transpose()?;
     let objective = file.optimize.as_ref().map(|o| &o.objective);
     let tolerance = file

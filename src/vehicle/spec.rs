@@ -11,16 +11,17 @@
 //! elastic centre `p`: `u_p = u_n + θ_n × (p − x_n)` (exact small-rotation rigid link).
 
 use super::beam::{BeamTheory, TorsionalMass};
-use super::frame::{Dof, FrameError, FrameModel, FrameSpec, Material, Member, Node};
+use super::frame::{Dof, FrameError, FrameModel, FrameSpec, Material, Member, Node, PointMass};
 use super::section::Section;
 use crate::error::FieldError;
 use crate::model::{Mount, Problem};
+use crate::problem::raw::ProductsOfInertia;
 use crate::problem::raw_vehicle::{
     AxisName, BeamTheorySpec, FrameVariant, MaterialSpec, SectionSpec, TorsionalMassSpec,
     TransmissibilitySpec, VehicleSpec,
 };
 use crate::problem::validate::{
-    in_range, within, MAX_MASS_KG, MAX_POSITION_M, MAX_RATE_N_PER_M, MIN_MASS_KG,
+    in_range, within, MAX_INERTIA_KG_M2, MAX_MASS_KG, MAX_POSITION_M, MAX_RATE_N_PER_M, MIN_MASS_KG,
 };
 use nalgebra::Vector3;
 use thiserror::Error;
@@ -95,6 +96,22 @@ pub enum VehicleError {
     /// The eigen solve failed.
     #[error("eigen solve: {0}")]
     Eigen(#[from] super::eigen::EigenError),
+    /// A forced-response frequency outside `0 ..= cutoff` (the kept modes).
+    #[error("forced response at {f_hz} Hz: outside 0 to the kept modes' cutoff of {cutoff_hz} Hz (raise ForcedOptions::cutoff_hz)")]
+    ForcedFrequency {
+        /// The frequency asked for, Hz.
+        f_hz: f64,
+        /// The modal cutoff, Hz.
+        cutoff_hz: f64,
+    },
+    /// The forced response is singular (an undamped resonance hit exactly).
+    #[error(
+        "forced response at {f_hz} Hz: the dynamic stiffness is singular (an undamped resonance)"
+    )]
+    ForcedSingular {
+        /// Frequency, Hz.
+        f_hz: f64,
+    },
 }
 
 /// Largest accepted Young's modulus, GPa: 10⁴ (diamond is about 1200).
@@ -173,6 +190,17 @@ impl TransmissibilitySettings {
     }
 }
 
+/// A `[[vehicle.response_point]]` in SI: a point rigidly attached to a frame node.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResponsePoint {
+    /// Name.
+    pub name: String,
+    /// Frame node.
+    pub node: String,
+    /// The point's offset from the node, m, vehicle axes.
+    pub offset: Vector3<f64>,
+}
+
 /// The validated vehicle (SI).
 #[derive(Debug, Clone, PartialEq)]
 pub struct VehicleModel {
@@ -190,6 +218,12 @@ pub struct VehicleModel {
     pub modes_up_to_hz: f64,
     /// Transmissibility settings.
     pub transmissibility: TransmissibilitySettings,
+    /// Names of the `[[vehicle.mass]]` entries, index-aligned with the first
+    /// `mass_names.len()` entries of `frame.point_masses` (which carry them into every
+    /// stage and variant, the Craig–Bampton reduction and the FE decks).
+    pub mass_names: Vec<String>,
+    /// `[[vehicle.response_point]]`, in file order.
+    pub response_points: Vec<ResponsePoint>,
 }
 
 fn axis_dof(a: AxisName) -> Dof {
@@ -435,6 +469,122 @@ fn corners(
     Ok(corners)
 }
 
+/// A node reference `node` by `by` (a key path and name), checked against the mesh.
+fn known_node(model: &FrameModel, by: String, node: &str) -> Result<(), VehicleError> {
+    model
+        .node(node)
+        .map(|_| ())
+        .map_err(|_| VehicleError::UnknownNode {
+            by,
+            node: node.to_string(),
+        })
+}
+
+/// An optional offset (file length units) in SI, checked.
+fn offset_si(key: String, offset: Option<[f64; 3]>, l: f64) -> Result<Vector3<f64>, VehicleError> {
+    let d = Vector3::from(offset.unwrap_or([0.0; 3])) * l;
+    within(&key, d.as_slice(), MAX_POSITION_M, "a coordinate", "m")?;
+    Ok(d)
+}
+
+/// `[[vehicle.mass]]` as frame point masses in SI (`units`; products of inertia read
+/// in the powertrain's convention `products`), with their names.
+fn lumped_masses(
+    spec: &VehicleSpec,
+    model: &FrameModel,
+    units: &crate::units::Units,
+    products: ProductsOfInertia,
+) -> Result<Vec<(String, PointMass)>, VehicleError> {
+    let mut out: Vec<(String, PointMass)> = Vec::new();
+    for (i, ms) in spec.masses.iter().enumerate() {
+        let key = |k: &str| format!("vehicle.mass[{i}].{k}");
+        if out.iter().any(|(n, _)| *n == ms.name) {
+            return Err(FieldError::new(
+                key("name"),
+                format!("{:?} is used by two [[vehicle.mass]] entries", ms.name),
+            )
+            .into());
+        }
+        known_node(
+            model,
+            format!("vehicle.mass[{i}] ({:?})", ms.name),
+            &ms.node,
+        )?;
+        positive(key("mass"), ms.mass)?;
+        let mass = ms.mass * units.mass_to_si();
+        in_range(
+            &key("mass"),
+            mass,
+            (MIN_MASS_KG, MAX_MASS_KG),
+            "a mass",
+            "kg",
+        )?;
+        let offset = offset_si(key("offset"), ms.offset, units.length_to_si())?;
+        let (rotary_inertia, tensor_products) = match &ms.inertia {
+            None => ([0.0; 3], [0.0; 3]),
+            Some(j) => {
+                let s = match products {
+                    ProductsOfInertia::Integral => -1.0,
+                    ProductsOfInertia::Tensor => 1.0,
+                };
+                let si = units.inertia_to_si();
+                let d = [j.xx, j.yy, j.zz].map(|v| v * si);
+                let p = [j.xy, j.xz, j.yz].map(|v| s * v * si);
+                for (k, v) in ["xx", "yy", "zz"].iter().zip(d) {
+                    non_negative(key(&format!("inertia.{k}")), v)?;
+                }
+                let all: Vec<f64> = d.iter().chain(&p).copied().collect();
+                within(
+                    &key("inertia"),
+                    &all,
+                    MAX_INERTIA_KG_M2,
+                    "an inertia",
+                    "kg*m^2",
+                )?;
+                (d, p)
+            }
+        };
+        out.push((
+            ms.name.clone(),
+            PointMass {
+                node: ms.node.clone(),
+                mass,
+                rotary_inertia,
+                products: tensor_products,
+                offset: offset.into(),
+            },
+        ));
+    }
+    Ok(out)
+}
+
+/// `[[vehicle.response_point]]` in SI: names unique, nodes known.
+fn response_points(
+    spec: &VehicleSpec,
+    model: &FrameModel,
+    l: f64,
+) -> Result<Vec<ResponsePoint>, VehicleError> {
+    let mut out: Vec<ResponsePoint> = Vec::new();
+    for (i, rp) in spec.response_points.iter().enumerate() {
+        let key = |k: &str| format!("vehicle.response_point[{i}].{k}");
+        if out.iter().any(|p| p.name == rp.name) {
+            return Err(FieldError::new(
+                key("name"),
+                format!("{:?} is used by two response points", rp.name),
+            )
+            .into());
+        }
+        let by = format!("vehicle.response_point[{i}] ({:?})", rp.name);
+        known_node(model, by, &rp.node)?;
+        out.push(ResponsePoint {
+            name: rp.name.clone(),
+            node: rp.node.clone(),
+            offset: offset_si(key("offset"), rp.offset, l)?,
+        });
+    }
+    Ok(out)
+}
+
 /// `[vehicle.transmissibility]` in SI; the force point defaults to the powertrain CG `cg`.
 fn transmissibility(
     t: &TransmissibilitySpec,
@@ -555,7 +705,13 @@ impl VehicleModel {
 
     /// Validates the problem's `[vehicle]` section `spec` (SI conversion, names, values;
     /// the frame is meshed once to surface its errors). Called at load.
-    pub fn from_spec(spec: &VehicleSpec, problem: &Problem) -> Result<VehicleModel, VehicleError> {
+    /// `products` is the file's `[powertrain] products_of_inertia`, which
+    /// `[[vehicle.mass]]` inertias follow too.
+    pub fn from_spec(
+        spec: &VehicleSpec,
+        problem: &Problem,
+        products: ProductsOfInertia,
+    ) -> Result<VehicleModel, VehicleError> {
         let units = &problem.units;
         let (l, k, m) = (
             units.length_to_si(),
@@ -573,8 +729,12 @@ impl VehicleModel {
             "",
         )?;
         frame_bounds(spec, l)?;
-        let frame = frame_spec(spec, &up_axis, l);
+        let mut frame = frame_spec(spec, &up_axis, l);
         let model = frame.build()?;
+        let masses = lumped_masses(spec, &model, units, products)?;
+        let response_points = response_points(spec, &model, l)?;
+        let mass_names = masses.iter().map(|(n, _)| n.clone()).collect();
+        frame.point_masses = masses.into_iter().map(|(_, pm)| pm).collect();
         let attachments = attachments(spec, &problem.layout.mounts, &model)?;
         let corners = corners(spec, &model, &up_axis, k, m)?;
         let transmissibility =
@@ -596,6 +756,8 @@ impl VehicleModel {
             corners,
             modes_up_to_hz,
             transmissibility,
+            mass_names,
+            response_points,
         })
     }
 

@@ -166,10 +166,14 @@ impl FrameModel {
         assert!(k.nrows() >= need && k.ncols() >= need && m.nrows() >= need && m.ncols() >= need);
         let map = &self.dofs;
         for pm in &self.masses {
-            for (c, dof) in Dof::ALL.iter().enumerate() {
-                let v = if c < 3 { pm.mass } else { pm.rotary[c - 3] };
-                if let Some(g) = map.node_dof(pm.node, *dof) {
-                    m[(g + offset, g + offset)] += v;
+            for (a, da) in Dof::ALL.iter().enumerate() {
+                let Some(ga) = map.node_dof(pm.node, *da) else {
+                    continue;
+                };
+                for (b, db) in Dof::ALL.iter().enumerate() {
+                    if let Some(gb) = map.node_dof(pm.node, *db) {
+                        m[(ga + offset, gb + offset)] += pm.matrix[(a, b)];
+                    }
                 }
             }
         }

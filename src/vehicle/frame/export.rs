@@ -63,11 +63,30 @@ impl FrameModel {
             point_masses: self
                 .masses
                 .iter()
-                .map(|m| (m.node, m.mass, m.rotary))
+                .map(|m| ExportPointMass {
+                    node: m.node,
+                    mass: m.mass,
+                    inertia: m.inertia.into(),
+                    offset: m.offset.into(),
+                })
                 .collect(),
             ground_springs: self.springs.iter().map(|g| (g.node, g.dof, g.k)).collect(),
         }
     }
+}
+
+/// A point mass in [`MeshExport`] (SI; node is a mesh node index).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ExportPointMass {
+    /// Mesh node index.
+    pub node: usize,
+    /// Mass, kg.
+    pub mass: f64,
+    /// Inertia tensor about the mass's centre, kg·m², global axes (the tensor's entries:
+    /// off-diagonals `−∫xy dm` …), column-major as nalgebra stores it (symmetric).
+    pub inertia: [[f64; 3]; 3],
+    /// The mass's centre from the node, m.
+    pub offset: [f64; 3],
 }
 
 /// A wheel station in [`MeshExport`] (node is a mesh node index).
@@ -137,8 +156,8 @@ pub struct MeshExport {
     pub held: Vec<(usize, Vec<Dof>)>,
     /// Wheel stations.
     pub wheels: Vec<ExportWheel>,
-    /// Point masses `(node, mass kg, rotary inertia kg·m² about x, y, z)`.
-    pub point_masses: Vec<(usize, f64, [f64; 3])>,
+    /// Point masses.
+    pub point_masses: Vec<ExportPointMass>,
     /// Ground springs `(node, dof, stiffness)`.
     pub ground_springs: Vec<(usize, Dof, f64)>,
 }

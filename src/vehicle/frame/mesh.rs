@@ -6,6 +6,8 @@
 
 use std::collections::{HashMap, HashSet};
 
+use std::ops::AddAssign;
+
 use nalgebra::Vector3;
 
 use super::{Dof, FrameError, FrameModel, FrameSpec, Member, PointMass, Support, WheelStation};
@@ -81,12 +83,16 @@ pub(super) struct NodeSpring {
     pub(super) k: f64,
 }
 
-/// A point mass (and rotary inertia) on a mesh node.
+/// A point mass on a mesh node: mass (kg), inertia tensor about its centre (kg·m²),
+/// the centre's offset from the node (m) and the node's resulting 6 × 6 mass
+/// `T(d)ᵀ m T(d) + blockdiag(0, J)` ([`PointMass`]).
 #[derive(Debug, Clone, PartialEq)]
 pub(super) struct NodeMass {
     pub(super) node: usize,
     pub(super) mass: f64,
-    pub(super) rotary: [f64; 3],
+    pub(super) inertia: nalgebra::Matrix3<f64>,
+    pub(super) offset: Vector3<f64>,
+    pub(super) matrix: nalgebra::Matrix6<f64>,
 }
 
 /// A wheel station on a mesh node DOF (rates N/m, mass kg).
@@ -344,10 +350,36 @@ fn point_masses(spec: &[PointMass], index: &NodeIndex) -> Result<Vec<NodeMass>, 
         for (c, &j) in pm.rotary_inertia.iter().enumerate() {
             check_value(format!("rotary_inertia[{c}] at {:?}", pm.node), j, false)?;
         }
+        for (c, &v) in pm.products.iter().chain(&pm.offset).enumerate() {
+            if !v.is_finite() {
+                let what = if c < 3 { "products" } else { "offset" };
+                return Err(FrameError::BadValue {
+                    what: format!("{what}[{}] at {:?}", c % 3, pm.node),
+                    value: v,
+                    rule: "finite",
+                });
+            }
+        }
+        let inertia = pm.inertia();
+        // A tensor that is not positive semi-definite has negative kinetic energy.
+        let smallest = inertia.symmetric_eigenvalues().min();
+        if smallest < -1e-12 * inertia.abs().max() {
+            return Err(FrameError::BadValue {
+                what: format!("inertia tensor at {:?} (smallest eigenvalue)", pm.node),
+                value: smallest,
+                rule: "non-negative",
+            });
+        }
+        let offset = Vector3::from(pm.offset);
+        let t = super::rigid_link(&offset);
+        let mut matrix = t.transpose() * t * pm.mass;
+        matrix.fixed_view_mut::<3, 3>(3, 3).add_assign(&inertia);
         masses.push(NodeMass {
             node,
             mass: pm.mass,
-            rotary: pm.rotary_inertia,
+            inertia,
+            offset,
+            matrix,
         });
     }
     Ok(masses)

@@ -40,7 +40,7 @@ mod tests;
 pub use assembly::FrameModel;
 pub use error::FrameError;
 pub use example::*;
-pub use export::{ExportElement, ExportNode, ExportWheel, MeshExport};
+pub use export::{ExportElement, ExportNode, ExportPointMass, ExportWheel, MeshExport};
 pub use link::{add_point_spring, rigid_link, PointLink};
 pub use mesh::{DofMap, MeshElement, MeshNode};
 pub use spec::{

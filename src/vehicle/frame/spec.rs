@@ -121,17 +121,42 @@ pub struct Member {
     pub theory: BeamTheory,
 }
 
-/// Extra mass at a node (kg; rotary inertia kg·m² about global axes at the node).
+/// Extra mass at a node: a rigid body of mass `m` (kg) whose centre sits at `offset`
+/// (m, global axes) from the node, rigidly attached to it, with the inertia tensor `J`
+/// about its own centre (kg·m², global axes: diagonal `rotary_inertia`, off-diagonal
+/// entries `products` = `[J_xy, J_xz, J_yz]`, the tensor's entries, i.e. `−∫xy dm` …).
+/// Its kinetic energy `½ m |u_n + θ_n × d|² + ½ θ_nᵀ J θ_n` gives the node's 6 × 6 mass
+/// `T(d)ᵀ m T(d) + blockdiag(0, J)`, `T(d) = [I | −[d]×]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PointMass {
     /// Node name.
     pub node: String,
-    /// Mass (kg), on ux, uy, uz.
+    /// Mass (kg).
     pub mass: f64,
-    /// Rotary inertia about global x, y, z at the node (kg·m²).
+    /// Moments of inertia about global x, y, z at the mass's centre (kg·m²).
     #[serde(default)]
     pub rotary_inertia: [f64; 3],
+    /// Off-diagonal entries of the inertia tensor `[J_xy, J_xz, J_yz]` (kg·m²; the
+    /// tensor's own entries, `−∫xy dm` …), default zero.
+    #[serde(default, skip_serializing_if = "is_zero3")]
+    pub products: [f64; 3],
+    /// Offset of the mass's centre from the node (m, global axes), default zero.
+    #[serde(default, skip_serializing_if = "is_zero3")]
+    pub offset: [f64; 3],
+}
+
+fn is_zero3(v: &[f64; 3]) -> bool {
+    v.iter().all(|&x| x == 0.0)
+}
+
+impl PointMass {
+    /// The inertia tensor `J` about the mass's centre (kg·m², global axes).
+    pub fn inertia(&self) -> nalgebra::Matrix3<f64> {
+        let [a, b, c] = self.rotary_inertia;
+        let [xy, xz, yz] = self.products;
+        nalgebra::Matrix3::new(a, xy, xz, xy, b, yz, xz, yz, c)
+    }
 }
 
 /// A spring from one node DOF to ground (N/m or N·m/rad).

@@ -59,6 +59,8 @@ fn wheels_point_masses_and_supports_are_assembled() {
         node: EXAMPLE_MID_MOUNT_NODE.into(),
         mass: 3.0,
         rotary_inertia: [0.1, 0.2, 0.3],
+        products: [0.0; 3],
+        offset: [0.0; 3],
     });
     spec.ground_springs.push(GroundSpring {
         node: "L_z-0.20".into(),
