@@ -1,7 +1,7 @@
 //! The evaluation hot paths allocate nothing, checked with a counting global allocator
 //! around repeated evaluations: one design (assemble K, modal solve, KED), a block of a
-//! tolerance sweep, one layout on the reduced full-vehicle model, and the load cases' Newton
-//! solve.
+//! tolerance sweep, one layout on the reduced full-vehicle model, the load cases' Newton
+//! solve, and one frequency of the full-vehicle forced response.
 
 use mountopt::analysis::evaluate;
 use mountopt::modal::ModalSolver;
@@ -210,4 +210,46 @@ fn load_case_equilibrium_does_not_allocate() {
     });
     assert!(acc.is_finite());
     assert_eq!(n, 0, "the load-case solve allocated {n} times");
+}
+
+/// The full-vehicle forced response (`vehicle::forced`) per frequency, with fractional
+/// mount laws (so `K*(f) − K(0)` is non-zero) and a response point, allocates nothing
+/// after setup, and gives what the allocating form gives.
+#[test]
+fn vehicle_forced_response_does_not_allocate() {
+    use mountopt::mount_rate::{AxisRate, RateModel};
+    use mountopt::response::Phasor6;
+    use mountopt::vehicle::forced::VehicleForced;
+    use mountopt::vehicle::spec::ResponsePoint;
+    use nalgebra::{Complex, Vector3};
+    let mut p = load("vehicle.toml");
+    for m in &mut p.problem.layout.mounts {
+        let k = m.rate.static_rates();
+        m.rate =
+            RateModel::from_laws([0, 1, 2].map(|a| AxisRate::fractional(k[a], 0.2 * k[a], 0.25)));
+    }
+    let mut v = p.vehicle.clone().expect("[vehicle]");
+    v.response_points.push(ResponsePoint {
+        name: "seat".into(),
+        node: "R_z-2.00".into(),
+        offset: Vector3::new(0.0, 0.05, 0.0),
+    });
+    let forced = VehicleForced::new(&p, &v).unwrap();
+    let (mut ws, mut out) = (forced.workspace(), forced.output());
+    let load = Phasor6::from_fn(|i, _| Complex::new(10.0 + i as f64, -(i as f64)));
+    let mut acc = 0.0;
+    let n = allocations(|| {
+        for i in 0..50 {
+            let f = 1.0 + 2.0 * i as f64;
+            forced.solve_into(f, &load, &mut ws, &mut out).unwrap();
+            acc += out.points[0][1].norm() + out.force_on_frame[0][1].norm();
+        }
+    });
+    assert!(acc.is_finite() && acc > 0.0);
+    assert_eq!(
+        out,
+        forced.solve(99.0, &load).unwrap(),
+        "same as the allocating form"
+    );
+    assert_eq!(n, 0, "VehicleForced::solve_into allocated {n} times");
 }

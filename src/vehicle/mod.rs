@@ -18,6 +18,8 @@
 //! - [`coupled`]: powertrain + mounts + frame + suspension per stage (thesis ch. 6), the
 //!   six powertrain modes (kinetic-energy share, margin, dominant DOF, MAC vs stage 1).
 //! - [`transmissibility`]: harmonic response (thesis ch. 7) by modal superposition.
+//! - [`forced`]: the forced harmonic response to a complex load at the powertrain CG
+//!   (issue 13): mount and response-point accelerations, forces on the frame, isolation.
 //! - [`cb`]: Craig–Bampton reduced frame + suspension for fast layout evaluation
 //!   ([`cb::ReducedVehicle::new`] once per frame, then
 //!   [`cb::ReducedVehicle::powertrain_modes_with`] per layout, ≈ 17–20 µs, allocation-free).
@@ -74,6 +76,7 @@ pub mod beam;
 pub mod cb;
 pub mod coupled;
 pub mod eigen;
+pub mod forced;
 pub mod frame;
 pub mod lanczos;
 pub mod own_rates;

@@ -84,18 +84,19 @@ pub struct SweepWorkspace {
 
 /// `A q = b` for a dense complex `A` (`J × J`) by faer's in-place partial-pivoting LU,
 /// with everything it needs held here: [`Self::solve`] allocates nothing.
-struct DenseSolve {
+pub(super) struct DenseSolve {
     /// `A` on entry, its LU factors after a solve.
-    a: Mat<c64>,
+    pub(super) a: Mat<c64>,
     /// `b` on entry, `q` after a solve.
-    q: Mat<c64>,
+    pub(super) q: Mat<c64>,
     perm: Vec<usize>,
     perm_inv: Vec<usize>,
     mem: MemBuffer,
 }
 
 impl DenseSolve {
-    fn new(j: usize) -> Self {
+    /// The workspace of a `j × j` solve.
+    pub(super) fn new(j: usize) -> Self {
         let req =
             lu_factor::lu_in_place_scratch::<usize, c64>(j, j, Par::Seq, Default::default()).or(
                 lu_solve::solve_in_place_scratch::<usize, c64>(j, 1, Par::Seq),
@@ -110,7 +111,7 @@ impl DenseSolve {
     }
 
     /// Overwrites `q` with `A⁻¹ q` (and `a` with its factors).
-    fn solve(&mut self) {
+    pub(super) fn solve(&mut self) {
         let (_, row_perm) = lu_factor::lu_in_place(
             self.a.as_mut(),
             &mut self.perm,
