@@ -42,15 +42,28 @@
 //! an `r × r` complex solve per frequency (faer's partial-pivoting LU, held in the
 //! workspace) and `O(r² J)` for `S` from the products `u_ja u_jb` stored once. No
 //! inverse of `W` is needed (a constant-rate mount has `W_i = 0`). The truncated modes
-//! answer quasi-statically to the load and to the channel forces:
-//! `r = R_flex (E F̂ − G s)`, `R_flex = K₀⁻¹ − Φ Λ⁻¹ Φᵀ` (mode acceleration), exact at
-//! `ω = 0` and to `O(ω²/ω²_{J+1})` above; `s` comes from the kept modes only (first order
-//! in the residual, as in [`super::transmissibility`]).
+//! answer quasi-statically (mode acceleration) to the load and to the channel forces,
+//! `r = R_flex (E F̂ − G s)`, `R_flex = K₀⁻¹ − Φ Λ⁻¹ Φᵀ`, and that answer feeds back into
+//! the channels exactly: with `s = W Gᵀ û` (all of `û`, not the kept part alone) the
+//! channel equation becomes
 //!
-//! **Approximations** (all the modal truncation): the truncated modes' inertia, damping
-//! and their feedback into the mounts' frequency-dependent part; `ζ` damps the kept
-//! modes only. The measured differences to a direct dense complex solve of the full
-//! stage-4 system are in `tests/vehicle_forced.rs`.
+//! ```text
+//! (I + W (S + Gᵀ R_flex G)) s = W (Uᵀ D⁻¹ p + Gᵀ R_flex E F̂),
+//! ```
+//!
+//! the same size, the two `R_flex` products constant (built once). This matters: a mount
+//! is stiff next to the frame's local flexibility at its bracket (2–3 % on the example's
+//! cross members), and the first-order form (`s` from the kept modes only, as
+//! [`super::transmissibility`] treats `iη K_mounts`) was 1 % off a direct solve at 3 Hz
+//! with a hysteretic law 40 % stiffer than static; this form is 1e-7 off.
+//!
+//! **Approximations** (all the modal truncation): the truncated modes' inertia (they are
+//! massless springs here, error `O(ω²/ω²_{J+1})`, exact at `ω = 0`) and their modal
+//! damping (`ζ` damps the kept modes only). Measured against a direct dense complex solve
+//! of the full stage-4 system (`tests/vehicle_forced.rs`, 0.4 m mesh, 250 DOF, the
+//! example's transmissibility cutoff of 500 Hz, 34 modes; largest relative difference of
+//! any reported vector): 1e-7 at 3 Hz, 1e-6 at 9 Hz, 4e-5 at 21–48 Hz, 1.7e-3 at 96 Hz;
+//! 3.6e-5 at 96 Hz with the cutoff at 2000 Hz (71 modes).
 //!
 //! **Outputs** (phasors, vehicle axes): accelerations `−ω² û` (m/s²) of each mount's
 //! engine-side and frame-side points and of each response point (rigidly linked to its
