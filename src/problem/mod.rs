@@ -18,6 +18,7 @@ pub mod input;
 pub mod rate_spec;
 pub mod raw;
 pub mod raw_excitation;
+pub mod raw_inertia;
 pub mod raw_load;
 pub mod raw_optimize;
 pub mod raw_rate;
