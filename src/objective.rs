@@ -849,7 +849,11 @@ mod tests {
         }
         // Every field but the total is a term.
         assert_eq!(v.as_object().unwrap().len(), Term::ALL.len() + 1);
-        assert_eq!(t.sum(), 1.0 + 2.0 + 3.0 + 4.0 + 5.0 + 6.0);
+        assert_eq!(t.sum(), 1.0 + 2.0 + 3.0 + 4.0 + 5.0 + 6.0 + 7.0);
         assert_eq!(Term::from_name("total"), None);
+        // A zero response term (no [optimize.objective.response]) is not written.
+        let v = serde_json::to_value(Terms { response: 0.0, ..t }).unwrap();
+        assert!(v.get("response").is_none());
+        assert_eq!(v.as_object().unwrap().len(), Term::ALL.len());
     }
 }
