@@ -103,14 +103,14 @@ fn at_mode_modes_do_not_allocate() {
 
 #[test]
 fn tolerance_sweep_block_does_not_allocate() {
-    use mountopt::tolerance::sweep::{ToleranceSweep, BLOCK, OUTPUTS};
+    use mountopt::tolerance::sweep::{ToleranceSweep, BLOCK};
     let sw = ToleranceSweep::new(&load("thesis-robust.toml")).unwrap();
     let spec = sw.spec(64, 1, mountopt::robust::Method::MonteCarlo);
     let sampler = mountopt::robust::Sampler::new(&spec.sampling).unwrap();
     let dim = sampler.dimension();
     let (mut scratch, mut state) = (sampler.scratch(), sw.state());
     let mut values = vec![0.0; dim * BLOCK];
-    let mut out = vec![f64::NAN; OUTPUTS * BLOCK];
+    let mut out = vec![f64::NAN; sw.outputs().len() * BLOCK];
     let n = allocations(|| {
         for b in 0..8u64 {
             for i in 0..BLOCK {

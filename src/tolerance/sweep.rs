@@ -9,10 +9,12 @@
 //! gravity (upper limit `max_deflection` if given), and 0/1 indicators: mode `j`'s
 //! dominant DOF differs from nominal (`switch1..switch6`) and the nominal modes appear in
 //! a different order (`order_switch`). The mean of an indicator is its probability.
-//! Modes are taken in frequency order in every sample. The outputs are the table
-//! [`SweepOutput`] (name, position in a sample's row, limits); the terms beside `J` are
-//! [`SWEEP_TERMS`]. `robust.json` looks every output up by name ([`report`]): a partial
-//! without one is an error ([`MissingOutput`]).
+//! Modes are taken in frequency order in every sample. These are the base outputs
+//! [`SweepOutput::BASE`] (name, position in a sample's row, limits); the terms beside `J`
+//! are [`SWEEP_TERMS`]. A sweep's outputs are built at run time from the problem
+//! ([`SweepOutputs`]: the base outputs first, then any optional group), so a row's width
+//! is [`SweepOutputs::len`]. `robust.json` looks every output up by name ([`report`]): a
+//! partial without one is an error ([`MissingOutput`]).
 //!
 //! KE shares are written in the objective's frame (vehicle, principal or TRA axes), fixed
 //! at its nominal orientation `Q`. When mass properties vary, each sample's shares use its
@@ -42,8 +44,8 @@ use std::f64::consts::PI;
 /// The objective terms a sweep reports beside `J` (every term is in `J`).
 pub const SWEEP_TERMS: [Term; 3] = [Term::Decoupling, Term::Band, Term::Separation];
 
-/// Number of outputs per sample ([`SweepOutput::ALL`]).
-pub const OUTPUTS: usize = 6 + 6 + 5 + 1 + SWEEP_TERMS.len() + 1 + 6 + 1;
+/// Number of the outputs every sweep has ([`SweepOutput::BASE`]), first in each row.
+pub const BASE_OUTPUTS: usize = 6 + 6 + 5 + 1 + SWEEP_TERMS.len() + 1 + 6 + 1;
 
 /// One output of a sample: the enumerable table that names and places each of them in a
 /// sample's row (`out[o.index()]`) and in `robust.json`. Modes and gaps count from 0.
@@ -72,18 +74,19 @@ const DEFLECTION_AT: usize = TERMS_AT + SWEEP_TERMS.len();
 const SWITCH_AT: usize = DEFLECTION_AT + 1;
 
 impl SweepOutput {
-    /// Every output, in row order.
-    pub const ALL: [SweepOutput; OUTPUTS] = {
-        let mut all = [SweepOutput::Objective; OUTPUTS];
+    /// The outputs of every sweep, in row order (a sweep's [`SweepOutputs`] starts with
+    /// them).
+    pub const BASE: [SweepOutput; BASE_OUTPUTS] = {
+        let mut all = [SweepOutput::Objective; BASE_OUTPUTS];
         let mut i = 0;
-        while i < OUTPUTS {
+        while i < BASE_OUTPUTS {
             all[i] = SweepOutput::at(i);
             i += 1;
         }
         all
     };
 
-    /// The output at row position `i` (`i < OUTPUTS`).
+    /// The output at row position `i` (`i < BASE_OUTPUTS`).
     const fn at(i: usize) -> SweepOutput {
         match i {
             0..=5 => SweepOutput::Frequency(i),
@@ -126,14 +129,58 @@ impl SweepOutput {
         }
     }
 
-    /// The output called `name`, if any.
-    pub fn from_name(name: &str) -> Option<SweepOutput> {
-        SweepOutput::ALL.into_iter().find(|o| o.name() == name)
-    }
-
     /// 0/1 indicators (mean = probability; fixed histogram range `[0, 1]`).
     pub const fn is_indicator(self) -> bool {
         matches!(self, SweepOutput::Switch(_) | SweepOutput::OrderSwitch)
+    }
+}
+
+/// One sweep's outputs, in row order: built at run time from the problem (see the
+/// module docs), so that optional groups follow [`SweepOutput::BASE`]. A sample's row
+/// has [`SweepOutputs::len`] values; the names are unique and are what `samples.csv`,
+/// `partial.json` (hence a merge's check) and `robust.json` know the outputs by.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepOutputs {
+    outputs: Vec<SweepOutput>,
+    names: Vec<String>,
+}
+
+impl SweepOutputs {
+    /// The outputs of a sweep: [`SweepOutput::BASE`].
+    pub fn new() -> Self {
+        let outputs = SweepOutput::BASE.to_vec();
+        let names = outputs.iter().map(|o| o.name()).collect();
+        Self { outputs, names }
+    }
+
+    /// Values per sample.
+    pub fn len(&self) -> usize {
+        self.outputs.len()
+    }
+
+    /// Whether there are none (never: the base outputs are always there).
+    pub fn is_empty(&self) -> bool {
+        self.outputs.is_empty()
+    }
+
+    /// Each output with its name, in row order.
+    pub fn iter(&self) -> impl Iterator<Item = (SweepOutput, &str)> {
+        self.outputs
+            .iter()
+            .copied()
+            .zip(self.names.iter().map(String::as_str))
+    }
+
+    /// The output called `name` and its position in a row, if any.
+    pub fn find(&self, name: &str) -> Option<(usize, SweepOutput)> {
+        let i = self.names.iter().position(|n| n == name)?;
+        Some((i, self.outputs[i]))
+    }
+}
+
+impl Default for SweepOutputs {
+    fn default() -> Self {
+        Self::new()
     }
 }
 
@@ -179,6 +226,8 @@ pub struct ToleranceSweep {
     /// The modal rates in effect ([`crate::modal_rates::effective`]); other than `Static`
     /// every sample takes the scalar path with its own modal-rates solve.
     rates: ModalRates,
+    /// The outputs, in row order.
+    outputs: SweepOutputs,
 }
 
 /// One mount spring (mount, local axis) whose rate weights its modal term
@@ -337,15 +386,22 @@ impl ToleranceSweep {
             spring_hh,
             springs,
             rates,
+            outputs: SweepOutputs::new(),
         })
+    }
+
+    /// The sweep's outputs (a sample's row).
+    pub fn outputs(&self) -> &SweepOutputs {
+        &self.outputs
     }
 
     /// The sweep specification: sampling plus outputs with their limits.
     pub fn spec(&self, samples: u64, seed: u64, method: Method) -> SweepSpec {
-        let outputs = SweepOutput::ALL
+        let outputs = self
+            .outputs
             .iter()
-            .map(|&out| OutputSpec {
-                name: out.name(),
+            .map(|(out, name)| OutputSpec {
+                name: name.to_string(),
                 limits: self.limits(out),
                 range: if out.is_indicator() {
                     RangeRule::Fixed { lo: 0.0, hi: 1.0 }
@@ -405,7 +461,8 @@ impl ToleranceSweep {
         }
     }
 
-    /// Evaluate one sample (`values` in parameter order) into `out` (length [`OUTPUTS`]).
+    /// Evaluate one sample (`values` in parameter order) into `out` (length
+    /// [`SweepOutputs::len`]).
     /// Allocation-free. A design that cannot be solved leaves NaN (counted as failed).
     pub fn evaluate(&self, s: &mut SampleState, values: &[f64], out: &mut [f64]) {
         self.tolerances.apply(
@@ -447,7 +504,7 @@ impl ToleranceSweep {
             .shape_terms_from(&ke, &g.modes, &mut t, &mut v);
         self.objective.frequency_terms(&f, &mut t, &mut v);
         self.objective.finish(&mut t, &mut v);
-        self.outputs(&f, &ke, &t, out);
+        self.fill_base(&f, &ke, &t, out);
         out[SweepOutput::MaxStaticDeflection.index()] =
             self.max_static_deflection(&s.layout, &cg, &k);
     }
@@ -478,7 +535,7 @@ impl ToleranceSweep {
             .shape_terms_from(&ke, &d.modal.modes, &mut t, &mut v);
         self.objective.frequency_terms(&f, &mut t, &mut v);
         self.objective.finish(&mut t, &mut v);
-        self.outputs(&f, &ke, &t, out);
+        self.fill_base(&f, &ke, &t, out);
         out[SweepOutput::MaxStaticDeflection.index()] =
             self.max_static_deflection(&s.layout, &cg, k);
     }
@@ -504,7 +561,7 @@ impl ToleranceSweep {
     }
 
     /// Evaluate `n ≤ BLOCK` samples at once (`values` row-major, `out` row-major with
-    /// [`OUTPUTS`] per sample), solving their modal problems in one SIMD batch.
+    /// [`SweepOutputs::len`] per sample), solving their modal problems in one SIMD batch.
     /// Allocation-free. Equal to [`Self::evaluate`] up to rounding (tested).
     ///
     /// With the nominal mass matrix (no mass, CG or inertia tolerance) the batch is
@@ -514,11 +571,12 @@ impl ToleranceSweep {
     /// Otherwise each lane gets its own Cholesky factor of `M` and is solved cold.
     pub fn evaluate_block(&self, s: &mut SampleState, values: &[f64], out: &mut [f64], n: usize) {
         let dim = self.tolerances.parameters.len();
+        let width = self.outputs.len();
         if self.rates != ModalRates::Static {
             for lane in 0..n {
                 let (x, o) = (
                     &values[lane * dim..(lane + 1) * dim],
-                    &mut out[lane * OUTPUTS..(lane + 1) * OUTPUTS],
+                    &mut out[lane * width..(lane + 1) * width],
                 );
                 self.evaluate(s, x, o);
             }
@@ -598,7 +656,7 @@ impl ToleranceSweep {
             None => s.batch.solve(n, &s.mass_lanes),
         }
         for lane in 0..n {
-            let o = &mut out[lane * OUTPUTS..(lane + 1) * OUTPUTS];
+            let o = &mut out[lane * width..(lane + 1) * width];
             if s.failed[lane] {
                 o.fill(f64::NAN);
                 continue;
@@ -615,7 +673,7 @@ impl ToleranceSweep {
             self.objective.shape_terms_from(&ke, &modes, t, v);
             self.objective.frequency_terms(&f, t, v);
             self.objective.finish(t, v);
-            self.outputs(&f, &ke, t, o);
+            self.fill_base(&f, &ke, t, o);
             o[SweepOutput::MaxStaticDeflection.index()] =
                 self.modal_static_deflection(&modes, &lam, s.offsets.iter().map(|x| &x[lane]));
         }
@@ -652,7 +710,7 @@ impl ToleranceSweep {
     }
 
     /// Fill every output but the static deflection.
-    fn outputs(&self, f: &[f64; 6], ke: &Matrix6<f64>, t: &Terms, out: &mut [f64]) {
+    fn fill_base(&self, f: &[f64; 6], ke: &Matrix6<f64>, t: &Terms, out: &mut [f64]) {
         use SweepOutput as O;
         let mut dom = [0usize; 6];
         for j in 0..6 {
@@ -897,6 +955,7 @@ mod tests {
         let spec = sw.spec(64, 7, crate::robust::Method::MonteCarlo);
         let sampler = Sampler::new(&spec.sampling).unwrap();
         let dim = sampler.dimension();
+        let width = sw.outputs().len();
         let mut scratch = sampler.scratch();
         let mut state = sw.state();
         let mut scalar_state = sw.state();
@@ -907,16 +966,12 @@ mod tests {
                 let k = (block * BLOCK + i) as u64;
                 sampler.sample(k, &mut scratch, &mut values[i * dim..(i + 1) * dim]);
             }
-            let mut out = vec![f64::NAN; OUTPUTS * n];
+            let mut out = vec![f64::NAN; width * n];
             sw.evaluate_block(&mut state, &values, &mut out, n);
             for i in 0..n {
-                let mut one = vec![f64::NAN; OUTPUTS];
+                let mut one = vec![f64::NAN; width];
                 sw.evaluate(&mut scalar_state, &values[i * dim..(i + 1) * dim], &mut one);
-                for (o, (&a, &b)) in out[i * OUTPUTS..(i + 1) * OUTPUTS]
-                    .iter()
-                    .zip(&one)
-                    .enumerate()
-                {
+                for (o, (&a, &b)) in out[i * width..(i + 1) * width].iter().zip(&one).enumerate() {
                     assert!(
                         (a - b).abs() <= 1e-9 * b.abs().max(1e-3),
                         "sample {i} of block {block}, output {o}: block {a} vs scalar {b}"
@@ -947,7 +1002,8 @@ mod tests {
         for i in 0..BLOCK {
             sampler.sample(i as u64, &mut scratch, &mut values[i * dim..(i + 1) * dim]);
         }
-        let mut out = vec![f64::NAN; OUTPUTS * BLOCK];
+        let width = sw.outputs().len();
+        let mut out = vec![f64::NAN; width * BLOCK];
         sw.evaluate_block(&mut sw.state(), &values, &mut out, BLOCK);
         let (mut pt, mut layout) = (p.powertrain.clone(), p.layout.clone());
         let mut with_targets = 0;
@@ -959,7 +1015,7 @@ mod tests {
             let g = MassFactor6::new(&pt.mass_matrix()).unwrap().solve(&k);
             let f: [f64; 6] = g.frequencies_hz().into();
             let (t, _) = sw.objective.evaluate(&f, &g.modes, &layout, &pt.cg, &k);
-            let j = out[i * OUTPUTS + SweepOutput::Objective.index()];
+            let j = out[i * width + SweepOutput::Objective.index()];
             assert!(
                 (j - t.total).abs() <= 1e-9 * t.total.abs().max(1e-9),
                 "{j} vs {}",
@@ -1004,27 +1060,30 @@ mod tests {
 
     #[test]
     fn output_table_places_and_names_every_output_once() {
-        for (i, o) in SweepOutput::ALL.iter().enumerate() {
-            assert_eq!(o.index(), i, "{o:?}");
-            assert_eq!(SweepOutput::from_name(&o.name()), Some(*o));
-        }
-        assert_eq!(SweepOutput::from_name("f7_hz"), None);
         let sw = sweep_with(
             "[tolerance]\n[[tolerance.mount]]\nname = \"*\"\nstiffness = { sigma_percent = 5 }\n",
         );
+        let table = sw.outputs();
+        assert_eq!(table.len(), BASE_OUTPUTS);
+        for (i, (o, name)) in table.iter().enumerate() {
+            assert_eq!(o.index(), i, "{o:?}");
+            assert_eq!(SweepOutput::BASE[i], o);
+            assert_eq!(table.find(name), Some((i, o)));
+        }
+        assert_eq!(table.find("f7_hz"), None);
         let names: Vec<String> = sw
             .spec(8, 0, Method::default())
             .outputs
             .into_iter()
             .map(|o| o.name)
             .collect();
-        assert_eq!(names.len(), OUTPUTS);
+        assert_eq!(names.len(), BASE_OUTPUTS);
         assert_eq!(
             names[17..21],
             ["objective", "decoupling", "band", "separation"]
         );
         assert_eq!(names[21], "max_static_deflection_m");
-        assert_eq!(names[OUTPUTS - 1], "order_switch");
+        assert_eq!(names[BASE_OUTPUTS - 1], "order_switch");
     }
 
     #[test]
