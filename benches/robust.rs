@@ -3,7 +3,8 @@
 //! trivial evaluator (sampling + accumulation of 12 outputs into 4096-bin histograms);
 //! and the yardstick, 10⁶ samples of `problems/thesis-robust.toml` (all 12 rates
 //! toleranced, 29 outputs) through the same path as `mountopt robust` (batched modal
-//! solves, rayon over the machine's threads; `RAYON_NUM_THREADS=1` for one core).
+//! solves, rayon over the machine's threads; `RAYON_NUM_THREADS=1` for one core); and the
+//! sweep with load cases (`problems/load-cases-robust.toml`: 9 Newton solves per sample).
 //!
 //! Run: `cargo bench --bench robust`.
 
@@ -100,28 +101,25 @@ fn bench_sweep(c: &mut Criterion) {
     g.finish();
 }
 
-fn bench_thesis_sweep(c: &mut Criterion) {
+/// `n` samples of the shipped example `file` through the path of `mountopt robust`
+/// (batched solves, rayon over the machine's threads), as benchmark `group`/`name_…_threads`.
+fn bench_example_sweep(c: &mut Criterion, file: &str, n: u64, group: &str, name: &str) {
     use mountopt::tolerance::sweep::{ToleranceSweep, BLOCK};
-    let p = mountopt::problem::load(std::path::Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/problems/thesis-robust.toml"
-    )))
-    .unwrap();
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("problems")
+        .join(file);
+    let p = mountopt::problem::load(&path).unwrap();
     let sw = ToleranceSweep::new(&p).unwrap();
-    let n = 1_000_000u64;
     let spec = sw.spec(n, 0, Method::MonteCarlo);
     let options = SweepOptions {
         chunk_size: 4096,
         ..SweepOptions::default()
     };
-    let mut g = c.benchmark_group("robust_thesis");
+    let mut g = c.benchmark_group(group);
     g.sample_size(10);
     g.throughput(Throughput::Elements(n));
     g.bench_function(
-        format!(
-            "1e6_samples_12_rates_{}_threads",
-            rayon::current_num_threads()
-        ),
+        format!("{name}_{}_threads", rayon::current_num_threads()),
         |b| {
             b.iter(|| {
                 sweep_blocks(
@@ -139,5 +137,34 @@ fn bench_thesis_sweep(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_sample, bench_sweep, bench_thesis_sweep);
+fn bench_thesis_sweep(c: &mut Criterion) {
+    bench_example_sweep(
+        c,
+        "thesis-robust.toml",
+        1_000_000,
+        "robust_thesis",
+        "1e6_samples_12_rates",
+    );
+}
+
+/// The sweep with load cases: `problems/load-cases-robust.toml` (the 9 load cases of
+/// `problems/load-cases.toml` solved in every sample, rates, positions, mass and CG
+/// toleranced), 2·10⁴ samples.
+fn bench_load_case_sweep(c: &mut Criterion) {
+    bench_example_sweep(
+        c,
+        "load-cases-robust.toml",
+        20_000,
+        "robust_load_cases",
+        "2e4_samples_9_cases",
+    );
+}
+
+criterion_group!(
+    benches,
+    bench_sample,
+    bench_sweep,
+    bench_thesis_sweep,
+    bench_load_case_sweep
+);
 criterion_main!(benches);

@@ -1,7 +1,7 @@
 //! The evaluation hot paths allocate nothing, checked with a counting global allocator
 //! around repeated evaluations: one design (assemble K, modal solve, KED), a block of a
-//! tolerance sweep, one layout on the reduced full-vehicle model, and the load cases' Newton
-//! solve.
+//! tolerance sweep (also with load cases), one layout on the reduced full-vehicle model, and
+//! the load cases' Newton solve.
 
 use mountopt::analysis::evaluate;
 use mountopt::modal::ModalSolver;
@@ -101,27 +101,48 @@ fn at_mode_modes_do_not_allocate() {
     assert_eq!(n, 0, "at_mode allocated {n} times");
 }
 
-#[test]
-fn tolerance_sweep_block_does_not_allocate() {
+/// Allocations of sampling and evaluating `blocks` blocks of the sweep of the shipped
+/// example `file`, and with `scalar` also the scalar path on each block's first sample;
+/// asserts every output finite and returns the row width with the count.
+fn sweep_allocations(file: &str, blocks: u64, scalar: bool) -> (usize, usize) {
     use mountopt::tolerance::sweep::{ToleranceSweep, BLOCK};
-    let sw = ToleranceSweep::new(&load("thesis-robust.toml")).unwrap();
+    let sw = ToleranceSweep::new(&load(file)).unwrap();
     let spec = sw.spec(64, 1, mountopt::robust::Method::MonteCarlo);
     let sampler = mountopt::robust::Sampler::new(&spec.sampling).unwrap();
     let dim = sampler.dimension();
+    let width = sw.outputs().len();
     let (mut scratch, mut state) = (sampler.scratch(), sw.state());
     let mut values = vec![0.0; dim * BLOCK];
-    let mut out = vec![f64::NAN; sw.outputs().len() * BLOCK];
+    let mut out = vec![f64::NAN; width * BLOCK];
     let n = allocations(|| {
-        for b in 0..8u64 {
+        for b in 0..blocks {
             for i in 0..BLOCK {
                 let k = b * BLOCK as u64 + i as u64;
                 sampler.sample(k, &mut scratch, &mut values[i * dim..(i + 1) * dim]);
             }
             sw.evaluate_block(&mut state, &values, &mut out, BLOCK);
+            if scalar {
+                sw.evaluate(&mut state, &values[..dim], &mut out[..width]);
+            }
         }
     });
     assert!(out.iter().all(|x| x.is_finite()));
+    (width, n)
+}
+
+#[test]
+fn tolerance_sweep_block_does_not_allocate() {
+    let (_, n) = sweep_allocations("thesis-robust.toml", 8, false);
     assert_eq!(n, 0, "sampling + evaluate_block allocated {n} times");
+}
+
+/// The sweep with load cases (every case's Newton solve per sample, on the per-lane mass
+/// path: `problems/load-cases-robust.toml` varies mass and CG) and its scalar path.
+#[test]
+fn tolerance_sweep_with_load_cases_does_not_allocate() {
+    let (width, n) = sweep_allocations("load-cases-robust.toml", 4, true);
+    assert!(width > 29, "no load-case outputs: {width}");
+    assert_eq!(n, 0, "the sweep with load cases allocated {n} times");
 }
 
 /// `powertrain_modes_with` in a workspace allocates nothing, and gives what the

@@ -43,6 +43,7 @@ done
 run robust-mc robust problems/thesis-robust.toml --samples 20000 --seed 3 --quiet
 run robust-lhs robust problems/thesis-robust.toml --samples 4096 --method lhs --seed 5 --quiet
 run robust-shard robust problems/thesis-robust.toml --samples 20000 --seed 3 --shard 1/3 --quiet
+run robust-load-cases robust problems/load-cases-robust.toml --samples 4096 --seed 1 --quiet
 run vehicle vehicle problems/vehicle.toml --stages
 run vehicle-optimize vehicle problems/thesis-vehicle-optimize.toml
 

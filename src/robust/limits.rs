@@ -55,6 +55,16 @@ pub struct Capability {
     pub cpk: Option<f64>,
 }
 
+/// The Wilson 95 % score interval `[low, high]` of a probability estimated as `p` from
+/// `n` samples (z = 1.96; informative also at `p = 0`).
+pub fn wilson95(p: f64, n: f64) -> [f64; 2] {
+    let z = 1.959_963_984_540_054_f64;
+    let denom = 1.0 + z * z / n;
+    let centre = (p + z * z / (2.0 * n)) / denom;
+    let half = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / denom;
+    [(centre - half).max(0.0), (centre + half).min(1.0)]
+}
+
 impl ViolationCounter {
     /// Zero counts against `limits`; a lower limit above the upper one is an error.
     pub fn new(limits: Limits) -> Result<Self> {
@@ -108,11 +118,6 @@ impl ViolationCounter {
         let v = (self.below + self.above) as f64;
         let p = if m.count == 0 { f64::NAN } else { v / n };
         let se = (p * (1.0 - p) / n).sqrt();
-        // Wilson score interval, z = 1.96.
-        let z = 1.959_963_984_540_054_f64;
-        let denom = 1.0 + z * z / n;
-        let centre = (p + z * z / (2.0 * n)) / denom;
-        let half = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / denom;
         let sigma = m.std_dev();
         let distance = [
             self.limits.upper.map(|u| u - m.mean),
@@ -135,7 +140,7 @@ impl ViolationCounter {
             above: self.above,
             p_violation: p,
             p_violation_std_error: se,
-            p_violation_wilson95: [(centre - half).max(0.0), (centre + half).min(1.0)],
+            p_violation_wilson95: wilson95(p, n),
             sigma_level,
             cpk: sigma_level.map(|s| s / 3.0),
         }

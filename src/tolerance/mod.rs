@@ -11,10 +11,13 @@
 //! A sample is a vector of parameter values in [`Tolerances::parameters`] order;
 //! [`Tolerances::apply`] writes it into a powertrain and layout (allocation-free).
 //!
-//! [`sweep`] evaluates samples (its outputs are the table [`sweep::SweepOutput`]) and
-//! assembles `robust.json`; [`run`] is the job of `mountopt robust` / `merge` (settings,
+//! [`sweep`] evaluates samples (its outputs are the table [`sweep::SweepOutputs`]: the base
+//! outputs [`sweep::SweepOutput`], then with load cases [`load_cases`]' per case: the
+//! utilisation of the travel limits, the largest deflection, the exceed and snubber
+//! indicators) and assembles `robust.json`; [`run`] is the job of `mountopt robust` / `merge` (settings,
 //! chunked sweep of a shard, the samples pass, merge, output files).
 
+pub mod load_cases;
 pub mod run;
 pub mod setup;
 pub mod sweep;

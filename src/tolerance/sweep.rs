@@ -13,15 +13,20 @@
 //! [`SweepOutput::BASE`] (name, position in a sample's row, limits); the terms beside `J`
 //! are [`SWEEP_TERMS`]. A sweep's outputs are built at run time from the problem
 //! ([`SweepOutputs`]: the base outputs first, then any optional group), so a row's width
-//! is [`SweepOutputs::len`]. `robust.json` looks every output up by name ([`report`]): a
-//! partial without one is an error ([`MissingOutput`]).
+//! is [`SweepOutputs::len`]. With load cases the optional group is theirs: per case `c`,
+//! `lc_<c>_utilisation` (largest deflection relative to its travel limit, dimensionless,
+//! upper limit 1), `lc_<c>_max_deflection_m` (m), and the 0/1 indicators `lc_<c>_exceed`
+//! (a travel or load limit exceeded, or no equilibrium: its mean is P(exceed)) and
+//! `lc_<c>_snubber` (snubber contact); see [`super::load_cases`]. `robust.json` looks every
+//! output up by name ([`report`]): a partial without one is an error ([`MissingOutput`]).
 //!
 //! KE shares are written in the objective's frame (vehicle, principal or TRA axes), fixed
 //! at its nominal orientation `Q`. When mass properties vary, each sample's shares use its
 //! own mass matrix in that frame, `E = KED(TᵀM_sT, Tᵀφ)` with `T = blockdiag(Q, Q)`, so
 //! that dominant DOFs are compared with the nominal ones in the same axes.
 
-use super::Tolerances;
+use super::load_cases::{CaseOutput, LoadCaseSweep};
+use super::{Target, Tolerances};
 use crate::eigen6::basis::{accumulate_terms, ModalBasis};
 use crate::eigen6::batch::Batch;
 use crate::eigen6::lanes::{packed_index, MassLanes, LANES};
@@ -34,8 +39,8 @@ use crate::model::{ModalRates, MountLayout, Powertrain, Problem};
 use crate::objective::{Objective, Separation, Term, Terms, Violations};
 use crate::problem::LoadedProblem;
 use crate::robust::{
-    fnv1a64_hex, Limits, Method, OutputSpec, OutputSummary, Partial, RangeRule, SamplingSpec,
-    SweepSpec, DEFAULT_BINS, DEFAULT_PILOT_SAMPLES,
+    fnv1a64_hex, limits::wilson95, Limits, Method, OutputSpec, OutputSummary, Partial, RangeRule,
+    SamplingSpec, SweepSpec, DEFAULT_BINS, DEFAULT_PILOT_SAMPLES,
 };
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
@@ -141,15 +146,46 @@ impl SweepOutput {
 /// `partial.json` (hence a merge's check) and `robust.json` know the outputs by.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SweepOutputs {
-    outputs: Vec<SweepOutput>,
+    outputs: Vec<SweepColumn>,
     names: Vec<String>,
 }
 
+/// One column of a sample's row: a base output, or an output of load case `0`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SweepColumn {
+    /// One of [`SweepOutput::BASE`].
+    Base(SweepOutput),
+    /// An output of load case `0` (index in the problem's cases).
+    LoadCase(usize, CaseOutput),
+}
+
+impl SweepColumn {
+    /// 0/1 indicators (mean = probability; fixed histogram range `[0, 1]`).
+    pub fn is_indicator(self) -> bool {
+        match self {
+            SweepColumn::Base(o) => o.is_indicator(),
+            SweepColumn::LoadCase(_, o) => o.is_indicator(),
+        }
+    }
+}
+
 impl SweepOutputs {
-    /// The outputs of a sweep: [`SweepOutput::BASE`].
-    pub fn new() -> Self {
-        let outputs = SweepOutput::BASE.to_vec();
-        let names = outputs.iter().map(|o| o.name()).collect();
+    /// The outputs of a sweep: [`SweepOutput::BASE`], then per load case (`cases`: their
+    /// names and the outputs of each) its outputs.
+    pub fn new(cases: Option<(&[String], &[CaseOutput])>) -> Self {
+        let mut outputs: Vec<SweepColumn> = SweepOutput::BASE
+            .iter()
+            .map(|&o| SweepColumn::Base(o))
+            .collect();
+        let mut names: Vec<String> = SweepOutput::BASE.iter().map(|o| o.name()).collect();
+        if let Some((case_names, kinds)) = cases {
+            for (j, case) in case_names.iter().enumerate() {
+                for &k in kinds {
+                    outputs.push(SweepColumn::LoadCase(j, k));
+                    names.push(k.name(case));
+                }
+            }
+        }
         Self { outputs, names }
     }
 
@@ -164,7 +200,7 @@ impl SweepOutputs {
     }
 
     /// Each output with its name, in row order.
-    pub fn iter(&self) -> impl Iterator<Item = (SweepOutput, &str)> {
+    pub fn iter(&self) -> impl Iterator<Item = (SweepColumn, &str)> {
         self.outputs
             .iter()
             .copied()
@@ -172,15 +208,9 @@ impl SweepOutputs {
     }
 
     /// The output called `name` and its position in a row, if any.
-    pub fn find(&self, name: &str) -> Option<(usize, SweepOutput)> {
+    pub fn find(&self, name: &str) -> Option<(usize, SweepColumn)> {
         let i = self.names.iter().position(|n| n == name)?;
         Some((i, self.outputs[i]))
-    }
-}
-
-impl Default for SweepOutputs {
-    fn default() -> Self {
-        Self::new()
     }
 }
 
@@ -228,6 +258,8 @@ pub struct ToleranceSweep {
     rates: ModalRates,
     /// The outputs, in row order.
     outputs: SweepOutputs,
+    /// The load cases solved in every sample (the problem's, if it has any).
+    load_cases: Option<LoadCaseSweep>,
 }
 
 /// One mount spring (mount, local axis) whose rate weights its modal term
@@ -257,6 +289,8 @@ pub struct SampleState {
     offsets: Vec<[Vector3<f64>; LANES]>,
     /// Each lane's spring rates, N/m, in `ToleranceSweep::springs` order.
     rates: Vec<[f64; LANES]>,
+    /// One equilibrium per load case (the start of the cases that start from another).
+    case_q: Vec<Vector6<f64>>,
 }
 
 /// `meta.json` of a run or shard: what the report needs besides the statistics.
@@ -270,6 +304,9 @@ pub struct SweepMeta {
     pub nominal_dominant: Vec<String>,
     /// Toleranced parameters (names).
     pub parameters: Vec<String>,
+    /// The load cases swept, in the problem's order (none: absent from the file).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub load_cases: Vec<String>,
 }
 
 /// The coordinate of largest share in mode `j` (the last of equal maxima).
@@ -360,6 +397,19 @@ impl ToleranceSweep {
             nominal.eigenvalues = d.modal.eigenvalues;
             nominal.modes = d.modal.modes;
         }
+        let load_cases = loaded.load_cases.as_ref().map(|c| {
+            let loads_vary = tolerances
+                .targets
+                .iter()
+                .any(|t| matches!(t, Target::Mass | Target::Cg(_)));
+            LoadCaseSweep::new(problem, c, loads_vary)
+        });
+        let case_names = load_cases.as_ref().map(|l| l.names()).unwrap_or_default();
+        let outputs = SweepOutputs::new(
+            load_cases
+                .as_ref()
+                .map(|l| (case_names.as_slice(), l.outputs.as_slice())),
+        );
         let ke = objective.ke_fractions(&nominal.modes, objective.frame);
         let nominal_dominant = [0, 1, 2, 3, 4, 5].map(|j| dominant(&ke, j));
         let basis = (!tolerances.mass_varies).then(|| ModalBasis::new(&nominal.modes));
@@ -386,7 +436,8 @@ impl ToleranceSweep {
             spring_hh,
             springs,
             rates,
-            outputs: SweepOutputs::new(),
+            outputs,
+            load_cases,
         })
     }
 
@@ -428,9 +479,13 @@ impl ToleranceSweep {
 
     /// Limits of an output: the band for frequencies, `ked_min_percent` for KE shares,
     /// the required gap (when fixed in Hz), `max_deflection`; none for the rest.
-    fn limits(&self, out: SweepOutput) -> Limits {
+    fn limits(&self, out: SweepColumn) -> Limits {
         let o = &self.objective;
         let lim = |lower: Option<f64>, upper: Option<f64>| Limits { lower, upper };
+        let out = match out {
+            SweepColumn::Base(out) => out,
+            SweepColumn::LoadCase(_, k) => return k.limits(),
+        };
         match out {
             SweepOutput::Frequency(_) => lim(Some(o.f_lo), Some(o.f_hi)),
             SweepOutput::KeShare(_) => lim(self.tolerances.ked_min_percent, None),
@@ -458,6 +513,10 @@ impl ToleranceSweep {
             failed: [false; LANES],
             offsets: vec![[Vector3::zeros(); LANES]; self.problem.layout.mounts.len()],
             rates: vec![[0.0; LANES]; self.spring_hh.len()],
+            case_q: vec![
+                Vector6::zeros();
+                self.load_cases.as_ref().map_or(0, |l| l.cases.cases.len())
+            ],
         }
     }
 
@@ -507,11 +566,20 @@ impl ToleranceSweep {
         self.fill_base(&f, &ke, &t, out);
         out[SweepOutput::MaxStaticDeflection.index()] =
             self.max_static_deflection(&s.layout, &cg, &k);
+        self.fill_load_cases(s, out);
+    }
+
+    /// The load cases' outputs of the sample in `s.pt`, `s.layout` into its row `row`.
+    #[inline]
+    fn fill_load_cases(&self, s: &mut SampleState, row: &mut [f64]) {
+        if let Some(lc) = &self.load_cases {
+            lc.fill(&s.pt, &s.layout, &mut s.case_q, &mut row[BASE_OUTPUTS..]);
+        }
     }
 
     /// The rest of [`Self::evaluate`] with dynamic modal rates: the sample's modes from
     /// [`modal_rates::solve`] with its own mass matrix; NaN outputs if it fails.
-    fn evaluate_dynamic(&self, s: &SampleState, k: &Matrix6<f64>, out: &mut [f64]) {
+    fn evaluate_dynamic(&self, s: &mut SampleState, k: &Matrix6<f64>, out: &mut [f64]) {
         let cg = s.pt.cg;
         let m = s.pt.mass_matrix();
         let d = ModalSolver::new(&m)
@@ -538,6 +606,7 @@ impl ToleranceSweep {
         self.fill_base(&f, &ke, &t, out);
         out[SweepOutput::MaxStaticDeflection.index()] =
             self.max_static_deflection(&s.layout, &cg, k);
+        self.fill_load_cases(s, out);
     }
 
     /// Largest mount deflection under gravity, m (NaN if K is singular).
@@ -603,6 +672,10 @@ impl ToleranceSweep {
             // Non-physical samples (a rate or the mass ≤ 0) fail as a whole: their
             // frequencies would be clipped to 0 Hz and distort the statistics.
             s.failed[lane] = !Tolerances::physical(&s.pt, &s.layout);
+            // The load cases need this lane's layout, which the next lane overwrites.
+            if !s.failed[lane] {
+                self.fill_load_cases(s, &mut out[lane * width..(lane + 1) * width]);
+            }
             for (off, m) in s.offsets.iter_mut().zip(&s.layout.mounts) {
                 off[lane] = m.position - cg;
             }
@@ -744,6 +817,11 @@ impl ToleranceSweep {
 
     /// Metadata for `meta.json`.
     pub fn meta(&self) -> SweepMeta {
+        let load_cases = self
+            .load_cases
+            .as_ref()
+            .map(|l| l.names())
+            .unwrap_or_default();
         SweepMeta {
             problem: self.problem.name.clone(),
             nominal_frequencies_hz: self.nominal_frequencies_hz,
@@ -758,6 +836,7 @@ impl ToleranceSweep {
                 .iter()
                 .map(|p| p.name.clone())
                 .collect(),
+            load_cases,
         }
     }
 }
@@ -808,19 +887,52 @@ pub struct RobustReport {
     pub max_static_deflection_m: OutputSummary,
     /// Probability that modes change order.
     pub mode_order_switch_probability: f64,
+    /// The load cases, in the problem's order (absent without load cases).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub load_cases: Vec<LoadCaseStats>,
 }
+
+/// One load case in `robust.json` (its outputs: [`super::load_cases`]).
+#[derive(Debug, Clone, Serialize)]
+pub struct LoadCaseStats {
+    /// Case name.
+    pub case: String,
+    /// Samples in which the case has no equilibrium (counted as exceeding a limit; their
+    /// utilisation, deflection and snubber outputs are empty).
+    pub no_equilibrium_samples: u64,
+    /// P(a travel or load limit exceeded, or no equilibrium): the mean of `exceed`.
+    pub exceed_probability: f64,
+    /// Wilson 95 % interval of `exceed_probability`.
+    pub exceed_probability_wilson95: [f64; 2],
+    /// P(snubber contact), among the samples with an equilibrium.
+    pub snubber_probability: f64,
+    /// Largest deflection relative to its travel limit (capability against 1); absent
+    /// when no mount has a travel limit.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub utilisation: Option<OutputSummary>,
+    /// Largest deflection of any mount direction, m.
+    pub max_deflection_m: OutputSummary,
+    /// The 0/1 exceed indicator.
+    pub exceed: OutputSummary,
+    /// The 0/1 snubber indicator.
+    pub snubber: OutputSummary,
+}
+
+/// `units` of `robust.json` without and with load cases.
+const UNITS: &str = "frequencies Hz, KE shares %, deflections m, objective terms dimensionless";
+const UNITS_LOAD_CASES: &str = "frequencies Hz, KE shares %, deflections m, objective terms dimensionless; load cases: utilisation dimensionless (limit 1), deflections m, exceed and snubber 0/1 (mean = probability)";
 
 /// Assemble `robust.json` from a whole-run partial (single process or merged). Every
 /// output the report shows is looked up by name; one missing is an error.
 pub fn report(partial: &Partial, meta: &SweepMeta) -> Result<RobustReport, MissingOutput> {
     let s = partial.summaries();
-    let at = |out: SweepOutput| -> Result<OutputSummary, MissingOutput> {
-        let name = out.name();
+    let by_name = |name: String| -> Result<OutputSummary, MissingOutput> {
         s.iter()
             .find(|o| o.name == name)
             .cloned()
             .ok_or(MissingOutput(name))
     };
+    let at = |out: SweepOutput| by_name(out.name());
     let modes = (0..6)
         .map(|j| {
             Ok(ModeStats {
@@ -833,7 +945,32 @@ pub fn report(partial: &Partial, meta: &SweepMeta) -> Result<RobustReport, Missi
             })
         })
         .collect::<Result<_, MissingOutput>>()?;
-    let failed = s.iter().map(|o| o.non_finite).max().unwrap_or(0);
+    // A failed sample has no base outputs (a case without equilibrium empties only its
+    // own outputs: counted per case below).
+    let mut failed = 0;
+    for &o in &SweepOutput::BASE {
+        failed = failed.max(at(o)?.non_finite);
+    }
+    let load_cases = meta
+        .load_cases
+        .iter()
+        .map(|c| {
+            let exceed = by_name(CaseOutput::Exceed.name(c))?;
+            let max_deflection_m = by_name(CaseOutput::MaxDeflection.name(c))?;
+            let snubber = by_name(CaseOutput::Snubber.name(c))?;
+            Ok(LoadCaseStats {
+                case: c.clone(),
+                no_equilibrium_samples: max_deflection_m.non_finite.saturating_sub(failed),
+                exceed_probability: exceed.mean,
+                exceed_probability_wilson95: wilson95(exceed.mean, exceed.count as f64),
+                snubber_probability: snubber.mean,
+                utilisation: by_name(CaseOutput::Utilisation.name(c)).ok(),
+                max_deflection_m,
+                exceed,
+                snubber,
+            })
+        })
+        .collect::<Result<_, MissingOutput>>()?;
     let objective = std::iter::once(SweepOutput::Objective)
         .chain((0..SWEEP_TERMS.len()).map(SweepOutput::Term))
         .map(at)
@@ -845,7 +982,11 @@ pub fn report(partial: &Partial, meta: &SweepMeta) -> Result<RobustReport, Missi
         failed_samples: failed,
         seed: partial.identity.seed,
         method: partial.identity.method,
-        units: "frequencies Hz, KE shares %, deflections m, objective terms dimensionless",
+        units: if meta.load_cases.is_empty() {
+            UNITS
+        } else {
+            UNITS_LOAD_CASES
+        },
         parameters: meta.parameters.clone(),
         modes,
         separations: (0..5)
@@ -854,6 +995,7 @@ pub fn report(partial: &Partial, meta: &SweepMeta) -> Result<RobustReport, Missi
         objective,
         max_static_deflection_m: at(SweepOutput::MaxStaticDeflection)?,
         mode_order_switch_probability: at(SweepOutput::OrderSwitch)?.mean,
+        load_cases,
     })
 }
 
@@ -930,7 +1072,53 @@ pub fn summary_table(r: &RobustReport) -> String {
         "mode order switch probability {:.4}",
         r.mode_order_switch_probability
     );
+    load_case_table(&mut out, &r.load_cases);
     out
+}
+
+/// The load cases' block of [`summary_table`] (nothing without load cases).
+fn load_case_table(out: &mut String, cases: &[LoadCaseStats]) {
+    use std::fmt::Write;
+    if cases.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "load cases: P(exceed) = P(a travel or load limit exceeded or no equilibrium), Wilson 95 %; utilisation = largest |d| / max_deflection"
+    );
+    let _ = writeln!(
+        out,
+        "{:<16}{:>10}{:>20}{:>11}{:>11}{:>10}{:>14}{:>11}",
+        "case",
+        "P(exceed)",
+        "95 % interval",
+        "P(snubber)",
+        "util mean",
+        "util p99",
+        "max d p99 mm",
+        "no equil."
+    );
+    for c in cases {
+        let [lo, hi] = c.exceed_probability_wilson95;
+        let (um, u99) = c
+            .utilisation
+            .as_ref()
+            .map_or(("-".to_string(), "-".to_string()), |u| {
+                (format!("{:.3}", u.mean), format!("{:.3}", u.p99))
+            });
+        let _ = writeln!(
+            out,
+            "{:<16}{:>10.4}{:>20}{:>11.4}{:>11}{:>10}{:>14.3}{:>11}",
+            c.case,
+            c.exceed_probability,
+            format!("[{lo:.4}, {hi:.4}]"),
+            c.snubber_probability,
+            um,
+            u99,
+            c.max_deflection_m.p99 * 1e3,
+            c.no_equilibrium_samples
+        );
+    }
 }
 
 #[cfg(test)]
@@ -938,13 +1126,18 @@ mod tests {
     use super::*;
     use crate::robust::Sampler;
 
-    /// The thesis problem with `tolerance` appended as its `[tolerance]` section.
-    fn sweep_with(tolerance: &str) -> ToleranceSweep {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/thesis.toml");
-        let text = std::fs::read_to_string(path).unwrap() + "\n" + tolerance;
+    /// The shipped example `file` with `tolerance` appended as its `[tolerance]` section.
+    fn sweep_of(file: &str, tolerance: &str) -> ToleranceSweep {
+        let path = format!("{}/problems/{file}", env!("CARGO_MANIFEST_DIR"));
+        let text = std::fs::read_to_string(&path).unwrap() + "\n" + tolerance;
         let p =
             crate::problem::from_str(&text, crate::problem::Format::Toml, path.as_ref()).unwrap();
         ToleranceSweep::new(&p).unwrap()
+    }
+
+    /// The thesis problem with `tolerance` as its `[tolerance]` section.
+    fn sweep_with(tolerance: &str) -> ToleranceSweep {
+        sweep_of("thesis.toml", tolerance)
     }
 
     /// Every output of `evaluate_block` (basis or per-lane-mass path) equals the scalar
@@ -1029,6 +1222,39 @@ mod tests {
         );
     }
 
+    /// `problems/load-cases.toml` with `tolerance` as its `[tolerance]` section.
+    fn load_case_sweep(tolerance: &str) -> ToleranceSweep {
+        sweep_of("load-cases.toml", tolerance)
+    }
+
+    /// The load-case outputs of a block equal the scalar path's on the three block paths
+    /// (spring terms, projection, per-lane mass), and they follow the base outputs.
+    #[test]
+    fn load_case_outputs_of_a_block_equal_the_scalar_path() {
+        let rates =
+            "[tolerance]\n[[tolerance.mount]]\nname = \"*\"\nstiffness = { sigma_percent = 8 }\n";
+        let sw = load_case_sweep(rates);
+        let cases = sw.load_cases.as_ref().unwrap().cases.cases.len();
+        assert_eq!(sw.outputs().len(), BASE_OUTPUTS + 4 * cases);
+        let names: Vec<&str> = sw.outputs().iter().map(|o| o.1).collect();
+        assert_eq!(
+            names[BASE_OUTPUTS..BASE_OUTPUTS + 4],
+            [
+                "lc_curb_utilisation",
+                "lc_curb_max_deflection_m",
+                "lc_curb_exceed",
+                "lc_curb_snubber"
+            ]
+        );
+        block_equals_scalar(&sw, true, true);
+        let geometry = format!("{rates}position = {{ sigma = 2 }}\n");
+        block_equals_scalar(&load_case_sweep(&geometry), false, true);
+        let mass = format!(
+            "{rates}[tolerance.powertrain]\nmass = {{ sigma_percent = 3 }}\ncg = {{ sigma = 3 }}\n"
+        );
+        block_equals_scalar(&load_case_sweep(&mass), false, false);
+    }
+
     #[test]
     fn rate_tolerances_use_spring_terms_in_the_modal_basis() {
         let sw = sweep_with(
@@ -1066,8 +1292,8 @@ mod tests {
         let table = sw.outputs();
         assert_eq!(table.len(), BASE_OUTPUTS);
         for (i, (o, name)) in table.iter().enumerate() {
-            assert_eq!(o.index(), i, "{o:?}");
-            assert_eq!(SweepOutput::BASE[i], o);
+            assert_eq!(SweepOutput::BASE[i].index(), i, "{o:?}");
+            assert_eq!(SweepColumn::Base(SweepOutput::BASE[i]), o);
             assert_eq!(table.find(name), Some((i, o)));
         }
         assert_eq!(table.find("f7_hz"), None);
