@@ -1255,6 +1255,41 @@ mod tests {
         block_equals_scalar(&load_case_sweep(&mass), false, false);
     }
 
+    /// Shards carry their outputs' names: shards of a sweep with load cases merge, and one
+    /// whose outputs differ (here without a case's outputs, as a run without that case
+    /// would have) is refused by name, not merged column by column.
+    #[test]
+    fn shards_with_other_outputs_do_not_merge() {
+        let sw = load_case_sweep(
+            "[tolerance]\n[[tolerance.mount]]\nname = \"*\"\nstiffness = { sigma_percent = 5 }\n",
+        );
+        let spec = sw.spec(40, 2, Method::default());
+        let shard = |index| {
+            crate::robust::sweep_blocks(
+                &spec,
+                crate::robust::Shard { index, count: 2 },
+                || sw.state(),
+                |s, v, out, n| sw.evaluate_block(s, v, out, n),
+                BLOCK,
+                &crate::robust::SweepOptions::default(),
+            )
+            .unwrap()
+        };
+        let (a, mut b) = (shard(0), shard(1));
+        let merged = crate::robust::merge_partials(&[a.clone(), b.clone()]).unwrap();
+        assert_eq!(merged.outputs.len(), sw.outputs().len());
+        assert!(report(&merged, &sw.meta()).unwrap().load_cases.len() > 1);
+        let mut renamed = b.clone();
+        renamed.outputs[BASE_OUTPUTS].name = "lc_other_utilisation".into();
+        let e = crate::robust::merge_partials(&[a.clone(), renamed]).unwrap_err();
+        assert!(e.to_string().contains("output name"), "{e}");
+        b.outputs.retain(|o| !o.name.starts_with("lc_pothole_"));
+        let e = crate::robust::merge_partials(&[a, b])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("number of outputs"), "{e}");
+    }
+
     #[test]
     fn rate_tolerances_use_spring_terms_in_the_modal_basis() {
         let sw = sweep_with(
