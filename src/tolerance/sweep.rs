@@ -9,17 +9,24 @@
 //! gravity (upper limit `max_deflection` if given), and 0/1 indicators: mode `j`'s
 //! dominant DOF differs from nominal (`switch1..switch6`) and the nominal modes appear in
 //! a different order (`order_switch`). The mean of an indicator is its probability.
-//! Modes are taken in frequency order in every sample. The outputs are the table
-//! [`SweepOutput`] (name, position in a sample's row, limits); the terms beside `J` are
-//! [`SWEEP_TERMS`]. `robust.json` looks every output up by name ([`report`]): a partial
-//! without one is an error ([`MissingOutput`]).
+//! Modes are taken in frequency order in every sample. These are the base outputs
+//! [`SweepOutput::BASE`] (name, position in a sample's row, limits); the terms beside `J`
+//! are [`SWEEP_TERMS`]. A sweep's outputs are built at run time from the problem
+//! ([`SweepOutputs`]: the base outputs first, then any optional group), so a row's width
+//! is [`SweepOutputs::len`]. With load cases the optional group is theirs: per case `c`,
+//! `lc_<c>_utilisation` (largest deflection relative to its travel limit, dimensionless,
+//! upper limit 1), `lc_<c>_max_deflection_m` (m), and the 0/1 indicators `lc_<c>_exceed`
+//! (a travel or load limit exceeded, or no equilibrium: its mean is P(exceed)) and
+//! `lc_<c>_snubber` (snubber contact); see [`super::load_cases`]. `robust.json` looks every
+//! output up by name ([`report`]): a partial without one is an error ([`MissingOutput`]).
 //!
 //! KE shares are written in the objective's frame (vehicle, principal or TRA axes), fixed
 //! at its nominal orientation `Q`. When mass properties vary, each sample's shares use its
 //! own mass matrix in that frame, `E = KED(TᵀM_sT, Tᵀφ)` with `T = blockdiag(Q, Q)`, so
 //! that dominant DOFs are compared with the nominal ones in the same axes.
 
-use super::Tolerances;
+use super::load_cases::{CaseOutput, LoadCaseSweep};
+use super::{Target, Tolerances};
 use crate::eigen6::basis::{accumulate_terms, ModalBasis};
 use crate::eigen6::batch::Batch;
 use crate::eigen6::lanes::{packed_index, MassLanes, LANES};
@@ -32,8 +39,8 @@ use crate::model::{ModalRates, MountLayout, Powertrain, Problem};
 use crate::objective::{Objective, Separation, Term, Terms, Violations};
 use crate::problem::LoadedProblem;
 use crate::robust::{
-    fnv1a64_hex, Limits, Method, OutputSpec, OutputSummary, Partial, RangeRule, SamplingSpec,
-    SweepSpec, DEFAULT_BINS, DEFAULT_PILOT_SAMPLES,
+    fnv1a64_hex, limits::wilson95, Limits, Method, OutputSpec, OutputSummary, Partial, RangeRule,
+    SamplingSpec, SweepSpec, DEFAULT_BINS, DEFAULT_PILOT_SAMPLES,
 };
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
@@ -42,8 +49,8 @@ use std::f64::consts::PI;
 /// The objective terms a sweep reports beside `J` (every term is in `J`).
 pub const SWEEP_TERMS: [Term; 3] = [Term::Decoupling, Term::Band, Term::Separation];
 
-/// Number of outputs per sample ([`SweepOutput::ALL`]).
-pub const OUTPUTS: usize = 6 + 6 + 5 + 1 + SWEEP_TERMS.len() + 1 + 6 + 1;
+/// Number of the outputs every sweep has ([`SweepOutput::BASE`]), first in each row.
+pub const BASE_OUTPUTS: usize = 6 + 6 + 5 + 1 + SWEEP_TERMS.len() + 1 + 6 + 1;
 
 /// One output of a sample: the enumerable table that names and places each of them in a
 /// sample's row (`out[o.index()]`) and in `robust.json`. Modes and gaps count from 0.
@@ -72,18 +79,19 @@ const DEFLECTION_AT: usize = TERMS_AT + SWEEP_TERMS.len();
 const SWITCH_AT: usize = DEFLECTION_AT + 1;
 
 impl SweepOutput {
-    /// Every output, in row order.
-    pub const ALL: [SweepOutput; OUTPUTS] = {
-        let mut all = [SweepOutput::Objective; OUTPUTS];
+    /// The outputs of every sweep, in row order (a sweep's [`SweepOutputs`] starts with
+    /// them).
+    pub const BASE: [SweepOutput; BASE_OUTPUTS] = {
+        let mut all = [SweepOutput::Objective; BASE_OUTPUTS];
         let mut i = 0;
-        while i < OUTPUTS {
+        while i < BASE_OUTPUTS {
             all[i] = SweepOutput::at(i);
             i += 1;
         }
         all
     };
 
-    /// The output at row position `i` (`i < OUTPUTS`).
+    /// The output at row position `i` (`i < BASE_OUTPUTS`).
     const fn at(i: usize) -> SweepOutput {
         match i {
             0..=5 => SweepOutput::Frequency(i),
@@ -126,14 +134,83 @@ impl SweepOutput {
         }
     }
 
-    /// The output called `name`, if any.
-    pub fn from_name(name: &str) -> Option<SweepOutput> {
-        SweepOutput::ALL.into_iter().find(|o| o.name() == name)
-    }
-
     /// 0/1 indicators (mean = probability; fixed histogram range `[0, 1]`).
     pub const fn is_indicator(self) -> bool {
         matches!(self, SweepOutput::Switch(_) | SweepOutput::OrderSwitch)
+    }
+}
+
+/// One sweep's outputs, in row order: built at run time from the problem (see the
+/// module docs), so that optional groups follow [`SweepOutput::BASE`]. A sample's row
+/// has [`SweepOutputs::len`] values; the names are unique and are what `samples.csv`,
+/// `partial.json` (hence a merge's check) and `robust.json` know the outputs by.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepOutputs {
+    outputs: Vec<SweepColumn>,
+    names: Vec<String>,
+}
+
+/// One column of a sample's row: a base output, or an output of load case `0`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SweepColumn {
+    /// One of [`SweepOutput::BASE`].
+    Base(SweepOutput),
+    /// An output of load case `0` (index in the problem's cases).
+    LoadCase(usize, CaseOutput),
+}
+
+impl SweepColumn {
+    /// 0/1 indicators (mean = probability; fixed histogram range `[0, 1]`).
+    pub fn is_indicator(self) -> bool {
+        match self {
+            SweepColumn::Base(o) => o.is_indicator(),
+            SweepColumn::LoadCase(_, o) => o.is_indicator(),
+        }
+    }
+}
+
+impl SweepOutputs {
+    /// The outputs of a sweep: [`SweepOutput::BASE`], then per load case (`cases`: their
+    /// names and the outputs of each) its outputs.
+    pub fn new(cases: Option<(&[String], &[CaseOutput])>) -> Self {
+        let mut outputs: Vec<SweepColumn> = SweepOutput::BASE
+            .iter()
+            .map(|&o| SweepColumn::Base(o))
+            .collect();
+        let mut names: Vec<String> = SweepOutput::BASE.iter().map(|o| o.name()).collect();
+        if let Some((case_names, kinds)) = cases {
+            for (j, case) in case_names.iter().enumerate() {
+                for &k in kinds {
+                    outputs.push(SweepColumn::LoadCase(j, k));
+                    names.push(k.name(case));
+                }
+            }
+        }
+        Self { outputs, names }
+    }
+
+    /// Values per sample.
+    pub fn len(&self) -> usize {
+        self.outputs.len()
+    }
+
+    /// Whether there are none (never: the base outputs are always there).
+    pub fn is_empty(&self) -> bool {
+        self.outputs.is_empty()
+    }
+
+    /// Each output with its name, in row order.
+    pub fn iter(&self) -> impl Iterator<Item = (SweepColumn, &str)> {
+        self.outputs
+            .iter()
+            .copied()
+            .zip(self.names.iter().map(String::as_str))
+    }
+
+    /// The output called `name` and its position in a row, if any.
+    pub fn find(&self, name: &str) -> Option<(usize, SweepColumn)> {
+        let i = self.names.iter().position(|n| n == name)?;
+        Some((i, self.outputs[i]))
     }
 }
 
@@ -179,6 +256,10 @@ pub struct ToleranceSweep {
     /// The modal rates in effect ([`crate::modal_rates::effective`]); other than `Static`
     /// every sample takes the scalar path with its own modal-rates solve.
     rates: ModalRates,
+    /// The outputs, in row order.
+    outputs: SweepOutputs,
+    /// The load cases solved in every sample (the problem's, if it has any).
+    load_cases: Option<LoadCaseSweep>,
 }
 
 /// One mount spring (mount, local axis) whose rate weights its modal term
@@ -208,6 +289,8 @@ pub struct SampleState {
     offsets: Vec<[Vector3<f64>; LANES]>,
     /// Each lane's spring rates, N/m, in `ToleranceSweep::springs` order.
     rates: Vec<[f64; LANES]>,
+    /// One equilibrium per load case (the start of the cases that start from another).
+    case_q: Vec<Vector6<f64>>,
 }
 
 /// `meta.json` of a run or shard: what the report needs besides the statistics.
@@ -221,6 +304,9 @@ pub struct SweepMeta {
     pub nominal_dominant: Vec<String>,
     /// Toleranced parameters (names).
     pub parameters: Vec<String>,
+    /// The load cases swept, in the problem's order (none: absent from the file).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub load_cases: Vec<String>,
 }
 
 /// The coordinate of largest share in mode `j` (the last of equal maxima).
@@ -311,6 +397,19 @@ impl ToleranceSweep {
             nominal.eigenvalues = d.modal.eigenvalues;
             nominal.modes = d.modal.modes;
         }
+        let load_cases = loaded.load_cases.as_ref().map(|c| {
+            let loads_vary = tolerances
+                .targets
+                .iter()
+                .any(|t| matches!(t, Target::Mass | Target::Cg(_)));
+            LoadCaseSweep::new(problem, c, loads_vary)
+        });
+        let case_names = load_cases.as_ref().map(|l| l.names()).unwrap_or_default();
+        let outputs = SweepOutputs::new(
+            load_cases
+                .as_ref()
+                .map(|l| (case_names.as_slice(), l.outputs.as_slice())),
+        );
         let ke = objective.ke_fractions(&nominal.modes, objective.frame);
         let nominal_dominant = [0, 1, 2, 3, 4, 5].map(|j| dominant(&ke, j));
         let basis = (!tolerances.mass_varies).then(|| ModalBasis::new(&nominal.modes));
@@ -337,15 +436,23 @@ impl ToleranceSweep {
             spring_hh,
             springs,
             rates,
+            outputs,
+            load_cases,
         })
+    }
+
+    /// The sweep's outputs (a sample's row).
+    pub fn outputs(&self) -> &SweepOutputs {
+        &self.outputs
     }
 
     /// The sweep specification: sampling plus outputs with their limits.
     pub fn spec(&self, samples: u64, seed: u64, method: Method) -> SweepSpec {
-        let outputs = SweepOutput::ALL
+        let outputs = self
+            .outputs
             .iter()
-            .map(|&out| OutputSpec {
-                name: out.name(),
+            .map(|(out, name)| OutputSpec {
+                name: name.to_string(),
                 limits: self.limits(out),
                 range: if out.is_indicator() {
                     RangeRule::Fixed { lo: 0.0, hi: 1.0 }
@@ -372,9 +479,13 @@ impl ToleranceSweep {
 
     /// Limits of an output: the band for frequencies, `ked_min_percent` for KE shares,
     /// the required gap (when fixed in Hz), `max_deflection`; none for the rest.
-    fn limits(&self, out: SweepOutput) -> Limits {
+    fn limits(&self, out: SweepColumn) -> Limits {
         let o = &self.objective;
         let lim = |lower: Option<f64>, upper: Option<f64>| Limits { lower, upper };
+        let out = match out {
+            SweepColumn::Base(out) => out,
+            SweepColumn::LoadCase(_, k) => return k.limits(),
+        };
         match out {
             SweepOutput::Frequency(_) => lim(Some(o.f_lo), Some(o.f_hi)),
             SweepOutput::KeShare(_) => lim(self.tolerances.ked_min_percent, None),
@@ -402,10 +513,15 @@ impl ToleranceSweep {
             failed: [false; LANES],
             offsets: vec![[Vector3::zeros(); LANES]; self.problem.layout.mounts.len()],
             rates: vec![[0.0; LANES]; self.spring_hh.len()],
+            case_q: vec![
+                Vector6::zeros();
+                self.load_cases.as_ref().map_or(0, |l| l.cases.cases.len())
+            ],
         }
     }
 
-    /// Evaluate one sample (`values` in parameter order) into `out` (length [`OUTPUTS`]).
+    /// Evaluate one sample (`values` in parameter order) into `out` (length
+    /// [`SweepOutputs::len`]).
     /// Allocation-free. A design that cannot be solved leaves NaN (counted as failed).
     pub fn evaluate(&self, s: &mut SampleState, values: &[f64], out: &mut [f64]) {
         self.tolerances.apply(
@@ -447,14 +563,23 @@ impl ToleranceSweep {
             .shape_terms_from(&ke, &g.modes, &mut t, &mut v);
         self.objective.frequency_terms(&f, &mut t, &mut v);
         self.objective.finish(&mut t, &mut v);
-        self.outputs(&f, &ke, &t, out);
+        self.fill_base(&f, &ke, &t, out);
         out[SweepOutput::MaxStaticDeflection.index()] =
             self.max_static_deflection(&s.layout, &cg, &k);
+        self.fill_load_cases(s, out);
+    }
+
+    /// The load cases' outputs of the sample in `s.pt`, `s.layout` into its row `row`.
+    #[inline]
+    fn fill_load_cases(&self, s: &mut SampleState, row: &mut [f64]) {
+        if let Some(lc) = &self.load_cases {
+            lc.fill(&s.pt, &s.layout, &mut s.case_q, &mut row[BASE_OUTPUTS..]);
+        }
     }
 
     /// The rest of [`Self::evaluate`] with dynamic modal rates: the sample's modes from
     /// [`modal_rates::solve`] with its own mass matrix; NaN outputs if it fails.
-    fn evaluate_dynamic(&self, s: &SampleState, k: &Matrix6<f64>, out: &mut [f64]) {
+    fn evaluate_dynamic(&self, s: &mut SampleState, k: &Matrix6<f64>, out: &mut [f64]) {
         let cg = s.pt.cg;
         let m = s.pt.mass_matrix();
         let d = ModalSolver::new(&m)
@@ -478,9 +603,10 @@ impl ToleranceSweep {
             .shape_terms_from(&ke, &d.modal.modes, &mut t, &mut v);
         self.objective.frequency_terms(&f, &mut t, &mut v);
         self.objective.finish(&mut t, &mut v);
-        self.outputs(&f, &ke, &t, out);
+        self.fill_base(&f, &ke, &t, out);
         out[SweepOutput::MaxStaticDeflection.index()] =
             self.max_static_deflection(&s.layout, &cg, k);
+        self.fill_load_cases(s, out);
     }
 
     /// Largest mount deflection under gravity, m (NaN if K is singular).
@@ -504,7 +630,7 @@ impl ToleranceSweep {
     }
 
     /// Evaluate `n ≤ BLOCK` samples at once (`values` row-major, `out` row-major with
-    /// [`OUTPUTS`] per sample), solving their modal problems in one SIMD batch.
+    /// [`SweepOutputs::len`] per sample), solving their modal problems in one SIMD batch.
     /// Allocation-free. Equal to [`Self::evaluate`] up to rounding (tested).
     ///
     /// With the nominal mass matrix (no mass, CG or inertia tolerance) the batch is
@@ -514,11 +640,12 @@ impl ToleranceSweep {
     /// Otherwise each lane gets its own Cholesky factor of `M` and is solved cold.
     pub fn evaluate_block(&self, s: &mut SampleState, values: &[f64], out: &mut [f64], n: usize) {
         let dim = self.tolerances.parameters.len();
+        let width = self.outputs.len();
         if self.rates != ModalRates::Static {
             for lane in 0..n {
                 let (x, o) = (
                     &values[lane * dim..(lane + 1) * dim],
-                    &mut out[lane * OUTPUTS..(lane + 1) * OUTPUTS],
+                    &mut out[lane * width..(lane + 1) * width],
                 );
                 self.evaluate(s, x, o);
             }
@@ -545,6 +672,10 @@ impl ToleranceSweep {
             // Non-physical samples (a rate or the mass ≤ 0) fail as a whole: their
             // frequencies would be clipped to 0 Hz and distort the statistics.
             s.failed[lane] = !Tolerances::physical(&s.pt, &s.layout);
+            // The load cases need this lane's layout, which the next lane overwrites.
+            if !s.failed[lane] {
+                self.fill_load_cases(s, &mut out[lane * width..(lane + 1) * width]);
+            }
             for (off, m) in s.offsets.iter_mut().zip(&s.layout.mounts) {
                 off[lane] = m.position - cg;
             }
@@ -598,7 +729,7 @@ impl ToleranceSweep {
             None => s.batch.solve(n, &s.mass_lanes),
         }
         for lane in 0..n {
-            let o = &mut out[lane * OUTPUTS..(lane + 1) * OUTPUTS];
+            let o = &mut out[lane * width..(lane + 1) * width];
             if s.failed[lane] {
                 o.fill(f64::NAN);
                 continue;
@@ -615,7 +746,7 @@ impl ToleranceSweep {
             self.objective.shape_terms_from(&ke, &modes, t, v);
             self.objective.frequency_terms(&f, t, v);
             self.objective.finish(t, v);
-            self.outputs(&f, &ke, t, o);
+            self.fill_base(&f, &ke, t, o);
             o[SweepOutput::MaxStaticDeflection.index()] =
                 self.modal_static_deflection(&modes, &lam, s.offsets.iter().map(|x| &x[lane]));
         }
@@ -652,7 +783,7 @@ impl ToleranceSweep {
     }
 
     /// Fill every output but the static deflection.
-    fn outputs(&self, f: &[f64; 6], ke: &Matrix6<f64>, t: &Terms, out: &mut [f64]) {
+    fn fill_base(&self, f: &[f64; 6], ke: &Matrix6<f64>, t: &Terms, out: &mut [f64]) {
         use SweepOutput as O;
         let mut dom = [0usize; 6];
         for j in 0..6 {
@@ -686,6 +817,11 @@ impl ToleranceSweep {
 
     /// Metadata for `meta.json`.
     pub fn meta(&self) -> SweepMeta {
+        let load_cases = self
+            .load_cases
+            .as_ref()
+            .map(|l| l.names())
+            .unwrap_or_default();
         SweepMeta {
             problem: self.problem.name.clone(),
             nominal_frequencies_hz: self.nominal_frequencies_hz,
@@ -700,6 +836,7 @@ impl ToleranceSweep {
                 .iter()
                 .map(|p| p.name.clone())
                 .collect(),
+            load_cases,
         }
     }
 }
@@ -750,19 +887,52 @@ pub struct RobustReport {
     pub max_static_deflection_m: OutputSummary,
     /// Probability that modes change order.
     pub mode_order_switch_probability: f64,
+    /// The load cases, in the problem's order (absent without load cases).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub load_cases: Vec<LoadCaseStats>,
 }
+
+/// One load case in `robust.json` (its outputs: [`super::load_cases`]).
+#[derive(Debug, Clone, Serialize)]
+pub struct LoadCaseStats {
+    /// Case name.
+    pub case: String,
+    /// Samples in which the case has no equilibrium (counted as exceeding a limit; their
+    /// utilisation, deflection and snubber outputs are empty).
+    pub no_equilibrium_samples: u64,
+    /// P(a travel or load limit exceeded, or no equilibrium): the mean of `exceed`.
+    pub exceed_probability: f64,
+    /// Wilson 95 % interval of `exceed_probability`.
+    pub exceed_probability_wilson95: [f64; 2],
+    /// P(snubber contact), among the samples with an equilibrium.
+    pub snubber_probability: f64,
+    /// Largest deflection relative to its travel limit (capability against 1); absent
+    /// when no mount has a travel limit.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub utilisation: Option<OutputSummary>,
+    /// Largest deflection of any mount direction, m.
+    pub max_deflection_m: OutputSummary,
+    /// The 0/1 exceed indicator.
+    pub exceed: OutputSummary,
+    /// The 0/1 snubber indicator.
+    pub snubber: OutputSummary,
+}
+
+/// `units` of `robust.json` without and with load cases.
+const UNITS: &str = "frequencies Hz, KE shares %, deflections m, objective terms dimensionless";
+const UNITS_LOAD_CASES: &str = "frequencies Hz, KE shares %, deflections m, objective terms dimensionless; load cases: utilisation dimensionless (limit 1), deflections m, exceed and snubber 0/1 (mean = probability)";
 
 /// Assemble `robust.json` from a whole-run partial (single process or merged). Every
 /// output the report shows is looked up by name; one missing is an error.
 pub fn report(partial: &Partial, meta: &SweepMeta) -> Result<RobustReport, MissingOutput> {
     let s = partial.summaries();
-    let at = |out: SweepOutput| -> Result<OutputSummary, MissingOutput> {
-        let name = out.name();
+    let by_name = |name: String| -> Result<OutputSummary, MissingOutput> {
         s.iter()
             .find(|o| o.name == name)
             .cloned()
             .ok_or(MissingOutput(name))
     };
+    let at = |out: SweepOutput| by_name(out.name());
     let modes = (0..6)
         .map(|j| {
             Ok(ModeStats {
@@ -775,7 +945,32 @@ pub fn report(partial: &Partial, meta: &SweepMeta) -> Result<RobustReport, Missi
             })
         })
         .collect::<Result<_, MissingOutput>>()?;
-    let failed = s.iter().map(|o| o.non_finite).max().unwrap_or(0);
+    // A failed sample has no base outputs (a case without equilibrium empties only its
+    // own outputs: counted per case below).
+    let mut failed = 0;
+    for &o in &SweepOutput::BASE {
+        failed = failed.max(at(o)?.non_finite);
+    }
+    let load_cases = meta
+        .load_cases
+        .iter()
+        .map(|c| {
+            let exceed = by_name(CaseOutput::Exceed.name(c))?;
+            let max_deflection_m = by_name(CaseOutput::MaxDeflection.name(c))?;
+            let snubber = by_name(CaseOutput::Snubber.name(c))?;
+            Ok(LoadCaseStats {
+                case: c.clone(),
+                no_equilibrium_samples: max_deflection_m.non_finite.saturating_sub(failed),
+                exceed_probability: exceed.mean,
+                exceed_probability_wilson95: wilson95(exceed.mean, exceed.count as f64),
+                snubber_probability: snubber.mean,
+                utilisation: by_name(CaseOutput::Utilisation.name(c)).ok(),
+                max_deflection_m,
+                exceed,
+                snubber,
+            })
+        })
+        .collect::<Result<_, MissingOutput>>()?;
     let objective = std::iter::once(SweepOutput::Objective)
         .chain((0..SWEEP_TERMS.len()).map(SweepOutput::Term))
         .map(at)
@@ -787,7 +982,11 @@ pub fn report(partial: &Partial, meta: &SweepMeta) -> Result<RobustReport, Missi
         failed_samples: failed,
         seed: partial.identity.seed,
         method: partial.identity.method,
-        units: "frequencies Hz, KE shares %, deflections m, objective terms dimensionless",
+        units: if meta.load_cases.is_empty() {
+            UNITS
+        } else {
+            UNITS_LOAD_CASES
+        },
         parameters: meta.parameters.clone(),
         modes,
         separations: (0..5)
@@ -796,6 +995,7 @@ pub fn report(partial: &Partial, meta: &SweepMeta) -> Result<RobustReport, Missi
         objective,
         max_static_deflection_m: at(SweepOutput::MaxStaticDeflection)?,
         mode_order_switch_probability: at(SweepOutput::OrderSwitch)?.mean,
+        load_cases,
     })
 }
 
@@ -872,7 +1072,53 @@ pub fn summary_table(r: &RobustReport) -> String {
         "mode order switch probability {:.4}",
         r.mode_order_switch_probability
     );
+    load_case_table(&mut out, &r.load_cases);
     out
+}
+
+/// The load cases' block of [`summary_table`] (nothing without load cases).
+fn load_case_table(out: &mut String, cases: &[LoadCaseStats]) {
+    use std::fmt::Write;
+    if cases.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        out,
+        "load cases: P(exceed) = P(a travel or load limit exceeded or no equilibrium), Wilson 95 %; utilisation = largest |d| / max_deflection"
+    );
+    let _ = writeln!(
+        out,
+        "{:<16}{:>10}{:>20}{:>11}{:>11}{:>10}{:>14}{:>11}",
+        "case",
+        "P(exceed)",
+        "95 % interval",
+        "P(snubber)",
+        "util mean",
+        "util p99",
+        "max d p99 mm",
+        "no equil."
+    );
+    for c in cases {
+        let [lo, hi] = c.exceed_probability_wilson95;
+        let (um, u99) = c
+            .utilisation
+            .as_ref()
+            .map_or(("-".to_string(), "-".to_string()), |u| {
+                (format!("{:.3}", u.mean), format!("{:.3}", u.p99))
+            });
+        let _ = writeln!(
+            out,
+            "{:<16}{:>10.4}{:>20}{:>11.4}{:>11}{:>10}{:>14.3}{:>11}",
+            c.case,
+            c.exceed_probability,
+            format!("[{lo:.4}, {hi:.4}]"),
+            c.snubber_probability,
+            um,
+            u99,
+            c.max_deflection_m.p99 * 1e3,
+            c.no_equilibrium_samples
+        );
+    }
 }
 
 #[cfg(test)]
@@ -880,13 +1126,18 @@ mod tests {
     use super::*;
     use crate::robust::Sampler;
 
-    /// The thesis problem with `tolerance` appended as its `[tolerance]` section.
-    fn sweep_with(tolerance: &str) -> ToleranceSweep {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/problems/thesis.toml");
-        let text = std::fs::read_to_string(path).unwrap() + "\n" + tolerance;
+    /// The shipped example `file` with `tolerance` appended as its `[tolerance]` section.
+    fn sweep_of(file: &str, tolerance: &str) -> ToleranceSweep {
+        let path = format!("{}/problems/{file}", env!("CARGO_MANIFEST_DIR"));
+        let text = std::fs::read_to_string(&path).unwrap() + "\n" + tolerance;
         let p =
             crate::problem::from_str(&text, crate::problem::Format::Toml, path.as_ref()).unwrap();
         ToleranceSweep::new(&p).unwrap()
+    }
+
+    /// The thesis problem with `tolerance` as its `[tolerance]` section.
+    fn sweep_with(tolerance: &str) -> ToleranceSweep {
+        sweep_of("thesis.toml", tolerance)
     }
 
     /// Every output of `evaluate_block` (basis or per-lane-mass path) equals the scalar
@@ -897,6 +1148,7 @@ mod tests {
         let spec = sw.spec(64, 7, crate::robust::Method::MonteCarlo);
         let sampler = Sampler::new(&spec.sampling).unwrap();
         let dim = sampler.dimension();
+        let width = sw.outputs().len();
         let mut scratch = sampler.scratch();
         let mut state = sw.state();
         let mut scalar_state = sw.state();
@@ -907,16 +1159,12 @@ mod tests {
                 let k = (block * BLOCK + i) as u64;
                 sampler.sample(k, &mut scratch, &mut values[i * dim..(i + 1) * dim]);
             }
-            let mut out = vec![f64::NAN; OUTPUTS * n];
+            let mut out = vec![f64::NAN; width * n];
             sw.evaluate_block(&mut state, &values, &mut out, n);
             for i in 0..n {
-                let mut one = vec![f64::NAN; OUTPUTS];
+                let mut one = vec![f64::NAN; width];
                 sw.evaluate(&mut scalar_state, &values[i * dim..(i + 1) * dim], &mut one);
-                for (o, (&a, &b)) in out[i * OUTPUTS..(i + 1) * OUTPUTS]
-                    .iter()
-                    .zip(&one)
-                    .enumerate()
-                {
+                for (o, (&a, &b)) in out[i * width..(i + 1) * width].iter().zip(&one).enumerate() {
                     assert!(
                         (a - b).abs() <= 1e-9 * b.abs().max(1e-3),
                         "sample {i} of block {block}, output {o}: block {a} vs scalar {b}"
@@ -947,7 +1195,8 @@ mod tests {
         for i in 0..BLOCK {
             sampler.sample(i as u64, &mut scratch, &mut values[i * dim..(i + 1) * dim]);
         }
-        let mut out = vec![f64::NAN; OUTPUTS * BLOCK];
+        let width = sw.outputs().len();
+        let mut out = vec![f64::NAN; width * BLOCK];
         sw.evaluate_block(&mut sw.state(), &values, &mut out, BLOCK);
         let (mut pt, mut layout) = (p.powertrain.clone(), p.layout.clone());
         let mut with_targets = 0;
@@ -959,7 +1208,7 @@ mod tests {
             let g = MassFactor6::new(&pt.mass_matrix()).unwrap().solve(&k);
             let f: [f64; 6] = g.frequencies_hz().into();
             let (t, _) = sw.objective.evaluate(&f, &g.modes, &layout, &pt.cg, &k);
-            let j = out[i * OUTPUTS + SweepOutput::Objective.index()];
+            let j = out[i * width + SweepOutput::Objective.index()];
             assert!(
                 (j - t.total).abs() <= 1e-9 * t.total.abs().max(1e-9),
                 "{j} vs {}",
@@ -971,6 +1220,74 @@ mod tests {
             with_targets > 0,
             "the target never counts: the test is void"
         );
+    }
+
+    /// `problems/load-cases.toml` with `tolerance` as its `[tolerance]` section.
+    fn load_case_sweep(tolerance: &str) -> ToleranceSweep {
+        sweep_of("load-cases.toml", tolerance)
+    }
+
+    /// The load-case outputs of a block equal the scalar path's on the three block paths
+    /// (spring terms, projection, per-lane mass), and they follow the base outputs.
+    #[test]
+    fn load_case_outputs_of_a_block_equal_the_scalar_path() {
+        let rates =
+            "[tolerance]\n[[tolerance.mount]]\nname = \"*\"\nstiffness = { sigma_percent = 8 }\n";
+        let sw = load_case_sweep(rates);
+        let cases = sw.load_cases.as_ref().unwrap().cases.cases.len();
+        assert_eq!(sw.outputs().len(), BASE_OUTPUTS + 4 * cases);
+        let names: Vec<&str> = sw.outputs().iter().map(|o| o.1).collect();
+        assert_eq!(
+            names[BASE_OUTPUTS..BASE_OUTPUTS + 4],
+            [
+                "lc_curb_utilisation",
+                "lc_curb_max_deflection_m",
+                "lc_curb_exceed",
+                "lc_curb_snubber"
+            ]
+        );
+        block_equals_scalar(&sw, true, true);
+        let geometry = format!("{rates}position = {{ sigma = 2 }}\n");
+        block_equals_scalar(&load_case_sweep(&geometry), false, true);
+        let mass = format!(
+            "{rates}[tolerance.powertrain]\nmass = {{ sigma_percent = 3 }}\ncg = {{ sigma = 3 }}\n"
+        );
+        block_equals_scalar(&load_case_sweep(&mass), false, false);
+    }
+
+    /// Shards carry their outputs' names: shards of a sweep with load cases merge, and one
+    /// whose outputs differ (here without a case's outputs, as a run without that case
+    /// would have) is refused by name, not merged column by column.
+    #[test]
+    fn shards_with_other_outputs_do_not_merge() {
+        let sw = load_case_sweep(
+            "[tolerance]\n[[tolerance.mount]]\nname = \"*\"\nstiffness = { sigma_percent = 5 }\n",
+        );
+        let spec = sw.spec(40, 2, Method::default());
+        let shard = |index| {
+            crate::robust::sweep_blocks(
+                &spec,
+                crate::robust::Shard { index, count: 2 },
+                || sw.state(),
+                |s, v, out, n| sw.evaluate_block(s, v, out, n),
+                BLOCK,
+                &crate::robust::SweepOptions::default(),
+            )
+            .unwrap()
+        };
+        let (a, mut b) = (shard(0), shard(1));
+        let merged = crate::robust::merge_partials(&[a.clone(), b.clone()]).unwrap();
+        assert_eq!(merged.outputs.len(), sw.outputs().len());
+        assert!(report(&merged, &sw.meta()).unwrap().load_cases.len() > 1);
+        let mut renamed = b.clone();
+        renamed.outputs[BASE_OUTPUTS].name = "lc_other_utilisation".into();
+        let e = crate::robust::merge_partials(&[a.clone(), renamed]).unwrap_err();
+        assert!(e.to_string().contains("output name"), "{e}");
+        b.outputs.retain(|o| !o.name.starts_with("lc_pothole_"));
+        let e = crate::robust::merge_partials(&[a, b])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("number of outputs"), "{e}");
     }
 
     #[test]
@@ -1004,27 +1321,30 @@ mod tests {
 
     #[test]
     fn output_table_places_and_names_every_output_once() {
-        for (i, o) in SweepOutput::ALL.iter().enumerate() {
-            assert_eq!(o.index(), i, "{o:?}");
-            assert_eq!(SweepOutput::from_name(&o.name()), Some(*o));
-        }
-        assert_eq!(SweepOutput::from_name("f7_hz"), None);
         let sw = sweep_with(
             "[tolerance]\n[[tolerance.mount]]\nname = \"*\"\nstiffness = { sigma_percent = 5 }\n",
         );
+        let table = sw.outputs();
+        assert_eq!(table.len(), BASE_OUTPUTS);
+        for (i, (o, name)) in table.iter().enumerate() {
+            assert_eq!(SweepOutput::BASE[i].index(), i, "{o:?}");
+            assert_eq!(SweepColumn::Base(SweepOutput::BASE[i]), o);
+            assert_eq!(table.find(name), Some((i, o)));
+        }
+        assert_eq!(table.find("f7_hz"), None);
         let names: Vec<String> = sw
             .spec(8, 0, Method::default())
             .outputs
             .into_iter()
             .map(|o| o.name)
             .collect();
-        assert_eq!(names.len(), OUTPUTS);
+        assert_eq!(names.len(), BASE_OUTPUTS);
         assert_eq!(
             names[17..21],
             ["objective", "decoupling", "band", "separation"]
         );
         assert_eq!(names[21], "max_static_deflection_m");
-        assert_eq!(names[OUTPUTS - 1], "order_switch");
+        assert_eq!(names[BASE_OUTPUTS - 1], "order_switch");
     }
 
     #[test]
