@@ -307,3 +307,164 @@ fn bad_excitation_input_is_exit_2_with_the_key_path() {
     assert_eq!(r.code, Some(2), "{}", r.stderr);
     assert!(r.stderr.contains("[excitation]"), "{}", r.stderr);
 }
+
+/// The optimizer's response term on the shipped i3 design equals what the `response`
+/// sweep gives for the same design: idle and range parts apart, the limit's penalty and
+/// violation.
+#[test]
+fn the_objectives_response_term_is_the_sweeps_idle_and_range_force() {
+    let text = std::fs::read_to_string(i3_path()).unwrap();
+    // The range grid as the excitation's own (200 speeds), so both see the same speeds.
+    let edit = |idle: &str, range: &str, limit: &str| {
+        let mut t = replace_once(&text, "idle_weight = 1.0", &format!("idle_weight = {idle}"));
+        t = replace_once(&t, "range_weight = 0.5", &format!("range_weight = {range}"));
+        t = replace_once(&t, "rpm_points = 12", "rpm_points = 200");
+        replace_once(&t, "max_force_n = 400", &format!("max_force_n = {limit}"))
+    };
+    let load = |t: &str| {
+        mountopt::problem::from_str(t, mountopt::problem::Format::Toml, Path::new("t.toml"))
+            .unwrap()
+    };
+    let s = sweep_of_text(&text);
+    let idle = ResponseSweep::rms_of(&s.idle)
+        .iter()
+        .map(|m| m.force_n_resultant)
+        .fold(0.0, f64::max);
+    let worst: Vec<f64> = (0..s.rpm.len())
+        .map(|r| {
+            s.rms(r)
+                .iter()
+                .map(|m| m.force_n_resultant)
+                .fold(0.0, f64::max)
+        })
+        .collect();
+    let range = (worst.iter().map(|w| w * w).sum::<f64>() / worst.len() as f64).sqrt();
+    let term = |t: &str| {
+        let p = load(t);
+        let r = p
+            .optimize
+            .as_ref()
+            .unwrap()
+            .objective
+            .response
+            .clone()
+            .unwrap();
+        r.evaluate(&p.layout, &p.powertrain.cg, &p.mass_matrix())
+            .unwrap()
+    };
+    let (j, ex) = term(&edit("1", "0", "1e9"));
+    assert!(
+        (j - idle / 100.0).abs() <= 1e-9 * j,
+        "{j} vs {}",
+        idle / 100.0
+    );
+    assert_eq!(ex, 0.0);
+    let (j, _) = term(&edit("0", "1", "1e9"));
+    assert!(
+        (j - range / 100.0).abs() <= 1e-9 * j,
+        "{j} vs {}",
+        range / 100.0
+    );
+    // A limit at half the largest force anywhere: the largest excess is exactly 1.
+    let top = worst.iter().copied().fold(idle, f64::max);
+    let (_, ex) = term(&edit("0", "0", &format!("{}", top / 2.0)));
+    assert!((ex - 1.0).abs() < 1e-9, "{ex}");
+}
+
+#[test]
+fn optimizing_the_i3_for_its_idle_force_lowers_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o");
+    let r = mountopt(
+        &[
+            "optimize".as_ref(),
+            i3_path().as_os_str(),
+            "--budget".as_ref(),
+            "1500".as_ref(),
+            "--quiet".as_ref(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ],
+        None,
+    );
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert!(r.stdout.contains("response"), "{}", r.stdout);
+    let idle_max = |path: &Path| {
+        let s = sweep_of(path);
+        ResponseSweep::rms_of(&s.idle)
+            .iter()
+            .map(|m| m.force_n_resultant)
+            .fold(0.0, f64::max)
+    };
+    let (before, after) = (idle_max(&i3_path()), idle_max(&out.join("best.toml")));
+    assert!(after < 0.6 * before, "idle force {before} N -> {after} N");
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert!(
+        v.to_string().contains("\"response\""),
+        "summary.json names the response term"
+    );
+}
+
+#[test]
+fn a_response_objective_without_excitation_is_exit_2() {
+    let text = std::fs::read_to_string(i3_path()).unwrap();
+    let i = text.find("[excitation]").unwrap();
+    let j = text.find("[optimize.objective]").unwrap();
+    let cut = format!("{}{}", &text[..i], &text[j..]);
+    let dir = tempfile::tempdir().unwrap();
+    let p = write(dir.path(), "bad.toml", &cut);
+    let r = mountopt(&["analyze".as_ref(), p.as_os_str()], None);
+    assert_eq!(r.code, Some(2), "{}", r.stderr);
+    assert_names_key(&r.stderr, "optimize.objective.response");
+    let bad = replace_once(&text, "max_force_n = 400", "max_force_n = [400, 300]");
+    let p = write(dir.path(), "bad.toml", &bad);
+    let r = mountopt(&["analyze".as_ref(), p.as_os_str()], None);
+    assert_eq!(r.code, Some(2), "{}", r.stderr);
+    assert_names_key(&r.stderr, "optimize.objective.response.max_force_n");
+}
+
+#[test]
+fn the_vehicle_command_reports_the_isolation_under_the_excitation() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("v");
+    let vehicle = Path::new(env!("CARGO_MANIFEST_DIR")).join("problems/vehicle.toml");
+    let r = mountopt(
+        &[
+            "vehicle".as_ref(),
+            vehicle.as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ],
+        None,
+    );
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    assert_contains_all(
+        &r.stdout,
+        &[
+            "Forced response on the vehicle at idle (1000 rpm)",
+            "point seat_rail",
+            "isolation",
+        ],
+    );
+    let csv = std::fs::read_to_string(out.join("vehicle_response.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 100 * 2);
+    assert!(
+        csv.lines().next().unwrap().contains("front_isolation_db")
+            && csv.contains("seat_rail_m_s2")
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("vehicle_response.json")).unwrap())
+            .unwrap();
+    // The isolation is the ratio of the two accelerations it is printed beside.
+    let p = &v["idle"][0];
+    let (e, f, db) = (
+        p["engine_m_s2"][0].as_f64().unwrap(),
+        p["frame_m_s2"][0].as_f64().unwrap(),
+        p["isolation_db"][0].as_f64().unwrap(),
+    );
+    assert!((db - 20.0 * (e / f).log10()).abs() < 1e-9);
+    assert!(std::fs::read_to_string(out.join("isolation.svg"))
+        .unwrap()
+        .contains("isolation (dB)"));
+}

@@ -37,7 +37,7 @@ run() { # name, then the command's arguments (without --out)
 for p in problems/*.toml; do
     run "analyze-$(basename "$p" .toml)" analyze "$p"
 done
-for p in thesis-stiffness thesis-layout thesis-mirror thesis-catalogue thesis-robust-opt thesis-vehicle-optimize dynamic-mounts; do
+for p in thesis-stiffness thesis-layout thesis-mirror thesis-catalogue thesis-robust-opt thesis-vehicle-optimize dynamic-mounts i3-transverse; do
     run "optimize-$p" optimize "problems/$p.toml" --seed 0 --quiet
 done
 run robust-mc robust problems/thesis-robust.toml --samples 20000 --seed 3 --quiet

@@ -20,7 +20,8 @@ fn input(file: &Path, e: VehicleError) -> anyhow::Error {
 /// file's variant) and the transmissibility; prints text or JSON; optionally writes
 /// `stages.csv`, `modes.csv`, `transmissibility.csv` (file's variant),
 /// `transmissibility_<frame>.csv`, `transmitted_force_<frame>.csv`,
-/// `transmissibility_<frame>.svg` and `vehicle.json` into `out`.
+/// `transmissibility_<frame>.svg` and `vehicle.json` into `out`; with `[excitation]` also
+/// the forced response on the vehicle (`vehicle_response.csv`, `.json`, `isolation.svg`).
 pub fn vehicle(file: &Path, stages: bool, json: bool, out: Option<&Path>) -> anyhow::Result<()> {
     check_out_dir(out)?;
     let problem = mountopt::problem::load(file).map_err(InputError::Problem)?;
@@ -39,14 +40,30 @@ pub fn vehicle(file: &Path, stages: bool, json: bool, out: Option<&Path>) -> any
             file.display()
         ))
     })?;
+    // With [excitation]: the engine's orders on the vehicle (isolation per mount).
+    let forced = match &problem.excitation {
+        Some(e) => {
+            Some(mountopt::vehicle::forced_sweep::run(&problem, v, e).map_err(|e| input(file, e))?)
+        }
+        None => None,
+    };
     if let Some(dir) = out {
-        let files = report::outputs(&rep, v.variant)?;
+        let mut files = report::outputs(&rep, v.variant)?;
+        if let Some(f) = &forced {
+            files.extend(
+                mountopt::vehicle::forced_sweep::outputs(&problem.name, f)
+                    .map_err(|e| anyhow::anyhow!("writing the forced response: {e}"))?,
+            );
+        }
         mountopt::io::write_outputs(dir, &files)?;
     }
     if json {
         println!("{}", serde_json::to_string_pretty(&rep)?);
     } else {
         print!("{}", report::text(&rep));
+        if let Some(f) = &forced {
+            print!("\n{}", mountopt::vehicle::forced_sweep::idle_table(f));
+        }
     }
     Ok(())
 }

@@ -172,7 +172,14 @@ impl ResponseLimits {
         let mut force = [zero; MAX_SPRINGS];
         let n = layout.mounts.len();
         let (mut idle, mut range_ms, mut penalty, mut excess) = (0.0f64, 0.0, 0.0, 0.0f64);
-        for (s, comps) in self.speeds.iter().enumerate() {
+        // The grid only when a term or a limit reads it.
+        let grid_needed = self.range_weight > 0.0 || self.max_force_n.iter().any(|f| f.is_finite());
+        let speeds = if grid_needed {
+            &self.speeds[..]
+        } else {
+            &self.speeds[..1]
+        };
+        for (s, comps) in speeds.iter().enumerate() {
             let mut sq = [0.0f64; MAX_SPRINGS];
             for (f, load) in comps {
                 let z = split.factors(*f);
@@ -205,9 +212,10 @@ impl ResponseLimits {
             }
         }
         let grid = (self.speeds.len() - 1) as f64;
-        let j = self.idle_weight * idle / self.reference_n
-            + self.range_weight * (range_ms / grid).sqrt() / self.reference_n
-            + self.rho * penalty;
+        let mut j = self.idle_weight * idle / self.reference_n + self.rho * penalty;
+        if self.range_weight > 0.0 {
+            j += self.range_weight * (range_ms / grid).sqrt() / self.reference_n;
+        }
         Some((j, excess))
     }
 }

@@ -84,16 +84,16 @@ const NO_SPRING: Spring = Spring {
 pub struct Split {
     n: usize,
     springs: [Spring; MAX_SPRINGS],
-    /// `K_c`.
+    /// `K_c` (upper triangle).
     constant: Matrix6<C64>,
-    /// `C_kv`.
+    /// `C_kv` (upper triangle).
     viscous: Matrix6<f64>,
     /// `K(0) = Σ k_static p pᵀ`.
     statik: Matrix6<f64>,
     ng: usize,
     /// Per group: α and `(cos, sin)(απ/2)`.
     orders: [(f64, (f64, f64)); MAX_GROUPS],
-    /// Per group: `K_α`.
+    /// Per group: `K_α` (upper triangle).
     k_alpha: [Matrix6<f64>; MAX_GROUPS],
 }
 
@@ -153,20 +153,28 @@ impl Split {
                 let dr = d.cross(&r);
                 let p = [r.x, r.y, r.z, dr.x, dr.y, dr.z];
                 let rate = self.rate_of(law);
-                let mut re = Matrix6::zeros();
-                add_outer(&mut re, &p, 1.0);
                 add_outer(&mut self.statik, &p, statik);
-                match rate {
-                    Rate::Fixed(k) => self.constant += re.map(|v| k * v),
-                    Rate::Viscous(k, c) => {
-                        self.constant += re.map(|v| C64::new(k * v, 0.0));
-                        self.viscous += re * c;
-                    }
+                let (k, extra) = match rate {
+                    Rate::Fixed(k) => (k, None),
+                    Rate::Viscous(k, c) => (C64::new(k, 0.0), Some((&mut self.viscous, c))),
                     Rate::Power { k0, k1, group } => {
-                        self.constant += re.map(|v| C64::new(k0 * v, 0.0));
-                        self.k_alpha[group] += re * k1;
+                        (C64::new(k0, 0.0), Some((&mut self.k_alpha[group], k1)))
                     }
-                    Rate::General => {}
+                    Rate::General => (C64::new(0.0, 0.0), None),
+                };
+                // Upper triangles only: `assemble` reads r ≤ c.
+                for r in 0..6 {
+                    let kp = k * p[r];
+                    for c in r..6 {
+                        self.constant[(r, c)] += kp * p[c];
+                    }
+                }
+                if let Some((m, v)) = extra {
+                    for r in 0..6 {
+                        for c in r..6 {
+                            m[(r, c)] += v * p[r] * p[c];
+                        }
+                    }
                 }
                 self.springs[self.n] = Spring {
                     mount: i,

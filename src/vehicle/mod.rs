@@ -77,6 +77,7 @@ pub mod cb;
 pub mod coupled;
 pub mod eigen;
 pub mod forced;
+pub mod forced_sweep;
 pub mod frame;
 pub mod lanczos;
 pub mod own_rates;
