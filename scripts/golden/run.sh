@@ -73,5 +73,7 @@ if diff -r "$REF" "$OUT" > "$WORK/diff"; then
 else
     echo "golden: outputs differ from $REF:" >&2
     head -200 "$WORK/diff" >&2
+    echo "golden: files that differ or are new:" >&2
+    grep -E "^(diff|Only in)" "$WORK/diff" >&2
     exit 1
 fi
