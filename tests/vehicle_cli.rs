@@ -141,8 +141,9 @@ fn bad_input_exits_2_with_a_clear_message() {
         "vehicle.mass[0].inertia.xx",
     );
     bad(
+        // problems/vehicle.toml has its own seat rail: the added point is the second.
         &format!("{t}\n[[vehicle.response_point]]\nname = \"seat\"\nnode = \"seat_rail\"\n"),
-        "vehicle.response_point[0] (\"seat\") refers to unknown frame node \"seat_rail\"",
+        "vehicle.response_point[1] (\"seat\") refers to unknown frame node \"seat_rail\"",
     );
 }
 

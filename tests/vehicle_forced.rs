@@ -21,14 +21,9 @@ node = "L_z-1.20"
 mass = 250
 inertia = { xx = 3.0e7, yy = 5.0e7, zz = 2.5e7, xy = 1.0e6 }
 offset = [-400, 300, -300]
-
-[[vehicle.response_point]]
-name = "seat_rail"
-node = "R_z-2.00"
-offset = [0, 50, 0]
 "#;
 
-/// The example with a body and a seat rail, 0.4 m elements, and each mount's law
+/// The example (which has a seat rail on R_z-2.00, 50 mm up) with a body, 0.4 m elements, and each mount's law
 /// `law(k)` on its three static rates.
 fn load(law: impl Fn(f64) -> AxisRate) -> (Problem, VehicleModel) {
     let text = std::fs::read_to_string(concat!(
