@@ -272,6 +272,12 @@ fn bad_excitation_input_is_exit_2_with_the_key_path() {
         ("orders = [1, 2]", "orders = [0, 2]", "excitation.crank_train.orders"),
         ("layout = \"inline\"", "layout = \"v6-60\"", "excitation.crank_train.layout"),
         ("conrod_length = 137", "conrod_length = 30", "excitation.crank_train.conrod_length"),
+        // A fluid parameter that would overflow K*(f) (found by the fuzz test).
+        (
+            "track_inertance_kg_per_m4 = 4e6",
+            "track_inertance_kg_per_m4 = 1e308",
+            "mount[0].rate_model.w.track_inertance_kg_per_m4",
+        ),
         (
             "amplitude = { rpm = [900, 1500, 2500, 4000, 6000], torque = [110, 300, 360, 340, 260] }",
             "mean_multiple = 2.0",

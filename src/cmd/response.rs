@@ -19,8 +19,12 @@ pub fn response(file: &Path, json: bool, out: Option<&Path>) -> anyhow::Result<(
             file.display()
         ))
     })?;
-    let sweep = mountopt::response::sweep::run(&problem, excitation)
-        .map_err(|e| InputError::Argument(format!("problem file `{}`: {e}", file.display())))?;
+    let sweep = mountopt::response::sweep::run(&problem, excitation).map_err(|e| {
+        InputError::Argument(format!(
+            "problem file `{}`: `excitation`: {e}",
+            file.display()
+        ))
+    })?;
     let files = mountopt::response::output::outputs(&problem, excitation, &sweep)
         .with_context(|| format!("writing the response of {}", file.display()))?;
     if let Some(dir) = out {

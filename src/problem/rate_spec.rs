@@ -9,7 +9,9 @@
 //! - A frequency-dependent law needs a static rate > 0.
 //! - Every key must belong to the direction's `model`; every number is finite; rates,
 //!   dampings and loss factors are ≥ 0; `0 < α < 1`; compliances, inertances, areas and
-//!   relaxation times are > 0; a table has at least two rows per amplitude, frequencies > 0
+//!   relaxation times are > 0; hydraulic inertances and resistances at most 10¹⁵,
+//!   compliances 10⁻²⁰ to 10⁻³ m⁵/N, the piston area at most 1 m², and `K*(f)` finite
+//!   from 0.01 Hz to 10 kHz; a table has at least two rows per amplitude, frequencies > 0
 //!   and strictly increasing, storage rates > 0.
 //!
 //! Units: rates `units.stiffness`, dampings `units.stiffness`·s, `k1`
@@ -374,6 +376,7 @@ fn hydraulic_law(
         )?,
         open_decoupler: decoupler,
     };
+    hydraulic_bounds(field, s, &model)?;
     let own = model.static_rate();
     if !own.is_finite() || own > MAX_RATE_N_PER_M {
         return Err(FieldError::new(
@@ -389,6 +392,69 @@ fn hydraulic_law(
         units,
     )?;
     Ok(AxisRate::hydraulic(model, scale))
+}
+
+/// Largest accepted hydraulic inertance (kg/m⁴) or resistance (N·s/m⁵): 10¹⁵ (plausible
+/// mounts have 10⁶–10⁷ and 10⁸).
+pub const MAX_HYDRAULIC_IMPEDANCE: f64 = 1e15;
+/// Accepted hydraulic compliances, m⁵/N: 10⁻²⁰ to 10⁻³ (plausible: 10⁻¹¹–10⁻⁸).
+pub const HYDRAULIC_COMPLIANCE_RANGE: (f64, f64) = (1e-20, 1e-3);
+/// Largest accepted piston area, m²: 1.
+pub const MAX_PISTON_AREA_M2: f64 = 1.0;
+
+/// The hydraulic parameters within physical bounds, and `K*(f)` finite from 0.01 Hz to
+/// 10 kHz (so that no mode, sweep or objective meets an overflow).
+fn hydraulic_bounds(field: &str, s: &AxisRateSpec, m: &Hydraulic) -> Result<(), FieldError> {
+    let key = |k: &str| format!("{field}.{k}");
+    let mut impedances = vec![
+        ("track_inertance_kg_per_m4", m.track_inertance),
+        ("track_resistance_n_s_per_m5", m.track_resistance),
+    ];
+    if let Some(d) = &s.decoupler {
+        impedances.push(("decoupler.inertance_kg_per_m4", d.inertance_kg_per_m4));
+        impedances.push(("decoupler.resistance_n_s_per_m5", d.resistance_n_s_per_m5));
+    }
+    for (k, v) in impedances {
+        within(
+            &key(k),
+            &[v],
+            MAX_HYDRAULIC_IMPEDANCE,
+            "a fluid inertance or resistance",
+            "SI",
+        )?;
+    }
+    for (k, v) in [
+        ("compliance_upper_m5_per_n", m.compliance_upper),
+        ("compliance_lower_m5_per_n", m.compliance_lower),
+    ] {
+        super::validate::in_range(
+            &key(k),
+            v,
+            HYDRAULIC_COMPLIANCE_RANGE,
+            "a compliance",
+            "m^5/N",
+        )?;
+    }
+    within(
+        &key("piston_area_m2"),
+        &[m.piston_area],
+        MAX_PISTON_AREA_M2,
+        "a piston area",
+        "m^2",
+    )?;
+    for e in -2..=4 {
+        let f = 10f64.powi(e);
+        let k = m.dynamic(f);
+        if !(k.re.is_finite() && k.im.is_finite()) {
+            return Err(FieldError::new(
+                field,
+                format!(
+                    "the hydraulic model's K*(f) is not finite at {f} Hz; check its parameters"
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn table_law(
