@@ -427,13 +427,13 @@ fn hydraulic_bounds(field: &str, s: &AxisRateSpec, m: &Hydraulic) -> Result<(), 
         ("compliance_upper_m5_per_n", m.compliance_upper),
         ("compliance_lower_m5_per_n", m.compliance_lower),
     ] {
-        super::validate::in_range(
-            &key(k),
-            v,
-            HYDRAULIC_COMPLIANCE_RANGE,
-            "a compliance",
-            "m^5/N",
-        )?;
+        let (lo, hi) = HYDRAULIC_COMPLIANCE_RANGE;
+        if !(lo..=hi).contains(&v) {
+            return Err(FieldError::new(
+                key(k),
+                format!("expected a compliance from {lo:e} to {hi:e} m^5/N, found {v:e}"),
+            ));
+        }
     }
     within(
         &key("piston_area_m2"),
