@@ -27,7 +27,7 @@ use crate::error::FieldError;
 use crate::excitation::Excitation;
 use crate::model::MountLayout;
 use crate::problem::raw_optimize::{ForceLimitSpec, ResponseObjectiveSpec};
-use nalgebra::{Complex, Matrix6, Vector3, Vector6};
+use nalgebra::{Complex, Matrix6, Vector3};
 
 /// The validated `[optimize.objective.response]`.
 #[derive(Debug, Clone, PartialEq)]
@@ -156,17 +156,7 @@ impl ResponseLimits {
         if !split.rebuild(layout, cg) {
             return None;
         }
-        let damping = if self.damping_ratio > 0.0 {
-            let k = layout.stiffness_matrix(cg);
-            let modes = crate::modal::solve(mass, &k).ok()?;
-            let w: Vector6<f64> = modes
-                .eigenvalues
-                .map(|l| 2.0 * self.damping_ratio * l.max(0.0).sqrt());
-            let mphi = mass * modes.modes;
-            mphi * Matrix6::from_diagonal(&w) * mphi.transpose()
-        } else {
-            Matrix6::zeros()
-        };
+        let damping = super::solver::modal_damping(layout, mass, cg, self.damping_ratio).ok()?;
         let zero = Vector3::<Complex<f64>>::zeros();
         let mut deflection = [zero; MAX_SPRINGS];
         let mut force = [zero; MAX_SPRINGS];

@@ -18,7 +18,6 @@ use crate::error::ResponseError;
 use crate::modal;
 use crate::model::{MountLayout, Powertrain};
 use nalgebra::{Complex, Matrix6, Vector3, Vector6};
-use std::f64::consts::PI;
 
 type C64 = Complex<f64>;
 
@@ -35,31 +34,19 @@ pub struct HarmonicPoint {
     pub force: Vec<Vector3<C64>>,
 }
 
-impl HarmonicPoint {
-    /// The CG's acceleration `−ω² x̂`, m/s² and rad/s².
-    pub fn cg_acceleration(&self) -> Phasor6 {
-        self.x * C64::new(-(2.0 * PI * self.f_hz).powi(2), 0.0)
-    }
-
-    /// Mount `i`'s engine-side acceleration `−ω² B_i x̂`, m/s².
-    pub fn acceleration(&self, i: usize) -> Vector3<C64> {
-        self.deflection[i] * C64::new(-(2.0 * PI * self.f_hz).powi(2), 0.0)
-    }
-}
-
 /// The viscous modal damping `C = M Φ diag(2ζω_j) Φᵀ M` of `layout`'s static modes
 /// (zero for `zeta = 0`).
 pub fn modal_damping(
     layout: &MountLayout,
-    powertrain: &Powertrain,
+    mass: &Matrix6<f64>,
+    cg: &Vector3<f64>,
     zeta: f64,
 ) -> Result<Matrix6<f64>, ResponseError> {
     if zeta <= 0.0 {
         return Ok(Matrix6::zeros());
     }
-    let mass = powertrain.mass_matrix();
-    let k = layout.stiffness_matrix(&powertrain.cg);
-    let modes = modal::solve(&mass, &k).map_err(|_| ResponseError::Singular { f_hz: 0.0 })?;
+    let k = layout.stiffness_matrix(cg);
+    let modes = modal::solve(mass, &k).map_err(|_| ResponseError::Singular { f_hz: 0.0 })?;
     let w: Vector6<f64> = modes.eigenvalues.map(|l| 2.0 * zeta * l.max(0.0).sqrt());
     let mphi = mass * modes.modes;
     Ok(mphi * Matrix6::from_diagonal(&w) * mphi.transpose())
@@ -89,7 +76,7 @@ impl HarmonicSolver {
         })?;
         Ok(HarmonicSolver {
             mass: powertrain.mass_matrix(),
-            damping: modal_damping(layout, powertrain, zeta)?,
+            damping: modal_damping(layout, &powertrain.mass_matrix(), &powertrain.cg, zeta)?,
             split,
             layout: layout.clone(),
             cg: powertrain.cg,
